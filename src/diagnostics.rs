@@ -1,0 +1,1 @@
+//! Diagnostics: one error enum with codes `porl::…`, rendered at the edge.

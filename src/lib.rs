@@ -1,0 +1,9 @@
+//! porl: a declarative language and compiler for factored Markov decision
+//! problems, solved with partial-order hierarchical reinforcement learning.
+//!
+//! The pipeline, stage by stage, is in `docs/architecture.md`.
+
+pub mod check;
+pub mod diagnostics;
+pub mod model;
+pub mod syntax;

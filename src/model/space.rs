@@ -1,0 +1,209 @@
+//! The state space: mixed-radix indexing over the product of the variables,
+//! first variable most significant, and validity of encoded objects.
+
+use super::types::{Cond, CmpOp, Model, Placement, Value, VariableKind};
+
+/// A state: its mixed-radix index over the full product of the variables.
+pub type State = u64;
+
+/// Mixed-radix indexing of the product of the variables.
+#[derive(Clone, Debug)]
+pub struct Space {
+    radix: Vec<u64>,
+    stride: Vec<u64>,
+    len: u128,
+}
+
+impl Space {
+    /// The product space of `model`'s variables.
+    pub fn new(model: &Model) -> Space {
+        let radix: Vec<u64> = model.vars.iter().map(|v| v.labels.len() as u64).collect();
+        Space::from_radix(radix)
+    }
+
+    /// A product space with these domain sizes.
+    pub fn from_radix(radix: Vec<u64>) -> Space {
+        let mut stride = vec![0u64; radix.len()];
+        let mut len: u128 = 1;
+        for i in (0..radix.len()).rev() {
+            stride[i] = u64::try_from(len).unwrap_or(u64::MAX);
+            len = len.saturating_mul(radix[i] as u128);
+        }
+        Space { radix, stride, len }
+    }
+
+    /// Size of the full product (valid or not).
+    pub fn len(&self) -> u128 {
+        self.len
+    }
+
+    /// Whether the product is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Whether every state index fits in a `u64`.
+    pub fn fits_u64(&self) -> bool {
+        self.len <= u64::MAX as u128
+    }
+
+    /// Number of variables.
+    pub fn vars(&self) -> usize {
+        self.radix.len()
+    }
+
+    /// Domain size of variable `i`.
+    pub fn radix(&self, i: usize) -> u64 {
+        self.radix[i]
+    }
+
+    /// Stride of variable `i` in the index.
+    pub fn stride(&self, i: usize) -> u64 {
+        self.stride[i]
+    }
+
+    /// The value of variable `i` in `state`.
+    #[inline]
+    pub fn get(&self, state: State, i: usize) -> Value {
+        ((state / self.stride[i]) % self.radix[i]) as Value
+    }
+
+    /// `state` with variable `i` set to `value`.
+    #[inline]
+    pub fn set(&self, state: State, i: usize, value: Value) -> State {
+        let old = self.get(state, i) as u64;
+        state - old * self.stride[i] + value as u64 * self.stride[i]
+    }
+
+    /// All values of `state`, into `out` (one per variable).
+    pub fn decode(&self, state: State, out: &mut [Value]) {
+        for (i, slot) in out.iter_mut().enumerate().take(self.radix.len()) {
+            *slot = self.get(state, i);
+        }
+    }
+
+    /// All values of `state` as a new vector.
+    pub fn values(&self, state: State) -> Vec<Value> {
+        let mut out = vec![0; self.radix.len()];
+        self.decode(state, &mut out);
+        out
+    }
+
+    /// The index of these values.
+    pub fn encode(&self, values: &[Value]) -> State {
+        values
+            .iter()
+            .zip(&self.stride)
+            .map(|(&v, &s)| v as u64 * s)
+            .sum()
+    }
+}
+
+/// Anything that can report the value of a variable: a decoded slice or a
+/// packed state.
+pub trait Values {
+    fn value(&self, var: usize) -> Value;
+}
+
+impl Values for [Value] {
+    fn value(&self, var: usize) -> Value {
+        self[var]
+    }
+}
+
+impl Values for Vec<Value> {
+    fn value(&self, var: usize) -> Value {
+        self[var]
+    }
+}
+
+/// A packed state read through its space.
+pub struct Packed<'a> {
+    pub space: &'a Space,
+    pub state: State,
+}
+
+impl Values for Packed<'_> {
+    #[inline]
+    fn value(&self, var: usize) -> Value {
+        self.space.get(self.state, var)
+    }
+}
+
+impl Cond {
+    /// Whether the condition holds on these values.
+    pub fn eval<V: Values + ?Sized>(&self, model: &Model, values: &V) -> bool {
+        match self {
+            Cond::True => true,
+            Cond::Cmp { var, op, value } => {
+                let v = values.value(*var);
+                match op {
+                    CmpOp::Eq => v == *value,
+                    CmpOp::Ne => v != *value,
+                    CmpOp::Lt => v < *value,
+                    CmpOp::Le => v <= *value,
+                    CmpOp::Gt => v > *value,
+                    CmpOp::Ge => v >= *value,
+                }
+            }
+            Cond::In { var, values: set } => set.contains(&values.value(*var)),
+            Cond::At { object, cell } => model.object_cell(*object, values) == Some(*cell),
+            Cond::And(cs) => cs.iter().all(|c| c.eval(model, values)),
+            Cond::Or(cs) => cs.iter().any(|c| c.eval(model, values)),
+            Cond::Not(c) => !c.eval(model, values),
+        }
+    }
+}
+
+impl Model {
+    /// The cell an object stands on, or `None` when it is off the grid (an
+    /// extra value such as the stomach) or the encoding matches no cell.
+    pub fn object_cell<V: Values + ?Sized>(&self, object: usize, values: &V) -> Option<u32> {
+        let obj = &self.objects[object];
+        match &obj.placement {
+            Placement::CellVar { var } => {
+                let v = values.value(*var);
+                (v < self.grids[obj.grid].cells()).then_some(v)
+            }
+            Placement::Encoded { vars, codes } => codes
+                .iter()
+                .position(|code| code.iter().zip(vars).all(|(&c, &var)| values.value(var) == c))
+                .map(|c| c as u32),
+        }
+    }
+
+    /// Whether these values form a valid state: every encoded object's values
+    /// are the code of some cell.
+    pub fn is_valid<V: Values + ?Sized>(&self, values: &V) -> bool {
+        self.objects.iter().enumerate().all(|(o, obj)| match obj.placement {
+            Placement::CellVar { .. } => true,
+            Placement::Encoded { .. } => self.object_cell(o, values).is_some(),
+        })
+    }
+
+    /// The integer (for a range variable) or label of a value.
+    pub fn label(&self, var: usize, value: Value) -> &str {
+        &self.vars[var].labels[value as usize]
+    }
+
+    /// Whether variable `var` is a plain integer range.
+    pub fn is_range(&self, var: usize) -> bool {
+        matches!(self.vars[var].kind, VariableKind::Range { .. })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mixed_radix_first_variable_most_significant() {
+        let space = Space::from_radix(vec![3, 4, 5]);
+        assert_eq!(space.len(), 60);
+        assert_eq!(space.encode(&[1, 2, 3]), 1 * 20 + 2 * 5 + 3);
+        let s = space.encode(&[2, 3, 4]);
+        assert_eq!(space.values(s), vec![2, 3, 4]);
+        assert_eq!(space.get(space.set(s, 1, 0), 1), 0);
+        assert_eq!(space.values(space.set(s, 1, 0)), vec![2, 0, 4]);
+    }
+}

@@ -1,0 +1,225 @@
+//! The lowered model: plain data that the front end (`lower`) produces from a
+//! checked AST, and that every later stage reads.
+//!
+//! Values are stored as indices into a variable's value list. A state is a
+//! mixed-radix index over the full product of the variables (see [`Space`]),
+//! first variable most significant.
+
+use miette::SourceSpan;
+use serde::Serialize;
+
+/// A value index of one variable.
+pub type Value = u32;
+
+/// One state variable with a finite domain.
+#[derive(Clone, Debug)]
+pub struct Variable {
+    /// The name as declared.
+    pub name: String,
+    /// One label per value, in index order. For a cell variable the first
+    /// `width * height` labels are the cells (a landmark's name if it has one,
+    /// else `(x,y)`), then the extra values.
+    pub labels: Vec<String>,
+    /// What the values mean.
+    pub kind: VariableKind,
+    /// Where the variable is declared.
+    pub span: SourceSpan,
+}
+
+/// What a variable's values mean.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum VariableKind {
+    /// Integers `lo..=hi`; value index `i` is the integer `lo + i`.
+    Range { lo: i64 },
+    /// Named values.
+    Named,
+    /// A cell of grid `grid` (index `y * width + x`), then extra named values.
+    Cell { grid: usize, extras: usize },
+}
+
+/// Where one move in a direction leads from a cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step {
+    /// Into the cell with this index.
+    Cell(u32),
+    /// Into a wall or off the grid: the object stays.
+    Blocked,
+    /// Through a door in the outer wall: the episode ends.
+    Door,
+}
+
+/// The four compass directions, in the order used by [`Grid::steps`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+pub enum Dir {
+    North,
+    East,
+    South,
+    West,
+}
+
+impl Dir {
+    /// All four, in index order.
+    pub const ALL: [Dir; 4] = [Dir::North, Dir::East, Dir::South, Dir::West];
+
+    /// Index into a `[_; 4]` table.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A grid drawn as a map, with walls between cells and doors in the border.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// `steps[cell][dir]`: where a move leads. Cell index is `y * width + x`,
+    /// with `y` growing north.
+    pub steps: Vec<[Step; 4]>,
+    /// Landmark names, one per cell (`None` for a plain cell).
+    pub landmarks: Vec<Option<String>>,
+    pub span: SourceSpan,
+}
+
+impl Grid {
+    /// Number of cells.
+    pub fn cells(&self) -> u32 {
+        self.width * self.height
+    }
+
+    /// The coordinates `(x, y)` of a cell.
+    pub fn coords(&self, cell: u32) -> (u32, u32) {
+        (cell % self.width, cell / self.width)
+    }
+}
+
+/// Something that sits on a grid cell and can be moved.
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub name: String,
+    pub grid: usize,
+    pub placement: Placement,
+    pub span: SourceSpan,
+}
+
+/// How an object's cell is stored in the state.
+#[derive(Clone, Debug)]
+pub enum Placement {
+    /// A variable of kind [`VariableKind::Cell`] holds the cell directly.
+    /// Its extra values (the stomach) are not on the grid: moves leave them be.
+    CellVar { var: usize },
+    /// Range variables computed from the cell: `codes[cell][k]` is the value
+    /// index of `vars[k]` in that cell. No two cells share a code (checked).
+    Encoded { vars: Vec<usize>, codes: Vec<Vec<Value>> },
+}
+
+/// How a move may slip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Slip {
+    /// Always as intended.
+    None,
+    /// As intended with `1 - p`, else the object stays.
+    Stay(f64),
+    /// As intended with `1 - p`, else one of the other three directions, each
+    /// with `p / 3`.
+    Others(f64),
+}
+
+/// A comparison operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+/// A condition over a state, on value indices.
+#[derive(Clone, Debug)]
+pub enum Cond {
+    True,
+    /// `var OP value`, comparing value indices (monotone in the integer for a
+    /// range variable).
+    Cmp { var: usize, op: CmpOp, value: Value },
+    /// `var in {…}`.
+    In { var: usize, values: Vec<Value> },
+    /// An object stands on a cell.
+    At { object: usize, cell: u32 },
+    And(Vec<Cond>),
+    Or(Vec<Cond>),
+    Not(Box<Cond>),
+}
+
+/// One stochastic outcome of a rule: a simultaneous assignment.
+#[derive(Clone, Debug)]
+pub struct Effect {
+    pub p: f64,
+    /// `(var, value)` pairs; an empty list means `stay`.
+    pub assign: Vec<(usize, Value)>,
+    /// Added to the step reward.
+    pub reward: f64,
+    /// Ends the episode after the assignment.
+    pub terminate: bool,
+    pub span: SourceSpan,
+}
+
+/// One guarded clause of a rule action.
+#[derive(Clone, Debug)]
+pub struct Clause {
+    pub guard: Cond,
+    pub effects: Vec<Effect>,
+    pub span: SourceSpan,
+}
+
+/// What an action does.
+#[derive(Clone, Debug)]
+pub enum ActionKind {
+    /// Move an object one cell.
+    Move { object: usize, dir: Dir, slip: Slip },
+    /// Guarded clauses; guards never overlap (checked). Where no guard holds
+    /// the action changes nothing and costs the step reward.
+    Rule { clauses: Vec<Clause> },
+}
+
+/// A primitive action.
+#[derive(Clone, Debug)]
+pub struct Action {
+    pub name: String,
+    pub kind: ActionKind,
+    pub span: SourceSpan,
+}
+
+/// Entering a state that satisfies `cond` ends the episode with `reward`
+/// added to the step reward. The first goal that holds gives the reward.
+#[derive(Clone, Debug)]
+pub struct Goal {
+    pub cond: Cond,
+    pub reward: f64,
+    pub span: SourceSpan,
+}
+
+/// The start distribution: uniform over the valid, non-terminal states that
+/// satisfy `cond` (a fixed state is a condition that pins every variable).
+#[derive(Clone, Debug)]
+pub struct Start {
+    pub cond: Cond,
+    pub span: SourceSpan,
+}
+
+/// A whole lowered domain.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub name: String,
+    pub vars: Vec<Variable>,
+    pub grids: Vec<Grid>,
+    pub objects: Vec<Object>,
+    pub actions: Vec<Action>,
+    /// Added on every step.
+    pub step_reward: f64,
+    pub goals: Vec<Goal>,
+    /// Added when an object leaves through a door (which always terminates).
+    pub exit_reward: f64,
+    pub start: Start,
+}

@@ -1,0 +1,1 @@
+//! Parsing `.dom` source into a spanned AST.
