@@ -1,1 +1,491 @@
 //! Diagnostics: one error enum with codes `porl::…`, rendered at the edge.
+//!
+//! Every stage returns all the problems it finds as a `Vec<Error>`, each with
+//! its own span; [`Report`] holds the source once and renders them together,
+//! under the file name. The library never prints.
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+use thiserror::Error;
+
+use crate::model::Model;
+
+/// One problem found in a `.dom` file (or in a request about it).
+#[derive(Clone, Debug, Error, Diagnostic)]
+pub enum Error {
+    /// The text does not follow the grammar.
+    #[error("syntax error: {message}")]
+    #[diagnostic(
+        code(porl::syntax),
+        help("see docs/language.md for the syntax of each statement")
+    )]
+    Syntax {
+        message: String,
+        #[label("{label}")]
+        span: SourceSpan,
+        label: String,
+    },
+
+    /// A name that nothing declares.
+    #[error("unknown {kind} `{name}`")]
+    #[diagnostic(code(porl::unknown_name), help("{help}"))]
+    UnknownName {
+        kind: String,
+        name: String,
+        #[label("not declared")]
+        span: SourceSpan,
+        help: String,
+    },
+
+    /// Two declarations with one name.
+    #[error("`{name}` is declared twice")]
+    #[diagnostic(
+        code(porl::duplicate_name),
+        help(
+            "consts, grids, cells, variables and objects share one namespace; rename one of them"
+        )
+    )]
+    DuplicateName {
+        name: String,
+        #[label("declared again here")]
+        span: SourceSpan,
+        #[label("first declared here")]
+        first: SourceSpan,
+    },
+
+    /// Two actions with one name.
+    #[error("two actions are named `{name}`")]
+    #[diagnostic(
+        code(porl::duplicate_action),
+        help("a move of several objects names its actions `OBJECT_DIRECTION`; rename the `action`, or move the objects in one statement")
+    )]
+    DuplicateAction {
+        name: String,
+        #[label("second action `{name}`")]
+        span: SourceSpan,
+        #[label("first action `{name}`")]
+        first: SourceSpan,
+    },
+
+    /// A statement that may appear only once appears twice.
+    #[error("more than one `{what}` statement")]
+    #[diagnostic(code(porl::duplicate_statement), help("keep one of them"))]
+    DuplicateStatement {
+        what: String,
+        #[label("again here")]
+        span: SourceSpan,
+        #[label("first here")]
+        first: SourceSpan,
+    },
+
+    /// The same name twice in one list (values, directions, assignments).
+    #[error("`{name}` appears twice in this {list}")]
+    #[diagnostic(code(porl::repeated_in_list), help("remove the repetition"))]
+    RepeatedInList {
+        name: String,
+        list: String,
+        #[label("again here")]
+        span: SourceSpan,
+        #[label("first here")]
+        first: SourceSpan,
+    },
+
+    /// A value that is not in the variable's domain.
+    #[error("`{value}` is not a value of `{var}`")]
+    #[diagnostic(code(porl::value_out_of_domain), help("`{var}` takes {domain}"))]
+    ValueOutOfDomain {
+        var: String,
+        value: String,
+        domain: String,
+        #[label("outside the domain of `{var}`")]
+        span: SourceSpan,
+    },
+
+    /// An operator that makes no sense for the variable.
+    #[error("`{op}` needs a range variable, and `{var}` is not one")]
+    #[diagnostic(
+        code(porl::order_on_non_range),
+        help("named values and cells have no order: use `=`, `!=` or `in {{…}}`")
+    )]
+    OrderOnNonRange {
+        var: String,
+        op: String,
+        #[label("ordered comparison")]
+        span: SourceSpan,
+    },
+
+    /// A probability outside `[0, 1]`.
+    #[error("probability {p} is outside [0, 1]")]
+    #[diagnostic(
+        code(porl::probability_range),
+        help("a probability is a number from 0 to 1")
+    )]
+    ProbabilityRange {
+        p: f64,
+        #[label("this probability")]
+        span: SourceSpan,
+    },
+
+    /// Outcome probabilities of a clause that do not add up to 1.
+    #[error("the outcomes of action `{action}` sum to {sum}, not 1 (e.g. in state {state})")]
+    #[diagnostic(
+        code(porl::probability_sum),
+        help("make the probabilities of the outcomes of one clause add up to 1; `stay` can take the rest")
+    )]
+    ProbabilitySum {
+        action: String,
+        sum: f64,
+        state: String,
+        #[label("these outcomes sum to {sum}")]
+        span: SourceSpan,
+    },
+
+    /// Several outcomes, one of them without a probability.
+    #[error("outcome without a probability")]
+    #[diagnostic(
+        code(porl::missing_probability),
+        help("only a single outcome may omit its probability; write `P : …`")
+    )]
+    MissingProbability {
+        #[label("needs `P :` in front")]
+        span: SourceSpan,
+    },
+
+    /// Two guards of one action that hold in the same state.
+    #[error("guards of action `{action}` overlap, e.g. in state {state}")]
+    #[diagnostic(
+        code(porl::overlapping_guards),
+        help("at most one clause of an action may apply in a state; make the guards exclusive")
+    )]
+    OverlappingGuards {
+        action: String,
+        state: String,
+        #[label("this guard holds")]
+        span: SourceSpan,
+        #[label("and so does this one")]
+        other: SourceSpan,
+    },
+
+    /// Two cells of an encoded object get the same values.
+    #[error("object `{object}` encodes cells {a} and {b} as the same values ({code})")]
+    #[diagnostic(
+        code(porl::aliasing),
+        help("aliased cells make the problem partially observable: give every cell its own tuple of values")
+    )]
+    Aliasing {
+        object: String,
+        a: String,
+        b: String,
+        code: String,
+        #[label("{a} and {b} both get {code}")]
+        span: SourceSpan,
+    },
+
+    /// A range with no values.
+    #[error("the domain of `{var}` is empty ({lo}..{hi})")]
+    #[diagnostic(
+        code(porl::empty_domain),
+        help("a range `LO..HI` includes both ends and needs LO <= HI")
+    )]
+    EmptyDomain {
+        var: String,
+        lo: i64,
+        hi: i64,
+        #[label("no values")]
+        span: SourceSpan,
+    },
+
+    /// A goal that no valid state satisfies.
+    #[error("no state satisfies this goal")]
+    #[diagnostic(
+        code(porl::unsatisfiable_goal),
+        help("the goal can never be reached; check the condition against the variables' domains")
+    )]
+    UnsatisfiableGoal {
+        #[label("never true in a valid state")]
+        span: SourceSpan,
+    },
+
+    /// A start condition that no valid, non-terminal state satisfies.
+    #[error("no valid, non-terminal state satisfies the start condition")]
+    #[diagnostic(
+        code(porl::no_start_state),
+        help("episodes start in a state that satisfies this condition and no goal")
+    )]
+    NoStartState {
+        #[label("no state to start in")]
+        span: SourceSpan,
+    },
+
+    /// A map whose size differs from the grid's declared size.
+    #[error("map of grid `{grid}` has {found}, but {expected} for a {width} x {height} grid")]
+    #[diagnostic(
+        code(porl::map_size),
+        help("a W x H map has 2H+1 lines of 2W+1 characters: border lines `+-+…` around cell lines `|.|…`")
+    )]
+    MapSize {
+        grid: String,
+        found: String,
+        expected: String,
+        width: u32,
+        height: u32,
+        #[label("{found}")]
+        span: SourceSpan,
+    },
+
+    /// A character in a map that is not allowed where it stands.
+    #[error("malformed map of grid `{grid}`: {message}")]
+    #[diagnostic(
+        code(porl::malformed_map),
+        help("cells are `.` or a letter; between cells `|` or ` `; in border lines `-` or ` ` over a cell and `+` or ` ` at corners")
+    )]
+    MalformedMap {
+        grid: String,
+        message: String,
+        #[label("{message}")]
+        span: SourceSpan,
+    },
+
+    /// A letter in a map that no `cell` statement binds.
+    #[error("map letter `{letter}` is not bound to a cell name")]
+    #[diagnostic(
+        code(porl::unbound_mark),
+        help("add `cell NAME = {letter}`, or write `.` for a plain cell")
+    )]
+    UnboundMark {
+        letter: char,
+        #[label("unbound letter")]
+        span: SourceSpan,
+    },
+
+    /// A letter that marks two cells of one map.
+    #[error("map letter `{letter}` marks two cells")]
+    #[diagnostic(
+        code(porl::duplicate_mark),
+        help("a letter names one cell; use another letter for the second one")
+    )]
+    DuplicateMark {
+        letter: char,
+        #[label("second `{letter}`")]
+        span: SourceSpan,
+        #[label("first `{letter}`")]
+        first: SourceSpan,
+    },
+
+    /// Two landmarks on one cell.
+    #[error("cell {cell} already has a name")]
+    #[diagnostic(code(porl::shared_cell), help("a cell has at most one landmark name"))]
+    SharedCell {
+        cell: String,
+        #[label("second name for {cell}")]
+        span: SourceSpan,
+        #[label("first name")]
+        first: SourceSpan,
+    },
+
+    /// A cell outside its grid.
+    #[error("cell ({x}, {y}) is outside grid `{grid}` ({width} x {height})")]
+    #[diagnostic(
+        code(porl::cell_out_of_grid),
+        help("x runs 0..{max_x} (west to east) and y runs 0..{max_y} (south to north)")
+    )]
+    CellOutOfGrid {
+        x: i64,
+        y: i64,
+        grid: String,
+        width: u32,
+        height: u32,
+        max_x: i64,
+        max_y: i64,
+        #[label("not a cell of `{grid}`")]
+        span: SourceSpan,
+    },
+
+    /// A grid that cannot be chosen.
+    #[error("{message}")]
+    #[diagnostic(code(porl::which_grid), help("{help}"))]
+    WhichGrid {
+        message: String,
+        help: String,
+        #[label("which grid?")]
+        span: SourceSpan,
+    },
+
+    /// A grid that is empty or too large.
+    #[error("grid size {width} x {height} is not allowed")]
+    #[diagnostic(code(porl::grid_size), help("width and height must be 1 to 1000"))]
+    GridSize {
+        width: i64,
+        height: i64,
+        #[label("bad size")]
+        span: SourceSpan,
+    },
+
+    /// An encoding that gives a cell a value outside the variable's range.
+    #[error(
+        "object `{object}` gives `{var}` the value {value} in cell {cell}, outside {lo}..{hi}"
+    )]
+    #[diagnostic(
+        code(porl::encoded_out_of_range),
+        help("widen the range of `{var}`, or change the expression")
+    )]
+    EncodedOutOfRange {
+        object: String,
+        var: String,
+        value: i64,
+        cell: String,
+        lo: i64,
+        hi: i64,
+        #[label("{value} in cell {cell}")]
+        span: SourceSpan,
+    },
+
+    /// An encoded variable that is not an integer range.
+    #[error("`{var}` is not a range variable, so an object cannot encode it")]
+    #[diagnostic(
+        code(porl::encoded_not_range),
+        help("declare it as `var {var} : LO..HI`")
+    )]
+    EncodedNotRange {
+        var: String,
+        #[label("not a range")]
+        span: SourceSpan,
+    },
+
+    /// A variable encoded by two objects (or twice by one).
+    #[error("`{var}` is encoded twice")]
+    #[diagnostic(
+        code(porl::var_in_two_objects),
+        help("each variable belongs to at most one object")
+    )]
+    VarInTwoObjects {
+        var: String,
+        #[label("encoded again here")]
+        span: SourceSpan,
+        #[label("first encoded here")]
+        first: SourceSpan,
+    },
+
+    /// `move` of something that is not an object.
+    #[error("cannot move `{name}`: it is {what}, not an object")]
+    #[diagnostic(
+        code(porl::move_non_object),
+        help("objects are `object NAME on GRID : …` and variables of a grid type (`var NAME : GRID`)")
+    )]
+    MoveNonObject {
+        name: String,
+        what: String,
+        #[label("not an object")]
+        span: SourceSpan,
+    },
+
+    /// `--set NAME=VALUE` for a name that is no const.
+    #[error("`--set {name}=…` names no const of this domain")]
+    #[diagnostic(code(porl::unknown_override), help("{help}"))]
+    UnknownOverride {
+        name: String,
+        help: String,
+        #[label("did you mean this const?")]
+        span: Option<SourceSpan>,
+    },
+
+    /// A number where an integer is needed.
+    #[error("{value} is not an integer")]
+    #[diagnostic(
+        code(porl::not_integer),
+        help("sizes, coordinates, range bounds and encodings are integers")
+    )]
+    NotInteger {
+        value: f64,
+        #[label("an integer is needed here")]
+        span: SourceSpan,
+    },
+
+    /// A division by zero in an expression.
+    #[error("division by zero")]
+    #[diagnostic(
+        code(porl::division_by_zero),
+        help("the right side of `/` or `%` is 0")
+    )]
+    DivisionByZero {
+        #[label("this is 0")]
+        span: SourceSpan,
+    },
+
+    /// `col` or `row` outside an object's encoding.
+    #[error("`{word}` is only defined in an object's encoding")]
+    #[diagnostic(
+        code(porl::col_row_outside_encoding),
+        help("`col` and `row` are the coordinates of the cell being encoded in `object NAME on GRID : VAR = EXPR`")
+    )]
+    ColRowOutsideEncoding {
+        word: String,
+        #[label("no cell here")]
+        span: SourceSpan,
+    },
+
+    /// An outcome that leads to a state no cell encodes.
+    #[error("action `{action}` can lead to an invalid state, e.g. from {state}")]
+    #[diagnostic(
+        code(porl::invalid_next_state),
+        help("after the assignment, the values of object `{object}` match no cell of its grid")
+    )]
+    InvalidNextState {
+        action: String,
+        object: String,
+        state: String,
+        #[label("gives `{object}` values that no cell has")]
+        span: SourceSpan,
+    },
+
+    /// A state space too large for a command that enumerates it.
+    #[error("the state space has {size} states, more than the limit of {limit}")]
+    #[diagnostic(
+        code(porl::state_limit),
+        help("raise the limit with `--max-states N` (memory grows with the number of states)")
+    )]
+    StateLimit { size: u128, limit: u64 },
+}
+
+/// All the problems of one file, rendered together under the file's name.
+#[derive(Debug, Error, Diagnostic)]
+#[error("{count} in `{file}`")]
+pub struct Report {
+    #[source_code]
+    src: NamedSource<String>,
+    #[related]
+    errors: Vec<Error>,
+    file: String,
+    count: String,
+}
+
+impl Report {
+    /// Bundles the errors of one source file.
+    pub fn new(file_name: &str, src: &str, errors: Vec<Error>) -> Report {
+        let count = match errors.len() {
+            1 => "1 error".to_string(),
+            n => format!("{n} errors"),
+        };
+        Report {
+            src: NamedSource::new(file_name, src.to_string()),
+            errors,
+            file: file_name.to_string(),
+            count,
+        }
+    }
+
+    /// The individual errors.
+    pub fn errors(&self) -> &[Error] {
+        &self.errors
+    }
+}
+
+/// Parses and lowers one source file: the front end in one call.
+pub fn compile_source(
+    file_name: &str,
+    src: &str,
+    overrides: &[(String, f64)],
+) -> Result<Model, Report> {
+    crate::syntax::parse(src)
+        .and_then(|file| crate::check::lower(&file, overrides))
+        .map_err(|errors| Report::new(file_name, src, errors))
+}

@@ -1,1 +1,1362 @@
 //! Name resolution, static checks and lowering of the AST into a [`crate::model::Model`].
+//!
+//! [`lower`] walks the statements in passes: consts (in order, with
+//! overrides), grids and their maps, landmark cells, variables, encoded
+//! objects, then actions, rewards, goals and the start. Each pass records
+//! every problem it finds and goes on. When the declarations are sound, the
+//! checks that need the states (overlapping guards, goals no state satisfies,
+//! an empty start, outcomes that break an encoding) run over the valid states
+//! of the product, if it has at most [`ENUMERATION_LIMIT`] states.
+
+mod expr;
+mod map;
+mod states;
+
+use std::collections::HashMap;
+
+use miette::SourceSpan;
+
+use crate::diagnostics::Error;
+use crate::model::{
+    Action, ActionKind, Clause, CmpOp, Cond, Effect, Goal, Grid, Model, Object, Placement, Slip,
+    Start, Value, Variable, VariableKind,
+};
+use crate::syntax::ast;
+
+use expr::{Env, Errs};
+
+/// The enumeration checks are skipped above this many product states.
+pub const ENUMERATION_LIMIT: u128 = 2_000_000;
+
+/// The largest number of values one variable may have.
+const MAX_DOMAIN: i64 = 1_000_000;
+
+/// Lowers a parsed file into a model, replacing `const` values by `overrides`
+/// (`--set NAME=VALUE`). Returns every problem found.
+pub fn lower(file: &ast::File, overrides: &[(String, f64)]) -> Result<Model, Vec<Error>> {
+    let mut l = Lowerer::new(file);
+    l.consts(overrides);
+    l.grids();
+    l.cells();
+    l.vars();
+    l.objects();
+    l.actions();
+    l.rewards_goals_start();
+    if !l.errors.is_empty() {
+        let mut errors = std::mem::take(&mut l.errors);
+        states::report_sums(&l.sums, &mut errors);
+        return Err(errors);
+    }
+    let sums = std::mem::take(&mut l.sums);
+    let model = l.finish();
+    let mut errors = Vec::new();
+    states::check(&model, &sums, &mut errors);
+    if errors.is_empty() {
+        Ok(model)
+    } else {
+        Err(errors)
+    }
+}
+
+/// What a name in the shared namespace denotes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum NameKind {
+    Const,
+    Grid,
+    Cell,
+    Var,
+    Object,
+}
+
+impl NameKind {
+    fn describe(self) -> &'static str {
+        match self {
+            NameKind::Const => "a const",
+            NameKind::Grid => "a grid",
+            NameKind::Cell => "a landmark cell",
+            NameKind::Var => "a variable",
+            NameKind::Object => "an object",
+        }
+    }
+}
+
+/// A grid while lowering: the model grid and the letters of its map.
+struct GridInfo {
+    grid: Grid,
+    marks: Vec<(char, u32, SourceSpan)>,
+}
+
+struct Lowerer<'a> {
+    file: &'a ast::File,
+    errors: Vec<Error>,
+    names: HashMap<String, (NameKind, SourceSpan)>,
+    env: Env,
+    grids: Vec<GridInfo>,
+    /// Landmark name → (grid, cell).
+    landmarks: HashMap<String, (usize, u32)>,
+    /// Letters bound by `cell NAME = LETTER`: (grid, letter).
+    bound_marks: Vec<(usize, char)>,
+    vars: Vec<Variable>,
+    var_index: HashMap<String, usize>,
+    /// Per variable: label → value index, for named values and extras.
+    var_names: Vec<HashMap<String, Value>>,
+    objects: Vec<Object>,
+    object_index: HashMap<String, usize>,
+    /// Encoded variable → span of the field that encodes it.
+    encoded: HashMap<usize, SourceSpan>,
+    actions: Vec<Action>,
+    action_spans: HashMap<String, SourceSpan>,
+    step_reward: Option<(f64, SourceSpan)>,
+    exit_reward: Option<(f64, SourceSpan)>,
+    goals: Vec<Goal>,
+    start: Option<Start>,
+    /// Clauses whose outcome probabilities do not sum to 1.
+    sums: Vec<states::SumProblem>,
+}
+
+impl<'a> Lowerer<'a> {
+    fn new(file: &'a ast::File) -> Lowerer<'a> {
+        Lowerer {
+            file,
+            errors: Vec::new(),
+            names: HashMap::new(),
+            env: Env::default(),
+            grids: Vec::new(),
+            landmarks: HashMap::new(),
+            bound_marks: Vec::new(),
+            vars: Vec::new(),
+            var_index: HashMap::new(),
+            var_names: Vec::new(),
+            objects: Vec::new(),
+            object_index: HashMap::new(),
+            encoded: HashMap::new(),
+            actions: Vec::new(),
+            action_spans: HashMap::new(),
+            step_reward: None,
+            exit_reward: None,
+            goals: Vec::new(),
+            start: None,
+            sums: Vec::new(),
+        }
+    }
+
+    /// Claims a name in the shared namespace; false if it was taken.
+    fn declare(&mut self, name: &ast::Ident, kind: NameKind) -> bool {
+        if let Some(&(_, first)) = self.names.get(&name.name) {
+            self.errors.push(Error::DuplicateName {
+                name: name.name.clone(),
+                span: name.span,
+                first,
+            });
+            return false;
+        }
+        self.names.insert(name.name.clone(), (kind, name.span));
+        true
+    }
+
+    /// An unknown-name error, with a suggestion from `candidates`.
+    fn unknown<'c>(
+        &self,
+        kind: &str,
+        name: &ast::Ident,
+        candidates: impl Iterator<Item = &'c String>,
+        fallback: &str,
+    ) -> Error {
+        let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u']) {
+            "an"
+        } else {
+            "a"
+        };
+        let help = if let Some(&(k, _)) = self.names.get(&name.name) {
+            format!("`{}` is {}, not {article} {kind}", name.name, k.describe())
+        } else if let Some(s) = suggest(&name.name, candidates) {
+            format!("did you mean `{s}`?")
+        } else {
+            fallback.to_string()
+        };
+        Error::UnknownName {
+            kind: kind.to_string(),
+            name: name.name.clone(),
+            span: name.span,
+            help,
+        }
+    }
+
+    // ------------------------------------------------------------ consts
+
+    fn consts(&mut self, overrides: &[(String, f64)]) {
+        let file = self.file;
+        for item in &file.items {
+            let ast::Item::Const(c) = item else { continue };
+            if !self.declare(&c.name, NameKind::Const) {
+                continue;
+            }
+            let value = match overrides.iter().rev().find(|(n, _)| *n == c.name.name) {
+                Some(&(_, v)) => Some(v),
+                None => match self.env.num(&c.value) {
+                    Ok(v) => Some(v),
+                    Err(e) => {
+                        self.errors.extend(e);
+                        None
+                    }
+                },
+            };
+            // A const whose value failed still counts as declared, so that
+            // its uses do not report it as unknown.
+            self.env.define(&c.name.name, value, c.name.span);
+        }
+        for (name, _) in overrides {
+            if self.env.has(name) {
+                continue;
+            }
+            let names: Vec<String> = self.env.names().cloned().collect();
+            let close = suggest(name, names.iter());
+            let help = match (&close, names.is_empty()) {
+                (Some(s), _) => format!("did you mean `--set {s}=…`?"),
+                (None, true) => "this domain declares no const".to_string(),
+                (None, false) => format!("the consts are {}", quote_list(&names)),
+            };
+            self.errors.push(Error::UnknownOverride {
+                name: name.clone(),
+                help,
+                span: close.and_then(|s| self.env.span(&s)),
+            });
+        }
+    }
+
+    // ------------------------------------------------------------- grids
+
+    fn grids(&mut self) {
+        let file = self.file;
+        for item in &file.items {
+            let ast::Item::Grid(g) = item else { continue };
+            let size = (self.env.int(&g.width), self.env.int(&g.height));
+            let (width, height) = match size {
+                (Ok(w), Ok(h)) => (w, h),
+                (w, h) => {
+                    self.errors.extend(w.err().unwrap_or_default());
+                    self.errors.extend(h.err().unwrap_or_default());
+                    continue;
+                }
+            };
+            if !(1..=1000).contains(&width) || !(1..=1000).contains(&height) {
+                let start = g.width.span.offset();
+                let end = g.height.span.offset() + g.height.span.len();
+                self.errors.push(Error::GridSize {
+                    width,
+                    height,
+                    span: SourceSpan::from((start, end - start)),
+                });
+                continue;
+            }
+            if !self.declare(&g.name, NameKind::Grid) {
+                continue;
+            }
+            let (width, height) = (width as u32, height as u32);
+            let (steps, marks) = match &g.map {
+                None => (map::open_grid(width, height), Vec::new()),
+                Some(m) => {
+                    match map::read_map(&g.name.name, width, height, &m.text, m.span.offset()) {
+                        Ok(map) => (map.steps, map.marks),
+                        Err(es) => {
+                            self.errors.extend(es);
+                            (map::open_grid(width, height), Vec::new())
+                        }
+                    }
+                }
+            };
+            let mut seen: HashMap<char, SourceSpan> = HashMap::new();
+            for &(letter, _, span) in &marks {
+                if let Some(&first) = seen.get(&letter) {
+                    self.errors.push(Error::DuplicateMark {
+                        letter,
+                        span,
+                        first,
+                    });
+                } else {
+                    seen.insert(letter, span);
+                }
+            }
+            self.grids.push(GridInfo {
+                grid: Grid {
+                    name: g.name.name.clone(),
+                    width,
+                    height,
+                    steps,
+                    landmarks: vec![None; (width * height) as usize],
+                    span: g.name.span,
+                },
+                marks,
+            });
+        }
+    }
+
+    fn grid_named(&self, name: &ast::Ident) -> Result<usize, Error> {
+        self.grids
+            .iter()
+            .position(|g| g.grid.name == name.name)
+            .ok_or_else(|| {
+                let names: Vec<String> = self.grids.iter().map(|g| g.grid.name.clone()).collect();
+                self.unknown(
+                    "grid",
+                    name,
+                    names.iter(),
+                    "declare it with `grid NAME W x H`",
+                )
+            })
+    }
+
+    /// The cell `(x, y)` of grid `g`, or an error.
+    fn cell_at(&self, g: usize, coord: &ast::Coord) -> Result<u32, Errs> {
+        let x = self.env.int(&coord.x)?;
+        let y = self.env.int(&coord.y)?;
+        let grid = &self.grids[g].grid;
+        if x < 0 || y < 0 || x >= grid.width as i64 || y >= grid.height as i64 {
+            return Err(vec![Error::CellOutOfGrid {
+                x,
+                y,
+                grid: grid.name.clone(),
+                width: grid.width,
+                height: grid.height,
+                max_x: grid.width as i64 - 1,
+                max_y: grid.height as i64 - 1,
+                span: coord.span,
+            }]);
+        }
+        Ok(y as u32 * grid.width + x as u32)
+    }
+
+    // ------------------------------------------------------------- cells
+
+    fn cells(&mut self) {
+        let file = self.file;
+        for item in &file.items {
+            let ast::Item::Cell(c) = item else { continue };
+            match self.cell_decl(c) {
+                Ok((g, cell)) => {
+                    if !self.declare(&c.name, NameKind::Cell) {
+                        continue;
+                    }
+                    let grid = &mut self.grids[g].grid;
+                    if let Some(other) = &grid.landmarks[cell as usize] {
+                        let first = self.names.get(other).map_or(c.name.span, |n| n.1);
+                        let (x, y) = grid.coords(cell);
+                        self.errors.push(Error::SharedCell {
+                            cell: format!("({x}, {y})"),
+                            span: c.name.span,
+                            first,
+                        });
+                        continue;
+                    }
+                    grid.landmarks[cell as usize] = Some(c.name.name.clone());
+                    self.landmarks.insert(c.name.name.clone(), (g, cell));
+                }
+                Err(e) => {
+                    self.errors.extend(e);
+                    // Keep the name, so later uses do not cascade.
+                    self.declare(&c.name, NameKind::Cell);
+                }
+            }
+        }
+        for (g, info) in self.grids.iter().enumerate() {
+            for &(letter, _, span) in &info.marks {
+                if !self.bound_marks.contains(&(g, letter)) {
+                    self.errors.push(Error::UnboundMark { letter, span });
+                }
+            }
+        }
+    }
+
+    fn cell_decl(&mut self, c: &ast::CellDecl) -> Result<(usize, u32), Errs> {
+        let grid = match &c.grid {
+            Some(name) => Some(self.grid_named(name).map_err(|e| vec![e])?),
+            None => None,
+        };
+        match &c.at {
+            ast::CellRef::Coord(coord) => {
+                let g = match grid {
+                    Some(g) => g,
+                    None => self.only_grid(c.span).map_err(|e| vec![e])?,
+                };
+                Ok((g, self.cell_at(g, coord)?))
+            }
+            ast::CellRef::Mark(letter) => {
+                let mut chars = letter.name.chars();
+                let (Some(ch), None) = (chars.next(), chars.next()) else {
+                    let help = if self.grids.iter().any(|g| g.grid.name == letter.name) {
+                        format!(
+                            "give the cell's coordinates: `cell {} = {} (x, y)`",
+                            c.name.name, letter.name
+                        )
+                    } else {
+                        "a landmark is `cell NAME = (x, y)`, or `cell NAME = L` for a letter L drawn in the map".to_string()
+                    };
+                    return Err(vec![Error::UnknownName {
+                        kind: "map letter".to_string(),
+                        name: letter.name.clone(),
+                        span: letter.span,
+                        help,
+                    }]);
+                };
+                let found: Vec<(usize, u32)> = self
+                    .grids
+                    .iter()
+                    .enumerate()
+                    .filter(|(g, _)| grid.is_none_or(|want| want == *g))
+                    .flat_map(|(g, info)| {
+                        info.marks
+                            .iter()
+                            .filter(move |m| m.0 == ch)
+                            .map(move |m| (g, m.1))
+                    })
+                    .collect();
+                match found.as_slice() {
+                    [] => Err(vec![Error::UnknownName {
+                        kind: "map letter".to_string(),
+                        name: letter.name.clone(),
+                        span: letter.span,
+                        help: format!("no map marks a cell with `{ch}`; draw it in the map, or give coordinates"),
+                    }]),
+                    [(g, cell), rest @ ..] => {
+                        if rest.iter().any(|(g2, _)| g2 != g) {
+                            return Err(vec![Error::WhichGrid {
+                                message: format!("several maps mark a cell with `{ch}`"),
+                                help: format!("name the grid: `cell {} = GRID {ch}`", c.name.name),
+                                span: letter.span,
+                            }]);
+                        }
+                        self.bound_marks.push((*g, ch));
+                        Ok((*g, *cell))
+                    }
+                }
+            }
+        }
+    }
+
+    /// The grid to use when a statement does not name one.
+    fn only_grid(&self, span: SourceSpan) -> Result<usize, Error> {
+        match self.grids.len() {
+            1 => Ok(0),
+            0 => Err(Error::WhichGrid {
+                message: "there is no grid for this cell".to_string(),
+                help: "declare one with `grid NAME W x H`".to_string(),
+                span,
+            }),
+            _ => Err(Error::WhichGrid {
+                message: "there are several grids; this cell does not say which".to_string(),
+                help: "name the grid: `cell NAME = GRID (x, y)`".to_string(),
+                span,
+            }),
+        }
+    }
+
+    // -------------------------------------------------------------- vars
+
+    fn vars(&mut self) {
+        let file = self.file;
+        for item in &file.items {
+            let ast::Item::Var(v) = item else { continue };
+            let Some((labels, kind, names)) = self.var_type(v) else {
+                self.declare(&v.name, NameKind::Var);
+                continue;
+            };
+            if !self.declare(&v.name, NameKind::Var) {
+                continue;
+            }
+            let index = self.vars.len();
+            if let VariableKind::Cell { grid, .. } = kind {
+                self.object_index
+                    .insert(v.name.name.clone(), self.objects.len());
+                self.objects.push(Object {
+                    name: v.name.name.clone(),
+                    grid,
+                    placement: Placement::CellVar { var: index },
+                    span: v.name.span,
+                });
+            }
+            self.var_index.insert(v.name.name.clone(), index);
+            self.var_names.push(names);
+            self.vars.push(Variable {
+                name: v.name.name.clone(),
+                labels,
+                kind,
+                span: v.name.span,
+            });
+        }
+    }
+
+    /// The labels, kind and name → value table of a variable's domain.
+    fn var_type(
+        &mut self,
+        v: &ast::VarDecl,
+    ) -> Option<(Vec<String>, VariableKind, HashMap<String, Value>)> {
+        match &v.ty {
+            ast::VarType::Range { lo, hi, span } => {
+                let (lo, hi) = match (self.env.int(lo), self.env.int(hi)) {
+                    (Ok(lo), Ok(hi)) => (lo, hi),
+                    (a, b) => {
+                        self.errors.extend(a.err().unwrap_or_default());
+                        self.errors.extend(b.err().unwrap_or_default());
+                        return None;
+                    }
+                };
+                if hi < lo {
+                    self.errors.push(Error::EmptyDomain {
+                        var: v.name.name.clone(),
+                        lo,
+                        hi,
+                        span: *span,
+                    });
+                    return None;
+                }
+                if hi - lo >= MAX_DOMAIN {
+                    self.errors.push(Error::ValueOutOfDomain {
+                        var: v.name.name.clone(),
+                        value: format!("{hi}"),
+                        domain: format!("at most {MAX_DOMAIN} values"),
+                        span: *span,
+                    });
+                    return None;
+                }
+                let labels = (lo..=hi).map(|i| i.to_string()).collect();
+                Some((labels, VariableKind::Range { lo }, HashMap::new()))
+            }
+            ast::VarType::Names(names) => {
+                let first = names.first()?;
+                let grid = self.grids.iter().position(|g| g.grid.name == first.name);
+                let mut labels = Vec::new();
+                let mut table = HashMap::new();
+                let mut spans: HashMap<&str, SourceSpan> = HashMap::new();
+                let extras_from = if let Some(g) = grid {
+                    let grid = &self.grids[g].grid;
+                    for cell in 0..grid.cells() {
+                        match &grid.landmarks[cell as usize] {
+                            Some(name) => labels.push(name.clone()),
+                            None => {
+                                let (x, y) = grid.coords(cell);
+                                labels.push(format!("({x},{y})"));
+                            }
+                        }
+                    }
+                    1
+                } else {
+                    0
+                };
+                for name in &names[extras_from..] {
+                    if let Some(&first) = spans.get(name.name.as_str()) {
+                        self.errors.push(Error::RepeatedInList {
+                            name: name.name.clone(),
+                            list: format!("list of values of `{}`", v.name.name),
+                            span: name.span,
+                            first,
+                        });
+                        continue;
+                    }
+                    if let Some(g) = grid {
+                        if self
+                            .landmarks
+                            .get(&name.name)
+                            .is_some_and(|&(lg, _)| lg == g)
+                        {
+                            let first = self.names.get(&name.name).map_or(name.span, |n| n.1);
+                            self.errors.push(Error::RepeatedInList {
+                                name: name.name.clone(),
+                                list: format!(
+                                    "values of `{}` (it is a cell of `{}`)",
+                                    v.name.name,
+                                    first_name(names)
+                                ),
+                                span: name.span,
+                                first,
+                            });
+                            continue;
+                        }
+                    }
+                    spans.insert(&name.name, name.span);
+                    table.insert(name.name.clone(), labels.len() as Value);
+                    labels.push(name.name.clone());
+                }
+                let kind = match grid {
+                    Some(grid) => VariableKind::Cell {
+                        grid,
+                        extras: names.len() - 1,
+                    },
+                    None => VariableKind::Named,
+                };
+                Some((labels, kind, table))
+            }
+        }
+    }
+
+    // ----------------------------------------------------------- objects
+
+    fn objects(&mut self) {
+        let file = self.file;
+        for item in &file.items {
+            let ast::Item::Object(o) = item else { continue };
+            let grid = match self.grid_named(&o.grid) {
+                Ok(g) => g,
+                Err(e) => {
+                    self.errors.push(e);
+                    self.declare(&o.name, NameKind::Object);
+                    continue;
+                }
+            };
+            let mut vars = Vec::new();
+            let mut exprs = Vec::new();
+            for f in &o.fields {
+                let Some(&var) = self.var_index.get(&f.var.name) else {
+                    if !matches!(self.names.get(&f.var.name), Some((NameKind::Var, _))) {
+                        let names: Vec<String> = self.var_index.keys().cloned().collect();
+                        self.errors.push(self.unknown(
+                            "variable",
+                            &f.var,
+                            names.iter(),
+                            "declare it with `var NAME : LO..HI`",
+                        ));
+                    }
+                    continue;
+                };
+                if !matches!(self.vars[var].kind, VariableKind::Range { .. }) {
+                    self.errors.push(Error::EncodedNotRange {
+                        var: f.var.name.clone(),
+                        span: f.var.span,
+                    });
+                    continue;
+                }
+                if let Some(&first) = self.encoded.get(&var) {
+                    self.errors.push(Error::VarInTwoObjects {
+                        var: f.var.name.clone(),
+                        span: f.var.span,
+                        first,
+                    });
+                    continue;
+                }
+                self.encoded.insert(var, f.var.span);
+                vars.push(var);
+                exprs.push(f);
+            }
+            let declared = self.declare(&o.name, NameKind::Object);
+            if vars.len() != o.fields.len() || !declared {
+                continue;
+            }
+            if let Some(codes) = self.encode(o, grid, &vars, &exprs) {
+                self.object_index
+                    .insert(o.name.name.clone(), self.objects.len());
+                self.objects.push(Object {
+                    name: o.name.name.clone(),
+                    grid,
+                    placement: Placement::Encoded { vars, codes },
+                    span: o.name.span,
+                });
+            }
+        }
+    }
+
+    /// The code of every cell, checked against the ranges and for aliasing.
+    fn encode(
+        &mut self,
+        o: &ast::ObjectDecl,
+        grid: usize,
+        vars: &[usize],
+        fields: &[&ast::Field],
+    ) -> Option<Vec<Vec<Value>>> {
+        let g = &self.grids[grid].grid;
+        let (width, cells) = (g.width, g.cells());
+        let mut codes = Vec::with_capacity(cells as usize);
+        let mut failed = vec![false; vars.len()];
+        for cell in 0..cells {
+            let (x, y) = (cell % width, cell / width);
+            let mut code = Vec::with_capacity(vars.len());
+            for (k, (&var, f)) in vars.iter().zip(fields).enumerate() {
+                if failed[k] {
+                    continue;
+                }
+                let lo = match self.vars[var].kind {
+                    VariableKind::Range { lo } => lo,
+                    _ => 0,
+                };
+                let size = self.vars[var].labels.len() as i64;
+                match self.env.int_at(&f.expr, Some((x as i64, y as i64))) {
+                    Ok(value) if (lo..lo + size).contains(&value) => {
+                        code.push((value - lo) as Value)
+                    }
+                    Ok(value) => {
+                        failed[k] = true;
+                        self.errors.push(Error::EncodedOutOfRange {
+                            object: o.name.name.clone(),
+                            var: f.var.name.clone(),
+                            value,
+                            cell: format!("({x}, {y})"),
+                            lo,
+                            hi: lo + size - 1,
+                            span: f.expr.span,
+                        });
+                    }
+                    Err(e) => {
+                        failed[k] = true;
+                        self.errors.extend(e);
+                    }
+                }
+            }
+            codes.push(code);
+        }
+        if failed.iter().any(|&f| f) {
+            return None;
+        }
+        let mut seen: HashMap<&[Value], u32> = HashMap::new();
+        for (cell, code) in codes.iter().enumerate() {
+            if let Some(&other) = seen.get(code.as_slice()) {
+                let g = &self.grids[grid].grid;
+                let ((ax, ay), (bx, by)) = (g.coords(other), g.coords(cell as u32));
+                let shown: Vec<String> = vars
+                    .iter()
+                    .zip(code)
+                    .map(|(&v, &c)| {
+                        format!("{}={}", self.vars[v].name, self.vars[v].labels[c as usize])
+                    })
+                    .collect();
+                self.errors.push(Error::Aliasing {
+                    object: o.name.name.clone(),
+                    a: format!("({ax}, {ay})"),
+                    b: format!("({bx}, {by})"),
+                    code: shown.join(", "),
+                    span: o.span,
+                });
+                return None;
+            }
+            seen.insert(code, cell as u32);
+        }
+        Some(codes)
+    }
+
+    // ----------------------------------------------------------- actions
+
+    fn add_action(&mut self, name: &str, span: SourceSpan, kind: ActionKind) {
+        if let Some(&first) = self.action_spans.get(name) {
+            self.errors.push(Error::DuplicateAction {
+                name: name.to_string(),
+                span,
+                first,
+            });
+            return;
+        }
+        self.action_spans.insert(name.to_string(), span);
+        self.actions.push(Action {
+            name: name.to_string(),
+            kind,
+            span,
+        });
+    }
+
+    fn actions(&mut self) {
+        let file = self.file;
+        for item in &file.items {
+            match item {
+                ast::Item::Move(m) => self.move_decl(m),
+                ast::Item::Action(a) => {
+                    let mut clauses = Vec::new();
+                    let mut ok = true;
+                    for c in &a.clauses {
+                        match self.clause(&a.name.name, c) {
+                            Some(c) => clauses.push(c),
+                            None => ok = false,
+                        }
+                    }
+                    if ok {
+                        self.add_action(&a.name.name, a.name.span, ActionKind::Rule { clauses });
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn move_decl(&mut self, m: &ast::MoveDecl) {
+        let slip = match &m.slip {
+            None | Some(ast::SlipDecl::None(_)) => Some(Slip::None),
+            Some(ast::SlipDecl::Stay(p)) => self.probability(p).map(Slip::Stay),
+            Some(ast::SlipDecl::Others(p)) => self.probability(p).map(Slip::Others),
+        };
+        let mut objects = Vec::new();
+        for name in &m.objects {
+            match self.object_index.get(&name.name) {
+                Some(&o) => objects.push((o, name)),
+                None => {
+                    let what = match self.names.get(&name.name) {
+                        Some((NameKind::Var, _)) => match self.var_index.get(&name.name) {
+                            Some(&v) => match self.vars[v].kind {
+                                VariableKind::Range { .. } => {
+                                    "a range variable (encode it in an `object`)".to_string()
+                                }
+                                _ => format!(
+                                    "a variable with named values ({})",
+                                    quote_list(&self.vars[v].labels)
+                                ),
+                            },
+                            None => "a variable".to_string(),
+                        },
+                        Some((kind, _)) => kind.describe().to_string(),
+                        None => {
+                            let names: Vec<String> = self.object_index.keys().cloned().collect();
+                            self.errors.push(self.unknown(
+                                "object",
+                                name,
+                                names.iter(),
+                                "declare it with `object NAME on GRID : …` or `var NAME : GRID`",
+                            ));
+                            continue;
+                        }
+                    };
+                    self.errors.push(Error::MoveNonObject {
+                        name: name.name.clone(),
+                        what,
+                        span: name.span,
+                    });
+                }
+            }
+        }
+        let mut seen: Vec<(crate::model::Dir, SourceSpan)> = Vec::new();
+        let mut dirs = Vec::new();
+        for d in &m.dirs {
+            if let Some(&(_, first)) = seen.iter().find(|(dir, _)| *dir == d.dir) {
+                self.errors.push(Error::RepeatedInList {
+                    name: format!("{:?}", d.dir).to_lowercase(),
+                    list: "move".to_string(),
+                    span: d.span,
+                    first,
+                });
+                continue;
+            }
+            seen.push((d.dir, d.span));
+            dirs.push(d);
+        }
+        let Some(slip) = slip else { return };
+        let single = m.objects.len() == 1;
+        for &(object, obj_name) in &objects {
+            for d in &dirs {
+                let name = if single {
+                    d.word.clone()
+                } else {
+                    format!("{}_{}", obj_name.name, d.word)
+                };
+                self.add_action(
+                    &name,
+                    d.span,
+                    ActionKind::Move {
+                        object,
+                        dir: d.dir,
+                        slip,
+                    },
+                );
+            }
+        }
+    }
+
+    fn probability(&mut self, e: &ast::Expr) -> Option<f64> {
+        match self.env.num(e) {
+            Ok(p) if (0.0..=1.0).contains(&p) => Some(p),
+            Ok(p) => {
+                self.errors
+                    .push(Error::ProbabilityRange { p, span: e.span });
+                None
+            }
+            Err(err) => {
+                self.errors.extend(err);
+                None
+            }
+        }
+    }
+
+    fn clause(&mut self, action: &str, c: &ast::ClauseDecl) -> Option<Clause> {
+        let guard = match &c.guard {
+            Some(g) => self.cond(g),
+            None => Some(Cond::True),
+        };
+        let many = c.outcomes.len() > 1;
+        let mut effects = Vec::new();
+        let mut ok = guard.is_some();
+        for o in &c.outcomes {
+            let p = match &o.prob {
+                Some(p) => self.probability(p),
+                None if many => {
+                    self.errors.push(Error::MissingProbability { span: o.span });
+                    None
+                }
+                None => Some(1.0),
+            };
+            let reward = match &o.reward {
+                Some(r) => self.num(r),
+                None => Some(0.0),
+            };
+            let mut assign: Vec<(usize, Value)> = Vec::new();
+            let mut spans: Vec<SourceSpan> = Vec::new();
+            let mut assigns_ok = true;
+            for a in &o.assigns {
+                let Some(var) = self.var_for(&a.var) else {
+                    assigns_ok = false;
+                    continue;
+                };
+                if let Some(i) = assign.iter().position(|&(v, _)| v == var) {
+                    self.errors.push(Error::RepeatedInList {
+                        name: a.var.name.clone(),
+                        list: "outcome".to_string(),
+                        span: a.var.span,
+                        first: spans[i],
+                    });
+                    assigns_ok = false;
+                    continue;
+                }
+                match self.value(var, &a.value) {
+                    Some(value) => {
+                        assign.push((var, value));
+                        spans.push(a.var.span);
+                    }
+                    None => assigns_ok = false,
+                }
+            }
+            match (p, reward, assigns_ok) {
+                (Some(p), Some(reward), true) => effects.push(Effect {
+                    p,
+                    assign,
+                    reward,
+                    terminate: o.terminate,
+                    span: o.span,
+                }),
+                _ => ok = false,
+            }
+        }
+        let guard = guard?;
+        if !ok {
+            return None;
+        }
+        let sum: f64 = effects.iter().map(|e| e.p).sum();
+        if (sum - 1.0).abs() > 1e-9 {
+            let (first, last) = (c.outcomes.first(), c.outcomes.last());
+            let span = match (first, last) {
+                (Some(f), Some(l)) => {
+                    let end = l.span.offset() + l.span.len();
+                    SourceSpan::from((f.span.offset(), end - f.span.offset()))
+                }
+                _ => c.span,
+            };
+            self.sums.push(states::SumProblem {
+                action: action.to_string(),
+                guard: guard.clone(),
+                sum,
+                span,
+            });
+        }
+        Some(Clause {
+            guard,
+            effects,
+            span: c.span,
+        })
+    }
+
+    fn num(&mut self, e: &ast::Expr) -> Option<f64> {
+        match self.env.num(e) {
+            Ok(v) => Some(v),
+            Err(err) => {
+                self.errors.extend(err);
+                None
+            }
+        }
+    }
+
+    /// The variable a name refers to, or an error.
+    fn var_for(&mut self, name: &ast::Ident) -> Option<usize> {
+        if let Some(&v) = self.var_index.get(&name.name) {
+            return Some(v);
+        }
+        // A variable whose declaration failed was reported already.
+        if !matches!(self.names.get(&name.name), Some((NameKind::Var, _))) {
+            let names: Vec<String> = self.var_index.keys().cloned().collect();
+            let e = self.unknown(
+                "variable",
+                name,
+                names.iter(),
+                "declare it with `var NAME : …`",
+            );
+            self.errors.push(e);
+        }
+        None
+    }
+
+    // -------------------------------------------------------- conditions
+
+    fn cond(&mut self, c: &ast::Cond) -> Option<Cond> {
+        match c {
+            ast::Cond::True(_) => Some(Cond::True),
+            ast::Cond::False(_) => Some(Cond::Not(Box::new(Cond::True))),
+            ast::Cond::And(cs, _) | ast::Cond::Or(cs, _) => {
+                let parts: Vec<Option<Cond>> = cs.iter().map(|c| self.cond(c)).collect();
+                let parts: Option<Vec<Cond>> = parts.into_iter().collect();
+                let parts = parts?;
+                Some(if matches!(c, ast::Cond::And(..)) {
+                    Cond::And(parts)
+                } else {
+                    Cond::Or(parts)
+                })
+            }
+            ast::Cond::Not(inner, _) => Some(Cond::Not(Box::new(self.cond(inner)?))),
+            ast::Cond::Cmp {
+                var,
+                op,
+                value,
+                span,
+            } => {
+                if let Some(&o) = self.object_index.get(&var.name) {
+                    if matches!(self.objects[o].placement, Placement::Encoded { .. }) {
+                        let at = self.object_at(o, var, *op, value, *span)?;
+                        return Some(at);
+                    }
+                }
+                let v = self.var_for(var)?;
+                if !matches!(op, CmpOp::Eq | CmpOp::Ne)
+                    && !matches!(self.vars[v].kind, VariableKind::Range { .. })
+                {
+                    self.errors.push(Error::OrderOnNonRange {
+                        var: var.name.clone(),
+                        op: op_text(*op).to_string(),
+                        span: *span,
+                    });
+                    return None;
+                }
+                let value = self.value(v, value)?;
+                Some(Cond::Cmp {
+                    var: v,
+                    op: *op,
+                    value,
+                })
+            }
+            ast::Cond::In { var, values, .. } => {
+                if let Some(&o) = self.object_index.get(&var.name) {
+                    if matches!(self.objects[o].placement, Placement::Encoded { .. }) {
+                        let mut alts = Vec::new();
+                        for v in values {
+                            alts.push(self.object_at(o, var, CmpOp::Eq, v, v.span()));
+                        }
+                        let alts: Option<Vec<Cond>> = alts.into_iter().collect();
+                        return Some(Cond::Or(alts?));
+                    }
+                }
+                let v = self.var_for(var)?;
+                let mut out = Vec::new();
+                let mut ok = true;
+                for value in values {
+                    match self.value(v, value) {
+                        Some(x) => out.push(x),
+                        None => ok = false,
+                    }
+                }
+                ok.then_some(Cond::In {
+                    var: v,
+                    values: out,
+                })
+            }
+        }
+    }
+
+    /// `OBJECT = CELL` for an encoded object.
+    fn object_at(
+        &mut self,
+        o: usize,
+        name: &ast::Ident,
+        op: CmpOp,
+        value: &ast::ValueExpr,
+        span: SourceSpan,
+    ) -> Option<Cond> {
+        if !matches!(op, CmpOp::Eq | CmpOp::Ne) {
+            self.errors.push(Error::OrderOnNonRange {
+                var: name.name.clone(),
+                op: op_text(op).to_string(),
+                span,
+            });
+            return None;
+        }
+        let g = self.objects[o].grid;
+        let cell = match value {
+            ast::ValueExpr::Coord(c) => match self.cell_at(g, c) {
+                Ok(cell) => cell,
+                Err(e) => {
+                    self.errors.extend(e);
+                    return None;
+                }
+            },
+            ast::ValueExpr::Expr(e) => {
+                match e.as_name().and_then(|n| self.landmarks.get(&n.name)) {
+                    Some(&(lg, cell)) if lg == g => cell,
+                    _ => {
+                        let grid = &self.grids[g].grid;
+                        self.errors.push(Error::ValueOutOfDomain {
+                            var: name.name.clone(),
+                            value: source_text(e),
+                            domain: format!(
+                                "a cell of grid `{}`: `(x, y)` or a landmark",
+                                grid.name
+                            ),
+                            span: e.span,
+                        });
+                        return None;
+                    }
+                }
+            }
+        };
+        let at = Cond::At { object: o, cell };
+        Some(if op == CmpOp::Ne {
+            Cond::Not(Box::new(at))
+        } else {
+            at
+        })
+    }
+
+    /// The value index of `value` for variable `var`, or an error.
+    fn value(&mut self, var: usize, value: &ast::ValueExpr) -> Option<Value> {
+        let v = &self.vars[var];
+        let out_of_domain = |shown: String, span: SourceSpan, l: &Self| Error::ValueOutOfDomain {
+            var: l.vars[var].name.clone(),
+            value: shown,
+            domain: l.describe_domain(var),
+            span,
+        };
+        match (&v.kind, value) {
+            (VariableKind::Range { lo }, ast::ValueExpr::Expr(e)) => {
+                let lo = *lo;
+                let size = v.labels.len() as i64;
+                if let Some(n) = e.as_name() {
+                    if !self.env.has(&n.name) {
+                        self.errors
+                            .push(out_of_domain(n.name.clone(), e.span, self));
+                        return None;
+                    }
+                }
+                match self.env.int(e) {
+                    Ok(i) if (lo..lo + size).contains(&i) => Some((i - lo) as Value),
+                    Ok(i) => {
+                        self.errors.push(out_of_domain(i.to_string(), e.span, self));
+                        None
+                    }
+                    Err(err) => {
+                        self.errors.extend(err);
+                        None
+                    }
+                }
+            }
+            (VariableKind::Cell { grid, .. }, ast::ValueExpr::Coord(c)) => {
+                let g = *grid;
+                match self.cell_at(g, c) {
+                    Ok(cell) => Some(cell),
+                    Err(e) => {
+                        self.errors.extend(e);
+                        None
+                    }
+                }
+            }
+            (VariableKind::Cell { grid, .. }, ast::ValueExpr::Expr(e)) => {
+                let g = *grid;
+                let found = e.as_name().and_then(|n| {
+                    self.var_names[var].get(&n.name).copied().or_else(|| {
+                        match self.landmarks.get(&n.name) {
+                            Some(&(lg, cell)) if lg == g => Some(cell),
+                            _ => None,
+                        }
+                    })
+                });
+                if found.is_none() {
+                    self.errors
+                        .push(out_of_domain(source_text(e), e.span, self));
+                }
+                found
+            }
+            (VariableKind::Named, ast::ValueExpr::Expr(e)) => {
+                let found = e
+                    .as_name()
+                    .and_then(|n| self.var_names[var].get(&n.name).copied());
+                if found.is_none() {
+                    self.errors
+                        .push(out_of_domain(source_text(e), e.span, self));
+                }
+                found
+            }
+            (_, ast::ValueExpr::Coord(c)) => {
+                self.errors
+                    .push(out_of_domain("a cell".to_string(), c.span, self));
+                None
+            }
+        }
+    }
+
+    /// The values of a variable, in words, for help texts.
+    fn describe_domain(&self, var: usize) -> String {
+        let v = &self.vars[var];
+        match v.kind {
+            VariableKind::Range { lo } => {
+                format!("the integers {lo}..{}", lo + v.labels.len() as i64 - 1)
+            }
+            VariableKind::Named => format!("one of {}", quote_list(&v.labels)),
+            VariableKind::Cell { grid, extras } => {
+                let g = &self.grids[grid].grid;
+                let marks: Vec<String> = g.landmarks.iter().flatten().cloned().collect();
+                let mut s = format!("a cell of grid `{}` (`(x, y)`", g.name);
+                if !marks.is_empty() {
+                    s.push_str(&format!(" or a landmark: {}", quote_list(&marks)));
+                }
+                s.push(')');
+                if extras > 0 {
+                    let extra = &v.labels[v.labels.len() - extras..];
+                    s.push_str(&format!(", or {}", quote_list(extra)));
+                }
+                s
+            }
+        }
+    }
+
+    // ------------------------------------------- rewards, goals and start
+
+    fn rewards_goals_start(&mut self) {
+        let file = self.file;
+        for item in &file.items {
+            match item {
+                ast::Item::Reward(r) => {
+                    if let Some((_, first)) = self.step_reward {
+                        self.errors.push(Error::DuplicateStatement {
+                            what: "reward … per step".to_string(),
+                            span: r.span,
+                            first,
+                        });
+                        continue;
+                    }
+                    if let Some(v) = self.num(&r.value) {
+                        self.step_reward = Some((v, r.span));
+                    }
+                }
+                ast::Item::Goal(ast::GoalDecl::Exit { reward, span }) => {
+                    if let Some((_, first)) = self.exit_reward {
+                        self.errors.push(Error::DuplicateStatement {
+                            what: "goal exit".to_string(),
+                            span: *span,
+                            first,
+                        });
+                        continue;
+                    }
+                    if let Some(v) = self.num(reward) {
+                        self.exit_reward = Some((v, *span));
+                    }
+                }
+                ast::Item::Goal(ast::GoalDecl::When { cond, reward, span }) => {
+                    let c = self.cond(cond);
+                    let r = match reward {
+                        Some(r) => self.num(r),
+                        None => Some(0.0),
+                    };
+                    if let (Some(cond), Some(reward)) = (c, r) {
+                        self.goals.push(Goal {
+                            cond,
+                            reward,
+                            span: *span,
+                        });
+                    }
+                }
+                ast::Item::Start(s) => {
+                    if let Some(first) = &self.start {
+                        self.errors.push(Error::DuplicateStatement {
+                            what: "start".to_string(),
+                            span: s.span,
+                            first: first.span,
+                        });
+                        continue;
+                    }
+                    let cond = match &s.cond {
+                        Some(c) => self.cond(c),
+                        None => Some(Cond::True),
+                    };
+                    if let Some(cond) = cond {
+                        self.start = Some(Start { cond, span: s.span });
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn finish(&mut self) -> Model {
+        Model {
+            name: self.file.domain.name.clone(),
+            vars: std::mem::take(&mut self.vars),
+            grids: self.grids.drain(..).map(|g| g.grid).collect(),
+            objects: std::mem::take(&mut self.objects),
+            actions: std::mem::take(&mut self.actions),
+            step_reward: self.step_reward.map_or(0.0, |r| r.0),
+            goals: std::mem::take(&mut self.goals),
+            exit_reward: self.exit_reward.map_or(0.0, |r| r.0),
+            start: self.start.take().unwrap_or(Start {
+                cond: Cond::True,
+                span: self.file.domain.span,
+            }),
+        }
+    }
+}
+
+fn first_name(names: &[ast::Ident]) -> &str {
+    names.first().map_or("", |n| n.name.as_str())
+}
+
+fn op_text(op: CmpOp) -> &'static str {
+    match op {
+        CmpOp::Eq => "=",
+        CmpOp::Ne => "!=",
+        CmpOp::Lt => "<",
+        CmpOp::Le => "<=",
+        CmpOp::Gt => ">",
+        CmpOp::Ge => ">=",
+    }
+}
+
+/// A short rendering of a value expression for messages.
+fn source_text(e: &ast::Expr) -> String {
+    match &e.kind {
+        ast::ExprKind::Name(n) => n.name.clone(),
+        ast::ExprKind::Num(v) => format!("{v}"),
+        _ => "this expression".to_string(),
+    }
+}
+
+/// `` `a`, `b`, `c` `` (at most eight, then `…`).
+fn quote_list(names: &[String]) -> String {
+    let mut parts: Vec<String> = names.iter().take(8).map(|n| format!("`{n}`")).collect();
+    if names.len() > 8 {
+        parts.push("…".to_string());
+    }
+    parts.join(", ")
+}
+
+/// The candidate closest to `name`, if it is close enough to be a typo.
+fn suggest<'c>(name: &str, candidates: impl Iterator<Item = &'c String>) -> Option<String> {
+    let limit = (name.chars().count() / 3).max(1);
+    candidates
+        .map(|c| (edit_distance(name, c), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(b.1)))
+        .map(|(_, c)| c.clone())
+}
+
+/// Levenshtein distance.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = if ca == cb {
+                prev
+            } else {
+                1 + prev.min(row[j]).min(row[j + 1])
+            };
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}

@@ -1,0 +1,184 @@
+//! Evaluating number expressions against the consts.
+//!
+//! Numbers are `f64`. In an integer context (sizes, coordinates, range
+//! bounds, encodings) every leaf must be an integer and `/` and `%` are
+//! floor division and its remainder, so `col / 5` is the room column.
+
+use std::collections::HashMap;
+
+use miette::SourceSpan;
+
+use crate::diagnostics::Error;
+use crate::model::CmpOp;
+use crate::syntax::ast::{BinOp, BoolExpr, Expr, ExprKind};
+
+/// Errors of an evaluation; empty when the cause was reported before (a use
+/// of a const whose own definition failed).
+pub type Errs = Vec<Error>;
+
+/// The consts defined so far.
+#[derive(Default)]
+pub struct Env {
+    consts: HashMap<String, (Option<f64>, SourceSpan)>,
+}
+
+/// Integers beyond this lose precision in an `f64`.
+const MAX_EXACT: f64 = 9_007_199_254_740_992.0;
+
+impl Env {
+    /// Defines a const; `None` if its definition failed (already reported).
+    pub fn define(&mut self, name: &str, value: Option<f64>, span: SourceSpan) {
+        self.consts.insert(name.to_string(), (value, span));
+    }
+
+    /// Whether a const of this name exists.
+    pub fn has(&self, name: &str) -> bool {
+        self.consts.contains_key(name)
+    }
+
+    /// Where a const is declared.
+    pub fn span(&self, name: &str) -> Option<SourceSpan> {
+        self.consts.get(name).map(|c| c.1)
+    }
+
+    /// The const names.
+    pub fn names(&self) -> impl Iterator<Item = &String> {
+        self.consts.keys()
+    }
+
+    /// A real-valued expression (probabilities, rewards, consts).
+    pub fn num(&self, e: &Expr) -> Result<f64, Errs> {
+        self.eval(e, false, None)
+    }
+
+    /// An integer expression with no cell.
+    pub fn int(&self, e: &Expr) -> Result<i64, Errs> {
+        self.int_at(e, None)
+    }
+
+    /// An integer expression where `col` and `row` are the cell `(x, y)`.
+    pub fn int_at(&self, e: &Expr, cell: Option<(i64, i64)>) -> Result<i64, Errs> {
+        let v = self.eval(e, true, cell)?;
+        if v.fract() != 0.0 || v.abs() > MAX_EXACT {
+            return Err(vec![Error::NotInteger {
+                value: v,
+                span: e.span,
+            }]);
+        }
+        Ok(v as i64)
+    }
+
+    fn eval(&self, e: &Expr, int: bool, cell: Option<(i64, i64)>) -> Result<f64, Errs> {
+        let need_int = |v: f64| {
+            if int && (v.fract() != 0.0 || !v.is_finite()) {
+                Err(vec![Error::NotInteger {
+                    value: v,
+                    span: e.span,
+                }])
+            } else {
+                Ok(v)
+            }
+        };
+        match &e.kind {
+            ExprKind::Num(v) => need_int(*v),
+            ExprKind::Name(id) => match self.consts.get(&id.name) {
+                Some((Some(v), _)) => need_int(*v),
+                Some((None, _)) => Err(Vec::new()),
+                None => {
+                    let names: Vec<&String> = self.consts.keys().collect();
+                    let help = match super::suggest(&id.name, names.into_iter()) {
+                        Some(s) => format!("did you mean `{s}`?"),
+                        None => {
+                            "declare it above its first use with `const NAME = VALUE`".to_string()
+                        }
+                    };
+                    Err(vec![Error::UnknownName {
+                        kind: "const".to_string(),
+                        name: id.name.clone(),
+                        span: id.span,
+                        help,
+                    }])
+                }
+            },
+            ExprKind::Col | ExprKind::Row => match cell {
+                Some((x, y)) => Ok(if matches!(e.kind, ExprKind::Col) {
+                    x
+                } else {
+                    y
+                } as f64),
+                None => Err(vec![Error::ColRowOutsideEncoding {
+                    word: if matches!(e.kind, ExprKind::Col) {
+                        "col"
+                    } else {
+                        "row"
+                    }
+                    .to_string(),
+                    span: e.span,
+                }]),
+            },
+            ExprKind::Neg(inner) => Ok(-self.eval(inner, int, cell)?),
+            ExprKind::Bin(op, a, b) => {
+                let (x, y) = match (self.eval(a, int, cell), self.eval(b, int, cell)) {
+                    (Ok(x), Ok(y)) => (x, y),
+                    (x, y) => {
+                        let mut errs = x.err().unwrap_or_default();
+                        errs.extend(y.err().unwrap_or_default());
+                        return Err(errs);
+                    }
+                };
+                if matches!(op, BinOp::Div | BinOp::Rem) && y == 0.0 {
+                    return Err(vec![Error::DivisionByZero { span: b.span }]);
+                }
+                Ok(match op {
+                    BinOp::Add => x + y,
+                    BinOp::Sub => x - y,
+                    BinOp::Mul => x * y,
+                    BinOp::Div if int => (x / y).floor(),
+                    BinOp::Div => x / y,
+                    BinOp::Rem if int => x.rem_euclid(y),
+                    BinOp::Rem => x % y,
+                })
+            }
+            ExprKind::If(test, then, other) => {
+                if self.test(test, int, cell)? {
+                    self.eval(then, int, cell)
+                } else {
+                    self.eval(other, int, cell)
+                }
+            }
+        }
+    }
+
+    fn test(&self, b: &BoolExpr, int: bool, cell: Option<(i64, i64)>) -> Result<bool, Errs> {
+        Ok(match b {
+            BoolExpr::Cmp(op, x, y) => {
+                let (x, y) = (self.eval(x, int, cell)?, self.eval(y, int, cell)?);
+                match op {
+                    CmpOp::Eq => x == y,
+                    CmpOp::Ne => x != y,
+                    CmpOp::Lt => x < y,
+                    CmpOp::Le => x <= y,
+                    CmpOp::Gt => x > y,
+                    CmpOp::Ge => x >= y,
+                }
+            }
+            BoolExpr::And(parts) => {
+                for p in parts {
+                    if !self.test(p, int, cell)? {
+                        return Ok(false);
+                    }
+                }
+                true
+            }
+            BoolExpr::Or(parts) => {
+                for p in parts {
+                    if self.test(p, int, cell)? {
+                        return Ok(true);
+                    }
+                }
+                false
+            }
+            BoolExpr::Not(inner) => !self.test(inner, int, cell)?,
+        })
+    }
+}

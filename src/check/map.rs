@@ -1,0 +1,251 @@
+//! Reading a grid's ASCII map: walls between cells, doors in the border, and
+//! letters that mark landmark cells.
+//!
+//! A `W x H` map has `2H+1` lines of `2W+1` characters. Odd lines are cell
+//! rows: the cell `(x, y)` is at column `2x+1` (`.` or a letter) and column
+//! `2x` holds the wall to its west (`|` or ` `). Even lines are borders:
+//! column `2x+1` holds the wall to the north or south of a cell (`-` or ` `)
+//! and even columns are corners (`+` or ` `). The first cell row is
+//! `y = H-1`. A gap in the outer border is a door.
+
+use miette::SourceSpan;
+
+use crate::diagnostics::Error;
+use crate::model::{Dir, Step};
+
+/// What a map says: where each move leads, and the marked cells.
+#[derive(Debug)]
+pub struct Map {
+    /// `steps[cell][dir]`, cell index `y * width + x`.
+    pub steps: Vec<[Step; 4]>,
+    /// `(letter, cell, span of the letter)`, in reading order.
+    pub marks: Vec<(char, u32, SourceSpan)>,
+}
+
+/// Where moves lead in a grid with no map: no inner walls, a solid border.
+pub fn open_grid(width: u32, height: u32) -> Vec<[Step; 4]> {
+    let mut steps = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let mut s = [Step::Blocked; 4];
+            if y + 1 < height {
+                s[Dir::North.index()] = Step::Cell((y + 1) * width + x);
+            }
+            if x + 1 < width {
+                s[Dir::East.index()] = Step::Cell(y * width + x + 1);
+            }
+            if y > 0 {
+                s[Dir::South.index()] = Step::Cell((y - 1) * width + x);
+            }
+            if x > 0 {
+                s[Dir::West.index()] = Step::Cell(y * width + x - 1);
+            }
+            steps.push(s);
+        }
+    }
+    steps
+}
+
+/// Reads the map of grid `grid`; `base` is the byte offset of `text` in the
+/// source file.
+pub fn read_map(
+    grid: &str,
+    width: u32,
+    height: u32,
+    text: &str,
+    base: usize,
+) -> Result<Map, Vec<Error>> {
+    let malformed = |message: String, span: SourceSpan| Error::MalformedMap {
+        grid: grid.to_string(),
+        message,
+        span,
+    };
+    // Lines with their byte offsets, without surrounding blank lines.
+    let mut lines: Vec<(usize, &str)> = Vec::new();
+    let mut offset = 0;
+    for raw in text.split_inclusive('\n') {
+        let line = raw.trim_end_matches(['\n', '\r']);
+        lines.push((offset, line));
+        offset += raw.len();
+    }
+    while lines.first().is_some_and(|(_, l)| l.trim().is_empty()) {
+        lines.remove(0);
+    }
+    while lines.last().is_some_and(|(_, l)| l.trim().is_empty()) {
+        lines.pop();
+    }
+    let whole = SourceSpan::from((base, text.len()));
+    let (w, h) = (width as usize, height as usize);
+    let expected_lines = 2 * h + 1;
+    if lines.len() != expected_lines {
+        let span = match (lines.first(), lines.last()) {
+            (Some(&(a, _)), Some(&(b, last))) => SourceSpan::from((base + a, b + last.len() - a)),
+            _ => whole,
+        };
+        return Err(vec![Error::MapSize {
+            grid: grid.to_string(),
+            found: format!("{} lines", lines.len()),
+            expected: format!("{expected_lines} lines"),
+            width,
+            height,
+            span,
+        }]);
+    }
+
+    // The common indentation: the column of the first `+` of the top border.
+    let first = lines.first().map(|(_, l)| *l).unwrap_or("");
+    let indent = match first.find('+') {
+        Some(i) if first[..i].chars().all(|c| c == ' ') => i,
+        _ => lines
+            .iter()
+            .map(|(_, l)| l.len() - l.trim_start_matches(' ').len())
+            .min()
+            .unwrap_or(0),
+    };
+
+    let mut errors = Vec::new();
+    let width_chars = 2 * w + 1;
+    let mut grid_chars: Vec<Vec<u8>> = Vec::with_capacity(expected_lines);
+    for &(start, line) in &lines {
+        let at = |col: usize, len: usize| SourceSpan::from((base + start + col, len));
+        if let Some(i) = line.find(|c: char| !c.is_ascii() || c == '\t') {
+            let len = line[i..].chars().next().map_or(1, char::len_utf8);
+            errors.push(malformed(
+                "only ASCII characters and spaces (no tabs) may draw a map".to_string(),
+                at(i, len),
+            ));
+            grid_chars.push(Vec::new());
+            continue;
+        }
+        let head = &line[..indent.min(line.len())];
+        if let Some(i) = head.find(|c| c != ' ') {
+            errors.push(malformed(
+                format!(
+                    "this line starts left of the map's border (column {})",
+                    indent + 1
+                ),
+                at(i, 1),
+            ));
+            grid_chars.push(Vec::new());
+            continue;
+        }
+        let body = line.get(indent..).unwrap_or("").trim_end();
+        if body.len() > width_chars {
+            errors.push(Error::MapSize {
+                grid: grid.to_string(),
+                found: format!("a line of {} characters", body.len()),
+                expected: format!("{width_chars} characters"),
+                width,
+                height,
+                span: at(indent, body.len()),
+            });
+            grid_chars.push(Vec::new());
+            continue;
+        }
+        let mut chars = body.as_bytes().to_vec();
+        chars.resize(width_chars, b' ');
+        grid_chars.push(chars);
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+
+    let span_of = |r: usize, c: usize| SourceSpan::from((base + lines[r].0 + indent + c, 1));
+    let ch = |r: usize, c: usize| grid_chars[r][c];
+    let mut marks = Vec::new();
+    for r in 0..expected_lines {
+        for c in 0..width_chars {
+            let b = ch(r, c);
+            let ok = match (r % 2, c % 2) {
+                (0, 1) => b == b'-' || b == b' ',
+                (0, _) => matches!(b, b'+' | b' ' | b'-' | b'|'),
+                (_, 0) => b == b'|' || b == b' ',
+                _ => b == b'.' || b.is_ascii_alphabetic(),
+            };
+            if ok {
+                if r % 2 == 1 && c % 2 == 1 && b.is_ascii_alphabetic() {
+                    let (x, y) = (c / 2, h - 1 - r / 2);
+                    marks.push((b as char, (y * w + x) as u32, span_of(r, c)));
+                }
+                continue;
+            }
+            let found = if b == b' ' {
+                "a space".to_string()
+            } else {
+                format!("`{}`", b as char)
+            };
+            let message = match (r % 2, c % 2) {
+                (0, 1) => {
+                    format!("{found} in a border line: over a cell write `-` (wall) or ` ` (open)")
+                }
+                (0, _) => format!("{found} at a corner: write `+` or ` `"),
+                (_, 0) => format!("{found} between cells: write `|` (wall) or ` ` (open)"),
+                _ => format!(
+                    "{found} where cell ({}, {}) belongs: write `.` or a letter",
+                    c / 2,
+                    h - 1 - r / 2
+                ),
+            };
+            errors.push(malformed(message, span_of(r, c)));
+            if errors.len() >= 10 {
+                return Err(errors);
+            }
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+
+    let index = |x: usize, y: usize| (y * w + x) as u32;
+    let mut steps = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let (r, c) = (2 * (h - 1 - y) + 1, 2 * x + 1);
+            let step = |wall: u8, outer: bool, next: u32| {
+                if wall != b' ' {
+                    Step::Blocked
+                } else if outer {
+                    Step::Door
+                } else {
+                    Step::Cell(next)
+                }
+            };
+            let mut s = [Step::Blocked; 4];
+            s[Dir::North.index()] = step(ch(r - 1, c), r - 1 == 0, index(x, (y + 1).min(h - 1)));
+            s[Dir::South.index()] =
+                step(ch(r + 1, c), r + 1 == 2 * h, index(x, y.saturating_sub(1)));
+            s[Dir::East.index()] = step(ch(r, c + 1), c + 1 == 2 * w, index((x + 1).min(w - 1), y));
+            s[Dir::West.index()] = step(ch(r, c - 1), c - 1 == 0, index(x.saturating_sub(1), y));
+            steps.push(s);
+        }
+    }
+    Ok(Map { steps, marks })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn walls_doors_and_marks() {
+        let text = "\n  +-+ +\n  |A|.\n  +-+-+\n";
+        let map = read_map("g", 2, 1, text, 0).unwrap();
+        // Cell (0,0): wall east, wall north, wall south, wall west.
+        assert_eq!(map.steps[0], [Step::Blocked; 4]);
+        // Cell (1,0): door north, door east (trailing space), wall south, wall west.
+        assert_eq!(
+            map.steps[1],
+            [Step::Door, Step::Door, Step::Blocked, Step::Blocked]
+        );
+        assert_eq!(map.marks.len(), 1);
+        assert_eq!(map.marks[0].0, 'A');
+    }
+
+    #[test]
+    fn open_grid_has_solid_border() {
+        let steps = open_grid(2, 2);
+        assert_eq!(steps[0][Dir::North.index()], Step::Cell(2));
+        assert_eq!(steps[0][Dir::South.index()], Step::Blocked);
+        assert_eq!(steps[3][Dir::West.index()], Step::Cell(2));
+    }
+}

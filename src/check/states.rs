@@ -1,0 +1,184 @@
+//! The checks that look at states: they run over every valid state of the
+//! product, when it has at most [`super::ENUMERATION_LIMIT`] states.
+//!
+//! Overlapping guards and outcomes that break an encoding only matter where
+//! an action can be taken, so terminal (goal) states are not checked for
+//! them.
+
+use miette::SourceSpan;
+
+use super::ENUMERATION_LIMIT;
+use crate::diagnostics::Error;
+use crate::model::{ActionKind, Cond, Model, Placement, Space, Value};
+
+/// Clause outcomes whose probabilities do not sum to 1, found while lowering.
+pub struct SumProblem {
+    pub action: String,
+    pub guard: Cond,
+    pub sum: f64,
+    pub span: SourceSpan,
+}
+
+impl SumProblem {
+    fn error(&self, state: String) -> Error {
+        Error::ProbabilitySum {
+            action: self.action.clone(),
+            sum: (self.sum * 1e9).round() / 1e9,
+            state,
+            span: self.span,
+        }
+    }
+}
+
+/// Reports the sum problems without an example state.
+pub fn report_sums(sums: &[SumProblem], errors: &mut Vec<Error>) {
+    for s in sums {
+        errors.push(s.error("any state where it applies".to_string()));
+    }
+}
+
+/// Runs the state checks on a lowered model.
+pub fn check(model: &Model, sums: &[SumProblem], errors: &mut Vec<Error>) {
+    let space = Space::new(model);
+    if space.len() > ENUMERATION_LIMIT {
+        report_sums(sums, errors);
+        return;
+    }
+    let mut sum_examples: Vec<Option<String>> = vec![None; sums.len()];
+    let mut goal_hit = vec![false; model.goals.len()];
+    let mut start_found = false;
+    // Per rule action: the first overlap found.
+    let mut overlaps: Vec<Option<(usize, usize, String)>> = vec![None; model.actions.len()];
+    // Per (action, clause, effect): whether a bad next state was reported.
+    let mut bad_next: Vec<(usize, usize, usize, usize, String)> = Vec::new();
+    let encoded: Vec<bool> = (0..model.vars.len())
+        .map(|v| {
+            model.objects.iter().any(|o| match &o.placement {
+                Placement::Encoded { vars, .. } => vars.contains(&v),
+                Placement::CellVar { .. } => false,
+            })
+        })
+        .collect();
+
+    let mut values: Vec<Value> = vec![0; model.vars.len()];
+    let mut next: Vec<Value> = vec![0; model.vars.len()];
+    let mut holds: Vec<usize> = Vec::new();
+    let len = space.len() as u64;
+    for state in 0..len {
+        space.decode(state, &mut values);
+        if !model.is_valid(values.as_slice()) {
+            continue;
+        }
+        let mut terminal = false;
+        for (g, goal) in model.goals.iter().enumerate() {
+            if goal.cond.eval(model, values.as_slice()) {
+                goal_hit[g] = true;
+                terminal = true;
+            }
+        }
+        if terminal {
+            continue;
+        }
+        if !start_found && model.start.cond.eval(model, values.as_slice()) {
+            start_found = true;
+        }
+        for (s, sum) in sums.iter().enumerate() {
+            if sum_examples[s].is_none() && sum.guard.eval(model, values.as_slice()) {
+                sum_examples[s] = Some(show(model, &values));
+            }
+        }
+        for (a, action) in model.actions.iter().enumerate() {
+            let ActionKind::Rule { clauses } = &action.kind else {
+                continue;
+            };
+            holds.clear();
+            for (c, clause) in clauses.iter().enumerate() {
+                if clause.guard.eval(model, values.as_slice()) {
+                    holds.push(c);
+                }
+            }
+            if let [first, second, ..] = holds[..] {
+                if overlaps[a].is_none() {
+                    overlaps[a] = Some((first, second, show(model, &values)));
+                }
+            }
+            for &c in &holds {
+                for (e, effect) in clauses[c].effects.iter().enumerate() {
+                    if !effect.assign.iter().any(|&(v, _)| encoded[v]) {
+                        continue;
+                    }
+                    if bad_next.iter().any(|b| (b.0, b.1, b.2) == (a, c, e)) {
+                        continue;
+                    }
+                    next.copy_from_slice(&values);
+                    for &(v, x) in &effect.assign {
+                        next[v] = x;
+                    }
+                    if let Some(o) = (0..model.objects.len()).find(|&o| {
+                        matches!(model.objects[o].placement, Placement::Encoded { .. })
+                            && model.object_cell(o, next.as_slice()).is_none()
+                    }) {
+                        bad_next.push((a, c, e, o, show(model, &values)));
+                    }
+                }
+            }
+        }
+    }
+
+    for (s, sum) in sums.iter().enumerate() {
+        let example = sum_examples[s]
+            .clone()
+            .unwrap_or_else(|| "none: the clause never applies".to_string());
+        errors.push(sum.error(example));
+    }
+    for (a, overlap) in overlaps.into_iter().enumerate() {
+        let (Some((first, second, state)), ActionKind::Rule { clauses }) =
+            (overlap, &model.actions[a].kind)
+        else {
+            continue;
+        };
+        errors.push(Error::OverlappingGuards {
+            action: model.actions[a].name.clone(),
+            state,
+            span: clauses[second].span,
+            other: clauses[first].span,
+        });
+    }
+    for (a, c, e, o, state) in bad_next {
+        if let ActionKind::Rule { clauses } = &model.actions[a].kind {
+            errors.push(Error::InvalidNextState {
+                action: model.actions[a].name.clone(),
+                object: model.objects[o].name.clone(),
+                state,
+                span: clauses[c].effects[e].span,
+            });
+        }
+    }
+    for (g, goal) in model.goals.iter().enumerate() {
+        if !goal_hit[g] {
+            errors.push(Error::UnsatisfiableGoal { span: goal.span });
+        }
+    }
+    if !start_found {
+        errors.push(Error::NoStartState {
+            span: model.start.span,
+        });
+    }
+}
+
+/// A state for messages: `{x=3, y=4}`.
+fn show(model: &Model, values: &[Value]) -> String {
+    let parts: Vec<String> = model
+        .vars
+        .iter()
+        .zip(values)
+        .map(|(v, &x)| {
+            format!(
+                "{}={}",
+                v.name,
+                v.labels.get(x as usize).map_or("?", |s| s.as_str())
+            )
+        })
+        .collect();
+    format!("{{{}}}", parts.join(", "))
+}

@@ -1,0 +1,770 @@
+//! The pest parser and the conversion of its parse tree into the AST.
+//!
+//! pest stops at the first syntax error. To report more than one, the parser
+//! resumes at the next line that starts a statement and parses the rest of
+//! the file again, as statements only, until the end.
+
+use miette::SourceSpan;
+use pest::error::{ErrorVariant, InputLocation};
+use pest::iterators::Pair;
+use pest::Parser;
+
+use super::ast::*;
+use crate::diagnostics::Error;
+use crate::model::{CmpOp, Dir};
+
+/// The pest parser generated from `grammar/porl.pest`.
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/porl.pest"]
+pub struct PorlParser;
+
+/// At most this many syntax errors are reported for one file.
+const MAX_SYNTAX_ERRORS: usize = 20;
+
+/// Words that begin a statement, where parsing resumes after an error.
+const STATEMENT_KEYWORDS: [&str; 10] = [
+    "const", "grid", "cell", "var", "object", "move", "action", "reward", "goal", "start",
+];
+
+/// Parses a whole `.dom` source into its AST, or returns every syntax error.
+pub fn parse(src: &str) -> Result<File, Vec<Error>> {
+    match PorlParser::parse(Rule::file, src) {
+        Ok(mut pairs) => {
+            let file = pairs.next().ok_or_else(|| vec![internal(span_at(0, 0))])?;
+            build_file(file).map_err(|e| vec![e])
+        }
+        Err(first) => Err(collect_syntax_errors(src, first)),
+    }
+}
+
+/// Converts the first error, then resumes at later statements for more.
+fn collect_syntax_errors(src: &str, first: pest::error::Error<Rule>) -> Vec<Error> {
+    let mut errors = Vec::new();
+    let mut pos = error_pos(&first);
+    errors.push(syntax_error(first, src, 0));
+    while errors.len() < MAX_SYNTAX_ERRORS {
+        let Some(start) = next_statement_start(src, pos) else {
+            break;
+        };
+        let rest = src.get(start..).unwrap_or("");
+        match PorlParser::parse(Rule::statements, rest) {
+            Ok(_) => break,
+            Err(e) => {
+                pos = start + error_pos(&e);
+                errors.push(syntax_error(e, src, start));
+            }
+        }
+    }
+    errors
+}
+
+/// The byte offset at which a pest error was found.
+fn error_pos(e: &pest::error::Error<Rule>) -> usize {
+    match e.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    }
+}
+
+/// The byte offset of the first line after `pos` that begins with a
+/// statement keyword.
+fn next_statement_start(src: &str, pos: usize) -> Option<usize> {
+    let mut offset = src.get(pos..)?.find('\n')? + pos + 1;
+    for line in src.get(offset..)?.split_inclusive('\n') {
+        let trimmed = line.trim_start();
+        let indent = line.len() - trimmed.len();
+        let word: String = trimmed
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect();
+        if STATEMENT_KEYWORDS.contains(&word.as_str()) {
+            return Some(offset + indent);
+        }
+        offset += line.len();
+    }
+    None
+}
+
+/// Turns a pest error into a diagnostic, naming what was expected in words.
+fn syntax_error(mut e: pest::error::Error<Rule>, src: &str, offset: usize) -> Error {
+    if let ErrorVariant::ParsingError { positives, .. } = &mut e.variant {
+        let mut seen = Vec::new();
+        positives.retain(|r| {
+            let name = rule_name(r);
+            let fresh = !seen.contains(&name);
+            seen.push(name);
+            fresh
+        });
+    }
+    let pos = offset + error_pos(&e);
+    let e = e.renamed_rules(rule_name);
+    let expected = match &e.variant {
+        ErrorVariant::CustomError { message } => message.clone(),
+        ErrorVariant::ParsingError { .. } => "unexpected input".to_string(),
+    };
+    let (span, found) = found_at(src, pos);
+    Error::Syntax {
+        message: format!("{expected}, found {found}"),
+        span,
+        label: format!("unexpected {found}"),
+    }
+}
+
+/// The token at `pos`, described in words, and its span. At the end of the
+/// input the span moves onto the last character, where miette shows it.
+fn found_at(src: &str, pos: usize) -> (SourceSpan, String) {
+    let rest = src.get(pos..).unwrap_or("");
+    let Some(c) = rest.chars().next() else {
+        let last = src
+            .char_indices()
+            .next_back()
+            .map(|(i, c)| (i, c.len_utf8()))
+            .unwrap_or((0, 0));
+        return (span_at(last.0, last.1), "end of input".to_string());
+    };
+    if c == '\n' || c == '\r' {
+        return (span_at(pos, 1), "end of line".to_string());
+    }
+    let word: String = if c.is_ascii_alphanumeric() || c == '_' {
+        rest.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == '.')
+            .collect()
+    } else {
+        let two: String = rest.chars().take(2).collect();
+        if [":=", "->", "..", "==", "!=", "<=", ">="].contains(&two.as_str()) {
+            two
+        } else {
+            c.to_string()
+        }
+    };
+    (span_at(pos, word.len()), format!("`{word}`"))
+}
+
+/// How a rule is named in a syntax error.
+fn rule_name(rule: &Rule) -> String {
+    let quoted = |s: &str| format!("`{s}`");
+    match rule {
+        Rule::EOI => "end of input".into(),
+        Rule::ident => "a name".into(),
+        Rule::number => "a number".into(),
+        Rule::expr | Rule::arith | Rule::term | Rule::factor => "an expression".into(),
+        Rule::if_expr => "`if`".into(),
+        Rule::bexpr | Rule::band | Rule::bnot | Rule::compare => "a comparison".into(),
+        Rule::cond | Rule::cond_and | Rule::cond_not => "a condition".into(),
+        Rule::in_test | Rule::cmp_test => "a condition".into(),
+        Rule::value => "a value".into(),
+        Rule::coord => "a cell `(x, y)`".into(),
+        Rule::dir_word => "a direction (`north`, `east`, `south`, `west`, `up`, …)".into(),
+        Rule::slip => "`slip`".into(),
+        Rule::range => "a range `LO..HI`".into(),
+        Rule::name_list => "a list of values".into(),
+        Rule::map_block => "a map `{ … }`".into(),
+        Rule::clause => "`when` or `->`".into(),
+        Rule::outcome => "an outcome".into(),
+        Rule::outcome_reward | Rule::goal_reward => "`reward`".into(),
+        Rule::effects | Rule::assign => "`stay`, `terminate` or `VAR := VALUE`".into(),
+        Rule::field => "`VAR = EXPR`".into(),
+        Rule::goal_exit => "`exit`".into(),
+        Rule::goal_when => "`when`".into(),
+        Rule::start_uniform => "`uniform`".into(),
+        Rule::domain_decl => "`domain`".into(),
+        Rule::const_decl => "`const`".into(),
+        Rule::grid_decl => "`grid`".into(),
+        Rule::cell_decl => "`cell`".into(),
+        Rule::var_decl => "`var`".into(),
+        Rule::object_decl => "`object`".into(),
+        Rule::move_decl => "`move`".into(),
+        Rule::action_decl => "`action`".into(),
+        Rule::reward_decl => "`reward`".into(),
+        Rule::goal_decl => "`goal`".into(),
+        Rule::start_decl => "`start`".into(),
+        Rule::colon => quoted(":"),
+        Rule::assign_op => quoted(":="),
+        Rule::eq => quoted("="),
+        Rule::arrow => quoted("->"),
+        Rule::bar => quoted("|"),
+        Rule::amp => quoted("&"),
+        Rule::bang => quoted("!"),
+        Rule::comma => quoted(","),
+        Rule::lparen => quoted("("),
+        Rule::rparen => quoted(")"),
+        Rule::lbrace => quoted("{"),
+        Rule::rbrace => quoted("}"),
+        Rule::dotdot => quoted(".."),
+        Rule::times => quoted("x"),
+        Rule::cmp_op => "a comparison (`=`, `!=`, `<`, …)".into(),
+        Rule::add_op => "`+` or `-`".into(),
+        Rule::mul_op => "`*`, `/` or `%`".into(),
+        Rule::neg => quoted("-"),
+        other => {
+            let name = format!("{other:?}");
+            match name.strip_prefix("kw_") {
+                Some(word) => quoted(word),
+                None => name,
+            }
+        }
+    }
+}
+
+fn span_at(offset: usize, len: usize) -> SourceSpan {
+    SourceSpan::from((offset, len))
+}
+
+fn span_of(p: &Pair<'_, Rule>) -> SourceSpan {
+    let s = p.as_span();
+    span_at(s.start(), s.end() - s.start())
+}
+
+/// An error for a parse tree that does not have the shape the grammar
+/// promises; it should never be seen.
+fn internal(span: SourceSpan) -> Error {
+    Error::Syntax {
+        message: "internal error: unexpected parse tree".to_string(),
+        span,
+        label: "here".to_string(),
+    }
+}
+
+type Res<T> = Result<T, Error>;
+
+/// The children of a pair, without punctuation and keywords that carry no
+/// information.
+struct Children<'i> {
+    items: std::vec::IntoIter<Pair<'i, Rule>>,
+    span: SourceSpan,
+}
+
+impl<'i> Children<'i> {
+    fn of(p: &Pair<'i, Rule>) -> Children<'i> {
+        let items: Vec<_> = p
+            .clone()
+            .into_inner()
+            .filter(|c| !is_punctuation(c.as_rule()))
+            .collect();
+        Children {
+            items: items.into_iter(),
+            span: span_of(p),
+        }
+    }
+
+    fn next(&mut self) -> Res<Pair<'i, Rule>> {
+        self.items.next().ok_or_else(|| internal(self.span))
+    }
+
+    fn peek(&self) -> Option<Rule> {
+        self.items.as_slice().first().map(|p| p.as_rule())
+    }
+
+    fn rest(self) -> std::vec::IntoIter<Pair<'i, Rule>> {
+        self.items
+    }
+}
+
+/// Rules that only separate things.
+fn is_punctuation(rule: Rule) -> bool {
+    matches!(
+        rule,
+        Rule::colon
+            | Rule::assign_op
+            | Rule::eq
+            | Rule::arrow
+            | Rule::bar
+            | Rule::amp
+            | Rule::comma
+            | Rule::lparen
+            | Rule::rparen
+            | Rule::lbrace
+            | Rule::rbrace
+            | Rule::dotdot
+            | Rule::times
+            | Rule::kw_domain
+            | Rule::kw_const
+            | Rule::kw_grid
+            | Rule::kw_cell
+            | Rule::kw_var
+            | Rule::kw_object
+            | Rule::kw_on
+            | Rule::kw_move
+            | Rule::kw_slip
+            | Rule::kw_action
+            | Rule::kw_when
+            | Rule::kw_reward
+            | Rule::kw_per
+            | Rule::kw_step
+            | Rule::kw_goal
+            | Rule::kw_exit
+            | Rule::kw_start
+            | Rule::kw_in
+            | Rule::kw_if
+            | Rule::kw_then
+            | Rule::kw_else
+            | Rule::EOI
+    )
+}
+
+fn build_file(p: Pair<'_, Rule>) -> Res<File> {
+    let mut ch = Children::of(&p);
+    let header = ch.next()?;
+    let domain = ident(Children::of(&header).next()?);
+    let mut items = Vec::new();
+    for item in ch.rest() {
+        items.push(build_item(item)?);
+    }
+    Ok(File { domain, items })
+}
+
+fn ident(p: Pair<'_, Rule>) -> Ident {
+    Ident {
+        name: p.as_str().to_string(),
+        span: span_of(&p),
+    }
+}
+
+fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
+    let span = span_of(&p);
+    let mut ch = Children::of(&p);
+    Ok(match p.as_rule() {
+        Rule::const_decl => Item::Const(ConstDecl {
+            name: ident(ch.next()?),
+            value: expr(ch.next()?)?,
+            span,
+        }),
+        Rule::grid_decl => {
+            let name = ident(ch.next()?);
+            let width = expr(ch.next()?)?;
+            let height = expr(ch.next()?)?;
+            let map = match ch.next() {
+                Ok(block) => {
+                    let text = Children::of(&block).next()?;
+                    Some(MapText {
+                        text: text.as_str().to_string(),
+                        span: span_of(&text),
+                    })
+                }
+                Err(_) => None,
+            };
+            Item::Grid(GridDecl {
+                name,
+                width,
+                height,
+                map,
+                span,
+            })
+        }
+        Rule::cell_decl => {
+            let name = ident(ch.next()?);
+            let first = ch.next()?;
+            let (grid, at) = if first.as_rule() == Rule::coord {
+                (None, CellRef::Coord(coord(first)?))
+            } else {
+                match ch.next() {
+                    Ok(second) if second.as_rule() == Rule::coord => {
+                        (Some(ident(first)), CellRef::Coord(coord(second)?))
+                    }
+                    Ok(second) => (Some(ident(first)), CellRef::Mark(ident(second))),
+                    Err(_) => (None, CellRef::Mark(ident(first))),
+                }
+            };
+            Item::Cell(CellDecl {
+                name,
+                grid,
+                at,
+                span,
+            })
+        }
+        Rule::var_decl => {
+            let name = ident(ch.next()?);
+            let ty = ch.next()?;
+            let ty_span = span_of(&ty);
+            let mut parts = Children::of(&ty);
+            let ty = if ty.as_rule() == Rule::range {
+                VarType::Range {
+                    lo: expr(parts.next()?)?,
+                    hi: expr(parts.next()?)?,
+                    span: ty_span,
+                }
+            } else {
+                VarType::Names(parts.rest().map(ident).collect())
+            };
+            Item::Var(VarDecl { name, ty, span })
+        }
+        Rule::object_decl => {
+            let name = ident(ch.next()?);
+            let grid = ident(ch.next()?);
+            let mut fields = Vec::new();
+            for f in ch.rest() {
+                let fspan = span_of(&f);
+                let mut fc = Children::of(&f);
+                fields.push(Field {
+                    var: ident(fc.next()?),
+                    expr: expr(fc.next()?)?,
+                    span: fspan,
+                });
+            }
+            Item::Object(ObjectDecl {
+                name,
+                grid,
+                fields,
+                span,
+            })
+        }
+        Rule::move_decl => {
+            let mut objects = Vec::new();
+            let mut dirs = Vec::new();
+            let mut slip = None;
+            for c in ch.rest() {
+                match c.as_rule() {
+                    Rule::ident => objects.push(ident(c)),
+                    Rule::dir_word => dirs.push(dir_word(&c)),
+                    Rule::slip => slip = Some(slip_decl(c)?),
+                    _ => return Err(internal(span_of(&c))),
+                }
+            }
+            Item::Move(MoveDecl {
+                objects,
+                dirs,
+                slip,
+                span,
+            })
+        }
+        Rule::action_decl => {
+            let name = ident(ch.next()?);
+            let mut clauses = Vec::new();
+            for c in ch.rest() {
+                clauses.push(clause(c)?);
+            }
+            Item::Action(ActionDecl {
+                name,
+                clauses,
+                span,
+            })
+        }
+        Rule::reward_decl => Item::Reward(RewardDecl {
+            value: expr(ch.next()?)?,
+            span,
+        }),
+        Rule::goal_decl => {
+            let g = ch.next()?;
+            let mut gc = Children::of(&g);
+            Item::Goal(if g.as_rule() == Rule::goal_exit {
+                GoalDecl::Exit {
+                    reward: expr(gc.next()?)?,
+                    span,
+                }
+            } else {
+                let cond = cond(gc.next()?)?;
+                let reward = match gc.next() {
+                    Ok(r) => Some(expr(Children::of(&r).next()?)?),
+                    Err(_) => None,
+                };
+                GoalDecl::When { cond, reward, span }
+            })
+        }
+        Rule::start_decl => {
+            let s = ch.next()?;
+            let cond = if s.as_rule() == Rule::start_uniform {
+                let mut sc = Children::of(&s);
+                sc.next()?; // `uniform`
+                match sc.next() {
+                    Ok(c) => Some(cond(c)?),
+                    Err(_) => None,
+                }
+            } else {
+                Some(cond(s)?)
+            };
+            Item::Start(StartDecl { cond, span })
+        }
+        _ => return Err(internal(span)),
+    })
+}
+
+fn dir_word(p: &Pair<'_, Rule>) -> DirWord {
+    let word = p.as_str().to_string();
+    let dir = match word.as_str() {
+        "north" | "up" => Dir::North,
+        "east" | "right" => Dir::East,
+        "south" | "down" => Dir::South,
+        _ => Dir::West,
+    };
+    DirWord {
+        dir,
+        word,
+        span: span_of(p),
+    }
+}
+
+fn slip_decl(p: Pair<'_, Rule>) -> Res<SlipDecl> {
+    let mut ch = Children::of(&p);
+    let kind = ch.next()?;
+    Ok(match kind.as_rule() {
+        Rule::kw_none => SlipDecl::None(span_of(&kind)),
+        Rule::kw_stay => SlipDecl::Stay(expr(ch.next()?)?),
+        _ => SlipDecl::Others(expr(ch.next()?)?),
+    })
+}
+
+fn clause(p: Pair<'_, Rule>) -> Res<ClauseDecl> {
+    let span = span_of(&p);
+    let mut guard = None;
+    let mut outcomes = Vec::new();
+    for c in Children::of(&p).rest() {
+        match c.as_rule() {
+            Rule::cond => guard = Some(cond(c)?),
+            Rule::outcome => outcomes.push(outcome(c)?),
+            _ => return Err(internal(span_of(&c))),
+        }
+    }
+    Ok(ClauseDecl {
+        guard,
+        outcomes,
+        span,
+    })
+}
+
+fn outcome(p: Pair<'_, Rule>) -> Res<Outcome> {
+    let span = span_of(&p);
+    let mut prob = None;
+    let mut assigns = Vec::new();
+    let mut terminate = false;
+    let mut reward = None;
+    for c in Children::of(&p).rest() {
+        match c.as_rule() {
+            Rule::expr => prob = Some(expr(c)?),
+            Rule::outcome_reward => reward = Some(expr(Children::of(&c).next()?)?),
+            Rule::effects => {
+                for e in Children::of(&c).rest() {
+                    match e.as_rule() {
+                        Rule::kw_stay => {}
+                        Rule::kw_terminate => terminate = true,
+                        Rule::assign => {
+                            let aspan = span_of(&e);
+                            let mut ac = Children::of(&e);
+                            assigns.push(Assign {
+                                var: ident(ac.next()?),
+                                value: value(ac.next()?)?,
+                                span: aspan,
+                            });
+                        }
+                        _ => return Err(internal(span_of(&e))),
+                    }
+                }
+            }
+            _ => return Err(internal(span_of(&c))),
+        }
+    }
+    Ok(Outcome {
+        prob,
+        assigns,
+        terminate,
+        reward,
+        span,
+    })
+}
+
+fn value(p: Pair<'_, Rule>) -> Res<ValueExpr> {
+    let inner = Children::of(&p).next()?;
+    Ok(if inner.as_rule() == Rule::coord {
+        ValueExpr::Coord(coord(inner)?)
+    } else {
+        ValueExpr::Expr(expr(inner)?)
+    })
+}
+
+fn coord(p: Pair<'_, Rule>) -> Res<Coord> {
+    let span = span_of(&p);
+    let mut ch = Children::of(&p);
+    Ok(Coord {
+        x: expr(ch.next()?)?,
+        y: expr(ch.next()?)?,
+        span,
+    })
+}
+
+fn cmp_op(p: &Pair<'_, Rule>) -> CmpOp {
+    match p.as_str() {
+        "!=" => CmpOp::Ne,
+        "<" => CmpOp::Lt,
+        "<=" => CmpOp::Le,
+        ">" => CmpOp::Gt,
+        ">=" => CmpOp::Ge,
+        _ => CmpOp::Eq,
+    }
+}
+
+fn cond(p: Pair<'_, Rule>) -> Res<Cond> {
+    let span = span_of(&p);
+    match p.as_rule() {
+        Rule::cond | Rule::cond_and => {
+            let is_or = p.as_rule() == Rule::cond;
+            let mut parts = Vec::new();
+            for c in Children::of(&p).rest() {
+                parts.push(cond(c)?);
+            }
+            if parts.len() == 1 {
+                return parts.pop().ok_or_else(|| internal(span));
+            }
+            Ok(if is_or {
+                Cond::Or(parts, span)
+            } else {
+                Cond::And(parts, span)
+            })
+        }
+        Rule::cond_not => {
+            let mut ch = Children::of(&p);
+            let mut nots = 0;
+            while ch.peek() == Some(Rule::bang) {
+                ch.next()?;
+                nots += 1;
+            }
+            let mut c = cond(ch.next()?)?;
+            for _ in 0..nots {
+                c = Cond::Not(Box::new(c), span);
+            }
+            Ok(c)
+        }
+        Rule::kw_true => Ok(Cond::True(span)),
+        Rule::kw_false => Ok(Cond::False(span)),
+        Rule::in_test => {
+            let mut ch = Children::of(&p);
+            let var = ident(ch.next()?);
+            let mut values = Vec::new();
+            for v in ch.rest() {
+                values.push(value(v)?);
+            }
+            Ok(Cond::In { var, values, span })
+        }
+        Rule::cmp_test => {
+            let mut ch = Children::of(&p);
+            let var = ident(ch.next()?);
+            let op = cmp_op(&ch.next()?);
+            let value = value(ch.next()?)?;
+            Ok(Cond::Cmp {
+                var,
+                op,
+                value,
+                span,
+            })
+        }
+        _ => Err(internal(span)),
+    }
+}
+
+fn expr(p: Pair<'_, Rule>) -> Res<Expr> {
+    let span = span_of(&p);
+    match p.as_rule() {
+        Rule::expr => expr(Children::of(&p).next()?),
+        Rule::if_expr => {
+            let mut ch = Children::of(&p);
+            let test = bexpr(ch.next()?)?;
+            let then = expr(ch.next()?)?;
+            let other = expr(ch.next()?)?;
+            Ok(Expr {
+                kind: ExprKind::If(Box::new(test), Box::new(then), Box::new(other)),
+                span,
+            })
+        }
+        Rule::arith | Rule::term => {
+            let mut ch = Children::of(&p);
+            let mut acc = expr(ch.next()?)?;
+            while let Ok(op) = ch.next() {
+                let rhs = expr(ch.next()?)?;
+                let op = match op.as_str() {
+                    "+" => BinOp::Add,
+                    "-" => BinOp::Sub,
+                    "*" => BinOp::Mul,
+                    "/" => BinOp::Div,
+                    _ => BinOp::Rem,
+                };
+                let start = acc.span.offset();
+                let end = rhs.span.offset() + rhs.span.len();
+                acc = Expr {
+                    kind: ExprKind::Bin(op, Box::new(acc), Box::new(rhs)),
+                    span: span_at(start, end - start),
+                };
+            }
+            Ok(acc)
+        }
+        Rule::factor => {
+            let mut ch = Children::of(&p);
+            let mut negs = 0;
+            while ch.peek() == Some(Rule::neg) {
+                ch.next()?;
+                negs += 1;
+            }
+            let mut e = expr(ch.next()?)?;
+            for _ in 0..negs {
+                e = Expr {
+                    kind: ExprKind::Neg(Box::new(e)),
+                    span,
+                };
+            }
+            Ok(e)
+        }
+        Rule::number => {
+            let value: f64 = p.as_str().parse().map_err(|_| Error::Syntax {
+                message: format!("`{}` is not a number", p.as_str()),
+                span,
+                label: "not a number".to_string(),
+            })?;
+            Ok(Expr {
+                kind: ExprKind::Num(value),
+                span,
+            })
+        }
+        Rule::ident => Ok(Expr {
+            kind: ExprKind::Name(ident(p)),
+            span,
+        }),
+        Rule::kw_col => Ok(Expr {
+            kind: ExprKind::Col,
+            span,
+        }),
+        Rule::kw_row => Ok(Expr {
+            kind: ExprKind::Row,
+            span,
+        }),
+        _ => Err(internal(span)),
+    }
+}
+
+fn bexpr(p: Pair<'_, Rule>) -> Res<BoolExpr> {
+    let span = span_of(&p);
+    match p.as_rule() {
+        Rule::bexpr | Rule::band => {
+            let is_or = p.as_rule() == Rule::bexpr;
+            let mut parts = Vec::new();
+            for c in Children::of(&p).rest() {
+                parts.push(bexpr(c)?);
+            }
+            if parts.len() == 1 {
+                return parts.pop().ok_or_else(|| internal(span));
+            }
+            Ok(if is_or {
+                BoolExpr::Or(parts)
+            } else {
+                BoolExpr::And(parts)
+            })
+        }
+        Rule::bnot => {
+            let mut ch = Children::of(&p);
+            let mut nots = 0;
+            while ch.peek() == Some(Rule::bang) {
+                ch.next()?;
+                nots += 1;
+            }
+            let mut b = bexpr(ch.next()?)?;
+            for _ in 0..nots {
+                b = BoolExpr::Not(Box::new(b));
+            }
+            Ok(b)
+        }
+        Rule::compare => {
+            let mut ch = Children::of(&p);
+            let lhs = expr(ch.next()?)?;
+            let op = cmp_op(&ch.next()?);
+            let rhs = expr(ch.next()?)?;
+            Ok(BoolExpr::Cmp(op, lhs, rhs))
+        }
+        _ => Err(internal(span)),
+    }
+}
