@@ -56,7 +56,7 @@ pub enum Error {
     #[error("two actions are named `{name}`")]
     #[diagnostic(
         code(porl::duplicate_action),
-        help("a move of several objects names its actions `OBJECT_DIRECTION`; rename the `action`, or move the objects in one statement")
+        help("action names must be unique; a move of one object names its actions by the direction word, a move of several `OBJECT_WORD`")
     )]
     DuplicateAction {
         name: String,
@@ -220,7 +220,7 @@ pub enum Error {
     #[error("map of grid `{grid}` has {found}, but {expected} for a {width} x {height} grid")]
     #[diagnostic(
         code(porl::map_size),
-        help("a W x H map has 2H+1 lines of 2W+1 characters: border lines `+-+…` around cell lines `|.|…`")
+        help("a W x H map has 2H+1 lines of 2W+1 characters: border lines such as `+-+-+` alternate with cell lines such as `|. .|`")
     )]
     MapSize {
         grid: String,

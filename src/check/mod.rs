@@ -48,9 +48,10 @@ pub fn lower(file: &ast::File, overrides: &[(String, f64)]) -> Result<Model, Vec
         return Err(errors);
     }
     let sums = std::mem::take(&mut l.sums);
+    let guard_spans = std::mem::take(&mut l.guard_spans);
     let model = l.finish();
     let mut errors = Vec::new();
-    states::check(&model, &sums, &mut errors);
+    states::check(&model, &sums, &guard_spans, &mut errors);
     if errors.is_empty() {
         Ok(model)
     } else {
@@ -112,6 +113,8 @@ struct Lowerer<'a> {
     start: Option<Start>,
     /// Clauses whose outcome probabilities do not sum to 1.
     sums: Vec<states::SumProblem>,
+    /// Per rule action: the span of each clause's guard.
+    guard_spans: HashMap<String, Vec<SourceSpan>>,
 }
 
 impl<'a> Lowerer<'a> {
@@ -137,6 +140,7 @@ impl<'a> Lowerer<'a> {
             goals: Vec::new(),
             start: None,
             sums: Vec::new(),
+            guard_spans: HashMap::new(),
         }
     }
 
@@ -764,6 +768,12 @@ impl<'a> Lowerer<'a> {
                         }
                     }
                     if ok {
+                        let spans = a
+                            .clauses
+                            .iter()
+                            .map(|c| c.guard.as_ref().map_or(c.span, |g| g.span()))
+                            .collect();
+                        self.guard_spans.entry(a.name.name.clone()).or_insert(spans);
                         self.add_action(&a.name.name, a.name.span, ActionKind::Rule { clauses });
                     }
                 }
@@ -1333,7 +1343,7 @@ fn quote_list(names: &[String]) -> String {
 
 /// The candidate closest to `name`, if it is close enough to be a typo.
 fn suggest<'c>(name: &str, candidates: impl Iterator<Item = &'c String>) -> Option<String> {
-    let limit = (name.chars().count() / 3).max(1);
+    let limit = (name.chars().count() + 2) / 3;
     candidates
         .map(|c| (edit_distance(name, c), c))
         .filter(|(d, _)| *d <= limit)

@@ -5,6 +5,8 @@
 //! an action can be taken, so terminal (goal) states are not checked for
 //! them.
 
+use std::collections::HashMap;
+
 use miette::SourceSpan;
 
 use super::ENUMERATION_LIMIT;
@@ -38,7 +40,12 @@ pub fn report_sums(sums: &[SumProblem], errors: &mut Vec<Error>) {
 }
 
 /// Runs the state checks on a lowered model.
-pub fn check(model: &Model, sums: &[SumProblem], errors: &mut Vec<Error>) {
+pub fn check(
+    model: &Model,
+    sums: &[SumProblem],
+    guard_spans: &HashMap<String, Vec<SourceSpan>>,
+    errors: &mut Vec<Error>,
+) {
     let space = Space::new(model);
     if space.len() > ENUMERATION_LIMIT {
         report_sums(sums, errors);
@@ -137,11 +144,19 @@ pub fn check(model: &Model, sums: &[SumProblem], errors: &mut Vec<Error>) {
         else {
             continue;
         };
+        let name = &model.actions[a].name;
+        let guard = |c: usize| {
+            guard_spans
+                .get(name)
+                .and_then(|spans| spans.get(c))
+                .copied()
+                .unwrap_or(clauses[c].span)
+        };
         errors.push(Error::OverlappingGuards {
-            action: model.actions[a].name.clone(),
+            action: name.clone(),
             state,
-            span: clauses[second].span,
-            other: clauses[first].span,
+            span: guard(first),
+            other: guard(second),
         });
     }
     for (a, c, e, o, state) in bad_next {

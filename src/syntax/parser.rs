@@ -26,6 +26,32 @@ const STATEMENT_KEYWORDS: [&str; 10] = [
     "const", "grid", "cell", "var", "object", "move", "action", "reward", "goal", "start",
 ];
 
+/// The words that cannot be names (the `keyword` rule of the grammar).
+const RESERVED: [&str; 22] = [
+    "domain",
+    "const",
+    "grid",
+    "cell",
+    "var",
+    "object",
+    "move",
+    "action",
+    "reward",
+    "goal",
+    "start",
+    "when",
+    "terminate",
+    "stay",
+    "uniform",
+    "true",
+    "false",
+    "if",
+    "then",
+    "else",
+    "col",
+    "row",
+];
+
 /// Parses a whole `.dom` source into its AST, or returns every syntax error.
 pub fn parse(src: &str) -> Result<File, Vec<Error>> {
     match PorlParser::parse(Rule::file, src) {
@@ -41,11 +67,28 @@ pub fn parse(src: &str) -> Result<File, Vec<Error>> {
 fn collect_syntax_errors(src: &str, first: pest::error::Error<Rule>) -> Vec<Error> {
     let mut errors = Vec::new();
     let mut pos = error_pos(&first);
+    let mut chunk = 0;
     errors.push(syntax_error(first, src, 0));
     while errors.len() < MAX_SYNTAX_ERRORS {
-        let Some(start) = next_statement_start(src, pos) else {
-            break;
-        };
+        // A statement that is cut short fails at the keyword of the next
+        // one, at the start of a line: resume right there. Otherwise skip to
+        // the next line that starts a statement.
+        let line_start = src
+            .get(..pos)
+            .map_or(0, |before| before.rfind('\n').map_or(0, |i| i + 1));
+        let at_line_start = src
+            .get(line_start..pos)
+            .is_some_and(|s| s.trim().is_empty());
+        let start =
+            if pos > chunk && at_line_start && starts_statement(src.get(pos..).unwrap_or("")) {
+                pos
+            } else {
+                match next_statement_start(src, pos) {
+                    Some(start) => start,
+                    None => break,
+                }
+            };
+        chunk = start;
         let rest = src.get(start..).unwrap_or("");
         match PorlParser::parse(Rule::statements, rest) {
             Ok(_) => break,
@@ -66,19 +109,23 @@ fn error_pos(e: &pest::error::Error<Rule>) -> usize {
     }
 }
 
+/// Whether `text` begins with a statement keyword.
+fn starts_statement(text: &str) -> bool {
+    let word: String = text
+        .chars()
+        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+        .collect();
+    STATEMENT_KEYWORDS.contains(&word.as_str())
+}
+
 /// The byte offset of the first line after `pos` that begins with a
 /// statement keyword.
 fn next_statement_start(src: &str, pos: usize) -> Option<usize> {
     let mut offset = src.get(pos..)?.find('\n')? + pos + 1;
     for line in src.get(offset..)?.split_inclusive('\n') {
         let trimmed = line.trim_start();
-        let indent = line.len() - trimmed.len();
-        let word: String = trimmed
-            .chars()
-            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-            .collect();
-        if STATEMENT_KEYWORDS.contains(&word.as_str()) {
-            return Some(offset + indent);
+        if starts_statement(trimmed) {
+            return Some(offset + line.len() - trimmed.len());
         }
         offset += line.len();
     }
@@ -95,6 +142,13 @@ fn syntax_error(mut e: pest::error::Error<Rule>, src: &str, offset: usize) -> Er
             seen.push(name);
             fresh
         });
+        // Tokens first, then descriptions such as "an expression", then the
+        // end of input.
+        positives.sort_by_key(|r| match r {
+            Rule::EOI => 2,
+            r if rule_name(r).starts_with('`') => 0,
+            _ => 1,
+        });
     }
     let pos = offset + error_pos(&e);
     let e = e.renamed_rules(rule_name);
@@ -103,10 +157,16 @@ fn syntax_error(mut e: pest::error::Error<Rule>, src: &str, offset: usize) -> Er
         ErrorVariant::ParsingError { .. } => "unexpected input".to_string(),
     };
     let (span, found) = found_at(src, pos);
+    let word = found.trim_matches('`');
+    let label = if RESERVED.contains(&word) && expected.contains("a name") {
+        format!("`{word}` is a reserved word, not a name")
+    } else {
+        format!("unexpected {found}")
+    };
     Error::Syntax {
         message: format!("{expected}, found {found}"),
         span,
-        label: format!("unexpected {found}"),
+        label,
     }
 }
 
@@ -154,7 +214,7 @@ fn rule_name(rule: &Rule) -> String {
         Rule::in_test | Rule::cmp_test => "a condition".into(),
         Rule::value => "a value".into(),
         Rule::coord => "a cell `(x, y)`".into(),
-        Rule::dir_word => "a direction (`north`, `east`, `south`, `west`, `up`, …)".into(),
+        Rule::dir_word => "a direction (`north`, `up`, …)".into(),
         Rule::slip => "`slip`".into(),
         Rule::range => "a range `LO..HI`".into(),
         Rule::name_list => "a list of values".into(),
@@ -162,7 +222,7 @@ fn rule_name(rule: &Rule) -> String {
         Rule::clause => "`when` or `->`".into(),
         Rule::outcome => "an outcome".into(),
         Rule::outcome_reward | Rule::goal_reward => "`reward`".into(),
-        Rule::effects | Rule::assign => "`stay`, `terminate` or `VAR := VALUE`".into(),
+        Rule::effects | Rule::assign => "an assignment `VAR := VALUE`".into(),
         Rule::field => "`VAR = EXPR`".into(),
         Rule::goal_exit => "`exit`".into(),
         Rule::goal_when => "`when`".into(),
@@ -192,9 +252,8 @@ fn rule_name(rule: &Rule) -> String {
         Rule::rbrace => quoted("}"),
         Rule::dotdot => quoted(".."),
         Rule::times => quoted("x"),
-        Rule::cmp_op => "a comparison (`=`, `!=`, `<`, …)".into(),
-        Rule::add_op => "`+` or `-`".into(),
-        Rule::mul_op => "`*`, `/` or `%`".into(),
+        Rule::cmp_op => "a comparison (`=`, `<`, …)".into(),
+        Rule::add_op | Rule::mul_op => "an operator".into(),
         Rule::neg => quoted("-"),
         other => {
             let name = format!("{other:?}");
@@ -210,9 +269,18 @@ fn span_at(offset: usize, len: usize) -> SourceSpan {
     SourceSpan::from((offset, len))
 }
 
+/// The span of a pair, ending at its last token: pest's spans of
+/// non-atomic rules can run on over skipped whitespace and comments.
 fn span_of(p: &Pair<'_, Rule>) -> SourceSpan {
-    let s = p.as_span();
-    span_at(s.start(), s.end() - s.start())
+    let start = p.as_span().start();
+    span_at(start, end_of(p) - start)
+}
+
+fn end_of(p: &Pair<'_, Rule>) -> usize {
+    match p.clone().into_inner().last() {
+        Some(last) => end_of(&last),
+        None => p.as_span().end(),
+    }
 }
 
 /// An error for a parse tree that does not have the shape the grammar
