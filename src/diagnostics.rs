@@ -448,28 +448,28 @@ pub enum Error {
 
 /// All the problems of one file, rendered together under the file's name.
 #[derive(Debug, Error, Diagnostic)]
-#[error("{count} in `{file}`")]
+#[error("{} in `{}`", count(.errors.len()), .src.name())]
 pub struct Report {
     #[source_code]
     src: NamedSource<String>,
     #[related]
     errors: Vec<Error>,
-    file: String,
-    count: String,
+}
+
+/// "1 error", "3 errors".
+fn count(n: usize) -> String {
+    match n {
+        1 => "1 error".to_string(),
+        n => format!("{n} errors"),
+    }
 }
 
 impl Report {
     /// Bundles the errors of one source file.
     pub fn new(file_name: &str, src: &str, errors: Vec<Error>) -> Report {
-        let count = match errors.len() {
-            1 => "1 error".to_string(),
-            n => format!("{n} errors"),
-        };
         Report {
             src: NamedSource::new(file_name, src.to_string()),
             errors,
-            file: file_name.to_string(),
-            count,
         }
     }
 

@@ -187,3 +187,57 @@ fn overrides_replace_consts() {
         matches!(m.actions[0].kind, ActionKind::Move { slip: Slip::Stay(p), .. } if (p - 0.3).abs() < 1e-12)
     );
 }
+
+#[test]
+fn doc_map_walls_and_doors() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid/doc_map.dom");
+    let src = std::fs::read_to_string(path).expect("fixture is readable");
+    let m = compile_source("doc_map.dom", &src, &[]).expect("compiles");
+    let g = &m.grids[0];
+    let at = |x: u32, y: u32, d: Dir| g.steps[(y * g.width + x) as usize][d.index()];
+    assert_eq!(at(2, 2, Dir::North), Step::Door);
+    assert_eq!(at(3, 0, Dir::East), Step::Door);
+    assert_eq!(at(1, 1, Dir::South), Step::Cell(1));
+    assert_eq!(at(0, 1, Dir::South), Step::Blocked);
+    assert_eq!(at(1, 1, Dir::East), Step::Blocked);
+    assert_eq!(at(1, 0, Dir::East), Step::Cell(2));
+    assert_eq!(g.landmarks[7].as_deref(), Some("treasure"));
+    assert_eq!(m.vars[2].labels[7], "treasure");
+    assert_eq!(m.exit_reward, 5.0);
+}
+
+/// Every prefix of every fixture and domain goes through the front end
+/// without a panic, and its labels stay inside the source.
+#[test]
+fn truncated_sources_never_panic() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["tests/fixtures/valid", "tests/fixtures/invalid", "domains"] {
+        let Ok(entries) = std::fs::read_dir(root.join(dir)) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            if entry.path().extension().is_some_and(|e| e == "dom") {
+                files.push((dir == "domains", entry.path()));
+            }
+        }
+    }
+    for (is_domain, path) in files {
+        let src = std::fs::read_to_string(&path).expect("readable");
+        for end in (0..=src.len()).filter(|&i| src.is_char_boundary(i)) {
+            let prefix = &src[..end];
+            // Whole domains can have large state spaces: parse them only.
+            let result = if is_domain {
+                porl::syntax::parse(prefix)
+                    .map(|_| ())
+                    .map_err(|e| Report::new("p.dom", prefix, e))
+            } else {
+                compile_source("p.dom", prefix, &[]).map(|_| ())
+            };
+            if let Err(report) = result {
+                assert!(!report.errors().is_empty());
+                assert_spans_inside(&report, prefix, &path);
+            }
+        }
+    }
+}

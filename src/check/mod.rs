@@ -1343,7 +1343,7 @@ fn quote_list(names: &[String]) -> String {
 
 /// The candidate closest to `name`, if it is close enough to be a typo.
 fn suggest<'c>(name: &str, candidates: impl Iterator<Item = &'c String>) -> Option<String> {
-    let limit = (name.chars().count() + 2) / 3;
+    let limit = name.chars().count().div_ceil(3);
     candidates
         .map(|c| (edit_distance(name, c), c))
         .filter(|(d, _)| *d <= limit)
