@@ -241,3 +241,20 @@ fn truncated_sources_never_panic() {
         }
     }
 }
+
+#[test]
+fn deep_nesting_is_an_error_not_a_crash() {
+    let src = format!(
+        "domain d\nconst c = {}1{}\n",
+        "(".repeat(5000),
+        ")".repeat(5000)
+    );
+    let report = compile_source("deep.dom", &src, &[]).expect_err("too deep");
+    assert_eq!(report.errors().len(), 1);
+    let ok = format!(
+        "domain d\nconst c = {}1{}\n",
+        "(".repeat(50),
+        ")".repeat(50)
+    );
+    assert!(compile_source("ok.dom", &ok, &[]).is_ok());
+}

@@ -54,6 +54,9 @@ const RESERVED: [&str; 22] = [
 
 /// Parses a whole `.dom` source into its AST, or returns every syntax error.
 pub fn parse(src: &str) -> Result<File, Vec<Error>> {
+    if let Some(e) = too_deep(src) {
+        return Err(vec![e]);
+    }
     match PorlParser::parse(Rule::file, src) {
         Ok(mut pairs) => {
             let file = pairs.next().ok_or_else(|| vec![internal(span_at(0, 0))])?;
@@ -61,6 +64,32 @@ pub fn parse(src: &str) -> Result<File, Vec<Error>> {
         }
         Err(first) => Err(collect_syntax_errors(src, first)),
     }
+}
+
+/// Brackets nested deeper than this are refused before parsing, so that
+/// the recursive descent cannot exhaust the stack.
+const MAX_NESTING: usize = 100;
+
+/// An error at the first bracket nested deeper than [`MAX_NESTING`].
+fn too_deep(src: &str) -> Option<Error> {
+    let mut depth = 0usize;
+    for (i, c) in src.char_indices() {
+        match c {
+            '(' | '{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(Error::Syntax {
+                        message: format!("brackets nested more than {MAX_NESTING} deep"),
+                        span: span_at(i, 1),
+                        label: "too deep".to_string(),
+                    });
+                }
+            }
+            ')' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    None
 }
 
 /// Converts the first error, then resumes at later statements for more.
