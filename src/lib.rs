@@ -4,6 +4,9 @@
 //! The pipeline, stage by stage, is in `docs/architecture.md`.
 
 pub mod check;
+pub mod decompose;
 pub mod diagnostics;
+pub mod export;
 pub mod model;
+pub mod render;
 pub mod syntax;

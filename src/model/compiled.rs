@@ -16,9 +16,10 @@
 //! 5. Outcomes with the same `(next, reward, terminal)` are merged.
 
 use rand::Rng;
+use smallvec::SmallVec;
 
-use super::space::{Packed, Space, State};
-use super::types::{ActionKind, Dir, Model, Placement, Slip, Step, Value, VariableKind};
+use super::space::{Packed, Space, State, Values};
+use super::types::{ActionKind, Dir, Effect, Model, Placement, Slip, Step, Value, VariableKind};
 
 /// One outcome of a (state, action) pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +30,37 @@ pub struct Outcome {
     pub next: Option<State>,
     pub reward: f64,
     pub terminal: bool,
+}
+
+/// One outcome as a change to the current values: the variables it sets
+/// (only those that differ), or that it leaves through a door.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Delta {
+    pub p: f64,
+    /// `(var, new value)`, sorted by variable, only real changes.
+    pub changes: SmallVec<[(usize, Value); 2]>,
+    pub reward: f64,
+    pub terminal: bool,
+    /// Left the state space (a door, or the absorbing terminal state).
+    pub left: bool,
+}
+
+/// Current values with a few changed ones laid over them.
+pub struct Overlay<'a> {
+    pub base: &'a [Value],
+    pub changes: &'a [(usize, Value)],
+}
+
+impl Values for Overlay<'_> {
+    #[inline]
+    fn value(&self, var: usize) -> Value {
+        for &(v, x) in self.changes {
+            if v == var {
+                return x;
+            }
+        }
+        self.base[var]
+    }
 }
 
 /// One sampled step.
@@ -79,7 +111,13 @@ pub struct Compiled {
     pub space: Space,
     locators: Vec<Locator>,
     moves: Vec<Option<MoveTable>>,
+    /// One bit per product state: does it satisfy a goal? Built when the
+    /// product is at most [`TERMINAL_BITS_LIMIT`] states.
+    terminal_bits: Option<Vec<u64>>,
 }
+
+/// The largest product for which terminal states are tabulated (32 MiB).
+const TERMINAL_BITS_LIMIT: u128 = 1 << 28;
 
 const NO_CELL: u32 = u32::MAX;
 
@@ -96,8 +134,10 @@ impl Compiled {
                     cells: model.grids[obj.grid].cells(),
                 },
                 Placement::Encoded { vars, codes } => {
-                    let radix: Vec<u64> =
-                        vars.iter().map(|&v| model.vars[v].labels.len() as u64).collect();
+                    let radix: Vec<u64> = vars
+                        .iter()
+                        .map(|&v| model.vars[v].labels.len() as u64)
+                        .collect();
                     let sub = Space::from_radix(radix);
                     let sub_stride = (0..vars.len()).map(|k| sub.stride(k)).collect();
                     let mut cell_of = vec![NO_CELL; sub.len() as usize];
@@ -150,12 +190,26 @@ impl Compiled {
                 ActionKind::Rule { .. } => None,
             })
             .collect();
-        Compiled {
+        let mut cm = Compiled {
             model,
             space,
             locators,
             moves,
+            terminal_bits: None,
+        };
+        if cm.space.len() <= TERMINAL_BITS_LIMIT && !cm.model.goals.is_empty() {
+            let n = cm.space.len() as u64;
+            let mut bits = vec![0u64; n.div_ceil(64) as usize];
+            let mut values = vec![0; cm.num_vars()];
+            for s in 0..n {
+                cm.space.decode(s, &mut values);
+                if cm.goal_at(values.as_slice()).is_some() {
+                    bits[(s >> 6) as usize] |= 1 << (s & 63);
+                }
+            }
+            cm.terminal_bits = Some(bits);
         }
+        cm
     }
 
     /// Number of primitive actions.
@@ -168,12 +222,12 @@ impl Compiled {
         self.model.vars.len()
     }
 
-    /// The cell of object `o` in `state`, if it is on its grid.
+    /// The cell of object `o` in these values, if it is on its grid.
     #[inline]
-    pub fn cell(&self, o: usize, state: State) -> Option<u32> {
+    pub fn cell_of<V: Values + ?Sized>(&self, o: usize, values: &V) -> Option<u32> {
         match &self.locators[o] {
             Locator::Var { var, cells } => {
-                let v = self.space.get(state, *var);
+                let v = values.value(*var);
                 (v < *cells).then_some(v)
             }
             Locator::Table {
@@ -184,7 +238,7 @@ impl Compiled {
             } => {
                 let mut idx = 0u64;
                 for (k, &var) in vars.iter().enumerate() {
-                    idx += self.space.get(state, var) as u64 * sub_stride[k];
+                    idx += values.value(var) as u64 * sub_stride[k];
                 }
                 let c = cell_of[idx as usize];
                 (c != NO_CELL).then_some(c)
@@ -192,117 +246,282 @@ impl Compiled {
         }
     }
 
-    /// `state` with object `o` moved to `cell`.
+    /// The cell of object `o` in `state`, if it is on its grid.
     #[inline]
-    pub fn place(&self, o: usize, state: State, cell: u32) -> State {
+    pub fn cell(&self, o: usize, state: State) -> Option<u32> {
+        self.cell_of(
+            o,
+            &Packed {
+                space: &self.space,
+                state,
+            },
+        )
+    }
+
+    /// The changes that put object `o` on `cell`, relative to `values`.
+    #[inline]
+    fn place(&self, o: usize, values: &[Value], cell: u32) -> SmallVec<[(usize, Value); 2]> {
+        let mut changes = SmallVec::new();
         match &self.locators[o] {
-            Locator::Var { var, .. } => self.space.set(state, *var, cell),
-            Locator::Table { vars, codes, .. } => {
-                let mut s = state;
-                for (k, &var) in vars.iter().enumerate() {
-                    s = self.space.set(s, var, codes[cell as usize][k]);
+            Locator::Var { var, .. } => {
+                if values[*var] != cell {
+                    changes.push((*var, cell));
                 }
-                s
+            }
+            Locator::Table { vars, codes, .. } => {
+                for (k, &var) in vars.iter().enumerate() {
+                    let c = codes[cell as usize][k];
+                    if values[var] != c {
+                        changes.push((var, c));
+                    }
+                }
+                changes.sort_unstable_by_key(|&(v, _)| v);
             }
         }
+        changes
+    }
+
+    /// Whether these values form a valid state: every encoded object is on a cell.
+    #[inline]
+    pub fn is_valid_values<V: Values + ?Sized>(&self, values: &V) -> bool {
+        self.locators.iter().enumerate().all(|(o, loc)| match loc {
+            Locator::Var { .. } => true,
+            Locator::Table { .. } => self.cell_of(o, values).is_some(),
+        })
     }
 
     /// Whether `state` is valid: every encoded object is on a cell.
     pub fn is_valid(&self, state: State) -> bool {
-        self.locators.iter().enumerate().all(|(o, loc)| match loc {
-            Locator::Var { .. } => true,
-            Locator::Table { .. } => self.cell(o, state).is_some(),
+        self.is_valid_values(&Packed {
+            space: &self.space,
+            state,
         })
     }
 
-    /// The goal `state` satisfies first, if any.
+    /// The goal these values satisfy first, if any.
     #[inline]
-    pub fn goal_of(&self, state: State) -> Option<usize> {
-        let view = Packed {
-            space: &self.space,
-            state,
-        };
+    pub fn goal_at<V: Values + ?Sized>(&self, values: &V) -> Option<usize> {
         self.model
             .goals
             .iter()
-            .position(|g| g.cond.eval(&self.model, &view))
+            .position(|g| g.cond.eval(&self.model, values))
+    }
+
+    /// The goal `state` satisfies first, if any.
+    pub fn goal_of(&self, state: State) -> Option<usize> {
+        self.goal_at(&Packed {
+            space: &self.space,
+            state,
+        })
     }
 
     /// Whether `state` is terminal (satisfies a goal).
-    #[inline]
     pub fn is_terminal(&self, state: State) -> bool {
         self.goal_of(state).is_some()
     }
 
-    /// The outcome of landing in `next` after a step that earned `reward`
-    /// and may already have ended the episode.
+    /// The outcome of a step that makes `changes` and earned `reward`: the
+    /// next state's goal, if any, ends the episode and adds its reward.
     #[inline]
-    fn land(&self, next: State, reward: f64, terminate: bool) -> Transition {
-        match self.goal_of(next) {
-            Some(g) => Transition {
-                next: Some(next),
+    fn land(
+        &self,
+        (state, values): (State, &[Value]),
+        p: f64,
+        changes: SmallVec<[(usize, Value); 2]>,
+        reward: f64,
+        terminate: bool,
+    ) -> Delta {
+        let overlay = Overlay {
+            base: values,
+            changes: &changes,
+        };
+        let goal = match &self.terminal_bits {
+            Some(bits) => {
+                let next = self.apply(state, values, &changes);
+                if bits[(next >> 6) as usize] >> (next & 63) & 1 == 1 {
+                    self.goal_at(&overlay)
+                } else {
+                    None
+                }
+            }
+            None => self.goal_at(&overlay),
+        };
+        match goal {
+            Some(g) => Delta {
+                p,
+                changes,
                 reward: reward + self.model.goals[g].reward,
                 terminal: true,
+                left: false,
             },
-            None => Transition {
-                next: Some(next),
+            None => Delta {
+                p,
+                changes,
                 reward,
                 terminal: terminate,
+                left: false,
             },
         }
     }
 
-    /// The result of moving object `o` in direction `dir` (or staying).
+    /// Moving by `mv` in `dir` (or staying), with probability `p`.
     #[inline]
-    fn move_result(&self, mv: &MoveTable, state: State, dir: Option<Dir>) -> Transition {
+    fn move_delta(&self, at: (State, &[Value]), mv: &MoveTable, p: f64, dir: Option<Dir>) -> Delta {
+        let values = at.1;
         let step = self.model.step_reward;
-        let Some(dir) = dir else {
-            return self.land(state, step, false);
-        };
-        let Some(cell) = self.cell(mv.object, state) else {
-            return self.land(state, step, false);
+        let stay = || self.land(at, p, SmallVec::new(), step, false);
+        let Some(dir) = dir else { return stay() };
+        let Some(cell) = self.cell_of(mv.object, values) else {
+            return stay();
         };
         match self.model.grids[mv.grid].steps[cell as usize][dir.index()] {
-            Step::Cell(c) => self.land(self.place(mv.object, state, c), step, false),
-            Step::Blocked => self.land(state, step, false),
-            Step::Door => Transition {
-                next: None,
+            Step::Cell(c) => self.land(at, p, self.place(mv.object, values, c), step, false),
+            Step::Blocked => stay(),
+            Step::Door => Delta {
+                p,
+                changes: SmallVec::new(),
                 reward: step + self.model.exit_reward,
                 terminal: true,
+                left: true,
             },
         }
     }
 
-    /// The clause of rule `clauses` that holds in `state`.
-    fn clause_index(&self, action: usize, state: State) -> Option<usize> {
+    /// The clauses of rule `action` and the one whose guard holds.
+    #[inline]
+    fn clause_at(&self, action: usize, values: &[Value]) -> Option<&[Effect]> {
         let ActionKind::Rule { clauses } = &self.model.actions[action].kind else {
             return None;
         };
-        let view = Packed {
-            space: &self.space,
-            state,
-        };
-        clauses.iter().position(|c| c.guard.eval(&self.model, &view))
+        clauses
+            .iter()
+            .find(|c| c.guard.eval(&self.model, values))
+            .map(|c| c.effects.as_slice())
     }
 
-    /// Apply effect `e` of clause `c` of rule `action`.
-    fn effect_result(&self, action: usize, c: usize, e: usize, state: State) -> Transition {
-        let ActionKind::Rule { clauses } = &self.model.actions[action].kind else {
-            unreachable!("effect_result is only called on rules")
-        };
-        let eff = &clauses[c].effects[e];
-        let mut next = state;
+    /// Applying one effect of a rule, with probability `p`.
+    #[inline]
+    fn effect_delta(&self, at: (State, &[Value]), eff: &Effect, p: f64) -> Delta {
+        let values = at.1;
+        let mut changes: SmallVec<[(usize, Value); 2]> = SmallVec::new();
         for &(var, value) in &eff.assign {
-            next = self.space.set(next, var, value);
+            if values[var] != value {
+                match changes.iter_mut().find(|c| c.0 == var) {
+                    Some(c) => c.1 = value,
+                    None => changes.push((var, value)),
+                }
+            }
         }
-        self.land(next, self.model.step_reward + eff.reward, eff.terminate)
+        changes.sort_unstable_by_key(|&(v, _)| v);
+        self.land(
+            at,
+            p,
+            changes,
+            self.model.step_reward + eff.reward,
+            eff.terminate,
+        )
+    }
+
+    /// The exact, merged outcomes of `action` on decoded, non-terminal
+    /// `values`, as changes (cleared first).
+    pub fn deltas_into(&self, state: State, values: &[Value], action: usize, out: &mut Vec<Delta>) {
+        out.clear();
+        let at = (state, values);
+        let mut push = |d: Delta| {
+            if let Some(o) = out.iter_mut().find(|o| {
+                o.changes == d.changes
+                    && o.reward == d.reward
+                    && o.terminal == d.terminal
+                    && o.left == d.left
+            }) {
+                o.p += d.p;
+            } else {
+                out.push(d);
+            }
+        };
+        if let Some(mv) = &self.moves[action] {
+            let mut prev = 0.0;
+            for &(acc, dir) in &mv.choices {
+                push(self.move_delta(at, mv, acc - prev, dir));
+                prev = acc;
+            }
+            return;
+        }
+        match self.clause_at(action, values) {
+            None => push(self.land(at, 1.0, SmallVec::new(), self.model.step_reward, false)),
+            Some(effects) => {
+                for eff in effects.iter().filter(|e| e.p > 0.0) {
+                    push(self.effect_delta(at, eff, eff.p));
+                }
+            }
+        }
+    }
+
+    /// Sample one outcome of `action` on decoded, non-terminal `values`.
+    #[inline]
+    pub fn sample_delta<R: Rng + ?Sized>(
+        &self,
+        state: State,
+        values: &[Value],
+        action: usize,
+        rng: &mut R,
+    ) -> Delta {
+        let at = (state, values);
+        let u: f64 = rng.gen();
+        if let Some(mv) = &self.moves[action] {
+            let dir = mv
+                .choices
+                .iter()
+                .find(|&&(acc, _)| u < acc)
+                .or(mv.choices.last())
+                .and_then(|&(_, d)| d);
+            return self.move_delta(at, mv, 1.0, dir);
+        }
+        match self.clause_at(action, values) {
+            None => self.land(at, 1.0, SmallVec::new(), self.model.step_reward, false),
+            Some(effects) => {
+                let mut acc = 0.0;
+                let mut chosen = &effects[effects.len() - 1];
+                for eff in effects {
+                    acc += eff.p;
+                    if u < acc {
+                        chosen = eff;
+                        break;
+                    }
+                }
+                self.effect_delta(at, chosen, 1.0)
+            }
+        }
+    }
+
+    /// `state` with `changes` applied.
+    #[inline]
+    pub fn apply(&self, state: State, values: &[Value], changes: &[(usize, Value)]) -> State {
+        let mut s = state;
+        for &(var, v) in changes {
+            s = s + v as u64 * self.space.stride(var) - values[var] as u64 * self.space.stride(var);
+        }
+        s
+    }
+
+    /// A delta as a packed outcome.
+    #[inline]
+    fn to_outcome(&self, state: State, values: &[Value], d: &Delta) -> Outcome {
+        Outcome {
+            p: d.p,
+            next: (!d.left).then(|| self.apply(state, values, &d.changes)),
+            reward: d.reward,
+            terminal: d.terminal,
+        }
     }
 
     /// The exact, merged outcome distribution of `action` in `state`, into
     /// `out` (cleared first).
     pub fn outcomes_into(&self, state: State, action: usize, out: &mut Vec<Outcome>) {
         out.clear();
-        if self.is_terminal(state) {
+        let mut values: SmallVec<[Value; 8]> = SmallVec::from_elem(0, self.num_vars());
+        self.space.decode(state, &mut values);
+        if self.goal_at(values.as_slice()).is_some() {
             out.push(Outcome {
                 p: 1.0,
                 next: None,
@@ -311,42 +530,9 @@ impl Compiled {
             });
             return;
         }
-        let mut push = |p: f64, t: Transition| {
-            if let Some(o) = out
-                .iter_mut()
-                .find(|o| o.next == t.next && o.reward == t.reward && o.terminal == t.terminal)
-            {
-                o.p += p;
-            } else {
-                out.push(Outcome {
-                    p,
-                    next: t.next,
-                    reward: t.reward,
-                    terminal: t.terminal,
-                });
-            }
-        };
-        if let Some(mv) = &self.moves[action] {
-            let mut prev = 0.0;
-            for &(acc, dir) in &mv.choices {
-                push(acc - prev, self.move_result(mv, state, dir));
-                prev = acc;
-            }
-            return;
-        }
-        match self.clause_index(action, state) {
-            None => push(1.0, self.land(state, self.model.step_reward, false)),
-            Some(c) => {
-                let ActionKind::Rule { clauses } = &self.model.actions[action].kind else {
-                    unreachable!("only rules have clauses")
-                };
-                for (e, eff) in clauses[c].effects.iter().enumerate() {
-                    if eff.p > 0.0 {
-                        push(eff.p, self.effect_result(action, c, e, state));
-                    }
-                }
-            }
-        }
+        let mut deltas = Vec::with_capacity(4);
+        self.deltas_into(state, &values, action, &mut deltas);
+        out.extend(deltas.iter().map(|d| self.to_outcome(state, &values, d)));
     }
 
     /// The exact, merged outcome distribution of `action` in `state`.
@@ -359,35 +545,13 @@ impl Compiled {
     /// Sample one step of `action` from non-terminal `state`.
     #[inline]
     pub fn step<R: Rng + ?Sized>(&self, state: State, action: usize, rng: &mut R) -> Transition {
-        let u: f64 = rng.gen();
-        if let Some(mv) = &self.moves[action] {
-            let dir = mv
-                .choices
-                .iter()
-                .find(|&&(acc, _)| u < acc)
-                .or(mv.choices.last())
-                .map(|&(_, d)| d)
-                .unwrap_or(None);
-            return self.move_result(mv, state, dir);
-        }
-        match self.clause_index(action, state) {
-            None => self.land(state, self.model.step_reward, false),
-            Some(c) => {
-                let ActionKind::Rule { clauses } = &self.model.actions[action].kind else {
-                    unreachable!("only rules have clauses")
-                };
-                let effects = &clauses[c].effects;
-                let mut acc = 0.0;
-                let mut chosen = effects.len() - 1;
-                for (e, eff) in effects.iter().enumerate() {
-                    acc += eff.p;
-                    if u < acc {
-                        chosen = e;
-                        break;
-                    }
-                }
-                self.effect_result(action, c, chosen, state)
-            }
+        let mut values: SmallVec<[Value; 8]> = SmallVec::from_elem(0, self.num_vars());
+        self.space.decode(state, &mut values);
+        let d = self.sample_delta(state, &values, action, rng);
+        Transition {
+            next: (!d.left).then(|| self.apply(state, &values, &d.changes)),
+            reward: d.reward,
+            terminal: d.terminal,
         }
     }
 
@@ -442,7 +606,11 @@ impl Compiled {
         self.sample_where(rng, |_| true)
     }
 
-    fn sample_where<R: Rng + ?Sized>(&self, rng: &mut R, keep: impl Fn(State) -> bool) -> Option<State> {
+    fn sample_where<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        keep: impl Fn(State) -> bool,
+    ) -> Option<State> {
         let n = u64::try_from(self.space.len()).ok()?;
         if n == 0 {
             return None;

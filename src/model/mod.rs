@@ -4,7 +4,9 @@ mod compiled;
 mod space;
 mod types;
 
-pub use compiled::{Compiled, LimitExceeded, Outcome, Transition, DEFAULT_STATE_LIMIT};
+pub use compiled::{
+    Compiled, Delta, LimitExceeded, Outcome, Overlay, Transition, DEFAULT_STATE_LIMIT,
+};
 pub use space::{Packed, Space, State, Values};
 pub use types::*;
 

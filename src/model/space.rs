@@ -1,7 +1,9 @@
 //! The state space: mixed-radix indexing over the product of the variables,
 //! first variable most significant, and validity of encoded objects.
 
-use super::types::{Cond, CmpOp, Model, Placement, Value, VariableKind};
+use strength_reduce::StrengthReducedU64;
+
+use super::types::{CmpOp, Cond, Model, Placement, Value, VariableKind};
 
 /// A state: its mixed-radix index over the full product of the variables.
 pub type State = u64;
@@ -11,6 +13,9 @@ pub type State = u64;
 pub struct Space {
     radix: Vec<u64>,
     stride: Vec<u64>,
+    /// Division by a stride or a radix, without a hardware divide.
+    fast_stride: Vec<StrengthReducedU64>,
+    fast_radix: Vec<StrengthReducedU64>,
     len: u128,
 }
 
@@ -29,7 +34,14 @@ impl Space {
             stride[i] = u64::try_from(len).unwrap_or(u64::MAX);
             len = len.saturating_mul(radix[i] as u128);
         }
-        Space { radix, stride, len }
+        let fast = |v: &u64| StrengthReducedU64::new((*v).max(1));
+        Space {
+            fast_stride: stride.iter().map(fast).collect(),
+            fast_radix: radix.iter().map(fast).collect(),
+            radix,
+            stride,
+            len,
+        }
     }
 
     /// Size of the full product (valid or not).
@@ -65,7 +77,7 @@ impl Space {
     /// The value of variable `i` in `state`.
     #[inline]
     pub fn get(&self, state: State, i: usize) -> Value {
-        ((state / self.stride[i]) % self.radix[i]) as Value
+        ((state / self.fast_stride[i]) % self.fast_radix[i]) as Value
     }
 
     /// `state` with variable `i` set to `value`.
@@ -76,9 +88,13 @@ impl Space {
     }
 
     /// All values of `state`, into `out` (one per variable).
+    #[inline]
     pub fn decode(&self, state: State, out: &mut [Value]) {
-        for (i, slot) in out.iter_mut().enumerate().take(self.radix.len()) {
-            *slot = self.get(state, i);
+        let mut q = state;
+        for i in (0..self.radix.len()).rev() {
+            let (div, rem) = StrengthReducedU64::div_rem(q, self.fast_radix[i]);
+            out[i] = rem as Value;
+            q = div;
         }
     }
 
@@ -90,6 +106,7 @@ impl Space {
     }
 
     /// The index of these values.
+    #[inline]
     pub fn encode(&self, values: &[Value]) -> State {
         values
             .iter()
@@ -167,7 +184,11 @@ impl Model {
             }
             Placement::Encoded { vars, codes } => codes
                 .iter()
-                .position(|code| code.iter().zip(vars).all(|(&c, &var)| values.value(var) == c))
+                .position(|code| {
+                    code.iter()
+                        .zip(vars)
+                        .all(|(&c, &var)| values.value(var) == c)
+                })
                 .map(|c| c as u32),
         }
     }
@@ -175,10 +196,13 @@ impl Model {
     /// Whether these values form a valid state: every encoded object's values
     /// are the code of some cell.
     pub fn is_valid<V: Values + ?Sized>(&self, values: &V) -> bool {
-        self.objects.iter().enumerate().all(|(o, obj)| match obj.placement {
-            Placement::CellVar { .. } => true,
-            Placement::Encoded { .. } => self.object_cell(o, values).is_some(),
-        })
+        self.objects
+            .iter()
+            .enumerate()
+            .all(|(o, obj)| match obj.placement {
+                Placement::CellVar { .. } => true,
+                Placement::Encoded { .. } => self.object_cell(o, values).is_some(),
+            })
     }
 
     /// The integer (for a range variable) or label of a value.
@@ -200,7 +224,7 @@ mod tests {
     fn mixed_radix_first_variable_most_significant() {
         let space = Space::from_radix(vec![3, 4, 5]);
         assert_eq!(space.len(), 60);
-        assert_eq!(space.encode(&[1, 2, 3]), 1 * 20 + 2 * 5 + 3);
+        assert_eq!(space.encode(&[1, 2, 3]), 20 + 2 * 5 + 3);
         let s = space.encode(&[2, 3, 4]);
         assert_eq!(space.values(s), vec![2, 3, 4]);
         assert_eq!(space.get(space.set(s, 1, 0), 1), 0);

@@ -110,7 +110,10 @@ pub enum Placement {
     CellVar { var: usize },
     /// Range variables computed from the cell: `codes[cell][k]` is the value
     /// index of `vars[k]` in that cell. No two cells share a code (checked).
-    Encoded { vars: Vec<usize>, codes: Vec<Vec<Value>> },
+    Encoded {
+        vars: Vec<usize>,
+        codes: Vec<Vec<Value>>,
+    },
 }
 
 /// How a move may slip.
@@ -142,11 +145,21 @@ pub enum Cond {
     True,
     /// `var OP value`, comparing value indices (monotone in the integer for a
     /// range variable).
-    Cmp { var: usize, op: CmpOp, value: Value },
+    Cmp {
+        var: usize,
+        op: CmpOp,
+        value: Value,
+    },
     /// `var in {…}`.
-    In { var: usize, values: Vec<Value> },
+    In {
+        var: usize,
+        values: Vec<Value>,
+    },
     /// An object stands on a cell.
-    At { object: usize, cell: u32 },
+    At {
+        object: usize,
+        cell: u32,
+    },
     And(Vec<Cond>),
     Or(Vec<Cond>),
     Not(Box<Cond>),

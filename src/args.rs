@@ -1,0 +1,164 @@
+//! The clap types of every subcommand.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// porl: compile factored MDPs into partial-order task hierarchies and solve
+/// them with hierarchical reinforcement learning.
+#[derive(Parser, Debug)]
+#[command(name = "porl", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Validate a domain and summarise its variables, actions and sizes.
+    Check(CheckArgs),
+    /// Run random-policy episodes with the seeded sampler.
+    Simulate(SimulateArgs),
+    /// Export the flat model (every state, action and outcome).
+    Export(ExportArgs),
+    /// Decompose a domain into its partial-order task hierarchy.
+    Compile(CompileArgs),
+    /// One row of Table 1 statistics per domain.
+    Stats(StatsArgs),
+}
+
+/// Options every command that reads a domain shares.
+#[derive(Args, Debug, Clone)]
+pub struct DomainArgs {
+    /// The `.dom` file.
+    pub file: PathBuf,
+    /// Override a constant: `--set slip=0`.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    pub set: Vec<(String, f64)>,
+    /// The most states a command may enumerate.
+    #[arg(long, value_name = "N", default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
+    pub max_states: u64,
+}
+
+fn parse_set(s: &str) -> Result<(String, f64), String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected NAME=VALUE, found `{s}`"))?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{value}` is not a number"))?;
+    Ok((name.trim().to_string(), value))
+}
+
+/// `porl check`.
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    pub domain: DomainArgs,
+}
+
+/// `porl simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    /// Primitive steps to run in total.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub steps: u64,
+    /// Seed of the portable generator.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Cut an episode after this many steps (it then counts as truncated).
+    #[arg(long, value_name = "N")]
+    pub episode_cap: Option<u64>,
+}
+
+/// Output formats of `export`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportFormat {
+    Json,
+}
+
+/// `porl export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    #[arg(long, value_enum, default_value_t = ExportFormat::Json)]
+    pub format: ExportFormat,
+    /// Write here (whole or not at all) instead of standard output.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// Output formats of `compile`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HierarchyFormat {
+    Text,
+    Dot,
+    Json,
+}
+
+/// Discovery paths.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DiscoveryArg {
+    /// Exact when the state space fits `--max-states`, sampled otherwise.
+    Auto,
+    /// Read the compiled model.
+    Exact,
+    /// Random exploration through the sampler.
+    Sample,
+}
+
+/// Options of the discovery.
+#[derive(Args, Debug, Clone)]
+pub struct DiscoveryArgs {
+    #[arg(long, value_enum, default_value_t = DiscoveryArg::Auto)]
+    pub discovery: DiscoveryArg,
+    /// Exploration steps of sampled discovery (default: scaled to the domain).
+    #[arg(long, value_name = "N")]
+    pub explore_steps: Option<u64>,
+    /// Seed of sampled discovery.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// `porl compile`.
+#[derive(Args, Debug)]
+pub struct CompileArgs {
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    #[command(flatten)]
+    pub discovery: DiscoveryArgs,
+    #[arg(long, value_enum, default_value_t = HierarchyFormat::Text)]
+    pub format: HierarchyFormat,
+    /// Write here (whole or not at all) instead of standard output.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// Output formats of `stats`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatsFormat {
+    Text,
+    Json,
+}
+
+/// `porl stats`.
+#[derive(Args, Debug)]
+pub struct StatsArgs {
+    /// The `.dom` files.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Override a constant in every file: `--set slip=0`.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    pub set: Vec<(String, f64)>,
+    #[arg(long, default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
+    pub max_states: u64,
+    #[command(flatten)]
+    pub discovery: DiscoveryArgs,
+    #[arg(long, value_enum, default_value_t = StatsFormat::Text)]
+    pub format: StatsFormat,
+}

@@ -1,0 +1,53 @@
+//! `porl check`: validate a domain and summarise it.
+
+use std::fmt::Write;
+
+use miette::Result;
+use porl::decompose::valid_count;
+
+use crate::args::CheckArgs;
+
+pub fn run(a: CheckArgs) -> Result<()> {
+    let cm = super::load_domain(&a.domain)?;
+    let m = &cm.model;
+    let mut out = String::new();
+    let _ = writeln!(out, "domain {} ({}): ok", m.name, a.domain.file.display());
+    let _ = writeln!(out);
+    let width = m.vars.iter().map(|v| v.name.len()).max().unwrap_or(0);
+    let _ = writeln!(out, "variables ({})", m.vars.len());
+    for (i, v) in m.vars.iter().enumerate() {
+        let all: Vec<u32> = (0..v.labels.len() as u32).collect();
+        let _ = writeln!(
+            out,
+            "  {:width$}  {:>5} values  {}",
+            v.name,
+            v.labels.len(),
+            porl::render::render_values(&cm, i, &all)
+        );
+    }
+    let _ = writeln!(out, "actions ({})", m.actions.len());
+    for chunk in m.actions.chunks(8) {
+        let names: Vec<&str> = chunk.iter().map(|a| a.name.as_str()).collect();
+        let _ = writeln!(out, "  {}", names.join(" "));
+    }
+    let states = valid_count(&cm);
+    let actions = m.actions.len() as u128;
+    let _ = writeln!(out);
+    let _ = writeln!(out, "valid states |S|   {}", group(states));
+    let _ = writeln!(out, "actions |A|        {}", actions);
+    let _ = writeln!(out, "flat |S|×|A|       {}", group(states * actions));
+    super::emit(None, &out)
+}
+
+/// `13130000` as `13,130,000`.
+pub fn group(n: u128) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (k, c) in s.chars().enumerate() {
+        if k > 0 && (s.len() - k) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}

@@ -1,0 +1,30 @@
+//! `porl export`: the flat model as JSON.
+
+use miette::{miette, IntoDiagnostic, Result};
+use porl::export::{write_flat_json, ExportError};
+
+use crate::args::ExportArgs;
+
+pub fn run(a: ExportArgs) -> Result<()> {
+    let cm = super::load_domain(&a.domain)?;
+    cm.check_limit(a.domain.max_states)
+        .map_err(super::limit_error)?;
+    let limit = a.domain.max_states;
+    let fill = |w: &mut dyn std::io::Write| {
+        write_flat_json(&cm, limit, &mut { w }).map_err(|e| match e {
+            ExportError::Io(e) => e,
+            other => std::io::Error::other(other.to_string()),
+        })
+    };
+    match &a.output {
+        Some(p) => super::write_atomic(p, fill),
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = std::io::BufWriter::new(stdout.lock());
+            fill(&mut lock).into_diagnostic()?;
+            std::io::Write::flush(&mut lock)
+                .into_diagnostic()
+                .map_err(|e| miette!("{e}"))
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! One module per subcommand, plus what they share: loading a domain and
+//! writing an output file whole or not at all.
+
+pub mod check;
+pub mod compile;
+pub mod export;
+pub mod simulate;
+pub mod stats;
+
+use std::io::Write;
+use std::path::Path;
+
+use miette::{miette, IntoDiagnostic, Result, WrapErr};
+use porl::decompose::{Choice, SampleOptions};
+use porl::model::Compiled;
+
+use crate::args::{DiscoveryArg, DiscoveryArgs, DomainArgs};
+
+/// Read, parse, check and compile a domain file.
+pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
+    let src = std::fs::read_to_string(file)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot read {}", file.display()))?;
+    let name = file.display().to_string();
+    let model = porl::diagnostics::compile_source(&name, &src, set).map_err(miette::Report::new)?;
+    Ok(Compiled::new(model))
+}
+
+/// Load from the shared domain options.
+pub fn load_domain(d: &DomainArgs) -> Result<Compiled> {
+    load(&d.file, &d.set)
+}
+
+/// The state-space limit error as a diagnostic.
+pub fn limit_error(e: porl::model::LimitExceeded) -> miette::Report {
+    miette::Report::new(porl::diagnostics::Error::StateLimit {
+        size: e.size,
+        limit: e.limit,
+    })
+}
+
+/// The discovery path the options ask for.
+pub fn choice(cm: &Compiled, d: &DiscoveryArgs) -> Choice {
+    let steps = d
+        .explore_steps
+        .unwrap_or_else(|| porl::decompose::default_explore_steps(cm));
+    let opts = SampleOptions::new(steps, d.seed);
+    match d.discovery {
+        DiscoveryArg::Auto => Choice::Auto(opts),
+        DiscoveryArg::Exact => Choice::Exact,
+        DiscoveryArg::Sample => Choice::Sample(opts),
+    }
+}
+
+/// Write `text` to `path` whole or not at all (a temporary file in the same
+/// folder, renamed into place), or to standard output.
+pub fn emit(path: Option<&Path>, text: &str) -> Result<()> {
+    match path {
+        None => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(text.as_bytes()).into_diagnostic()?;
+            out.flush().into_diagnostic()
+        }
+        Some(p) => write_atomic(p, |w| w.write_all(text.as_bytes())),
+    }
+}
+
+/// Write through `fill` into a temporary file beside `path`, then rename it.
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot create a file in {}", dir.display()))?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut w)
+            .and_then(|_| w.flush())
+            .into_diagnostic()
+            .wrap_err_with(|| format!("cannot write {}", path.display()))?;
+    }
+    tmp.persist(path)
+        .map_err(|e| miette!("cannot write {}: {}", path.display(), e.error))?;
+    Ok(())
+}

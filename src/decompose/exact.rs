@@ -1,0 +1,191 @@
+//! Exact discovery: every valid, non-terminal (state, action) pair of the
+//! compiled model, projected onto every variable.
+
+use rayon::prelude::*;
+use smallvec::SmallVec;
+
+use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
+use super::Discovery;
+use crate::model::{Compiled, Delta, LimitExceeded, Value};
+
+/// A projected next-value distribution, sorted by symbol.
+type Dist = SmallVec<[(Value, f64); 4]>;
+
+/// Distributions agree when every probability is within this of the other.
+const TOLERANCE: f64 = 1e-9;
+
+fn same(a: &Dist, b: &Dist) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.0 == y.0 && (x.1 - y.1).abs() <= TOLERANCE)
+}
+
+/// One chunk's findings: evidence plus the first context's distribution of
+/// every pair (to compare chunks).
+struct Chunk {
+    actions: usize,
+    read: u64,
+    pairs: Vec<Vec<PairEvidence>>,
+    reference: Vec<Vec<Option<Dist>>>,
+}
+
+impl Chunk {
+    fn new(cm: &Compiled) -> Chunk {
+        let a = cm.num_actions();
+        let pairs = (0..cm.num_vars())
+            .map(|i| vec![PairEvidence::default(); cm.space.radix(i) as usize * a])
+            .collect();
+        let reference = (0..cm.num_vars())
+            .map(|i| vec![None; cm.space.radix(i) as usize * a])
+            .collect();
+        Chunk {
+            actions: a,
+            read: 0,
+            pairs,
+            reference,
+        }
+    }
+
+    fn observe(&mut self, values: &[Value], a: usize, deltas: &[Delta]) {
+        let actions = self.actions;
+        // Changed set and "touches" mask of each outcome, computed once.
+        let mut changed: SmallVec<[ChangedSet; 8]> = SmallVec::new();
+        let mut touched = 0u64;
+        for d in deltas {
+            let bits = d.changes.iter().fold(0u64, |b, &(j, _)| b | 1 << j);
+            touched |= bits;
+            changed.push(if d.terminal || d.left {
+                ChangedSet::ALL
+            } else {
+                ChangedSet(bits)
+            });
+        }
+        let any_left = deltas.iter().any(|d| d.left);
+        for (i, &v) in values.iter().enumerate() {
+            let idx = v as usize * actions + a;
+            let ev = &mut self.pairs[i][idx];
+            ev.seen = true;
+            for &c in &changed {
+                if c.has_other_than(i) {
+                    ev.add_exit(c);
+                }
+            }
+            let reference = &mut self.reference[i][idx];
+            if touched & (1 << i) == 0 && !any_left {
+                // Fast path: the variable stays put in every outcome.
+                match reference {
+                    None => {
+                        *reference = Some(smallvec::smallvec![(v, 1.0)]);
+                        ev.stationary = true;
+                    }
+                    Some(r) => {
+                        if !(r.len() == 1 && r[0].0 == v) {
+                            ev.stationary = false;
+                        }
+                    }
+                }
+                continue;
+            }
+            let mut dist: Dist = SmallVec::new();
+            for (d, &c) in deltas.iter().zip(&changed) {
+                let sym = if d.left {
+                    LEFT
+                } else {
+                    d.changes
+                        .iter()
+                        .find(|&&(j, _)| j == i)
+                        .map_or(v, |&(_, x)| x)
+                };
+                match dist.iter_mut().find(|(x, _)| *x == sym) {
+                    Some(e) => e.1 += d.p,
+                    None => dist.push((sym, d.p)),
+                }
+                if sym != v {
+                    if sym != LEFT {
+                        ev.add_next(sym);
+                    }
+                    ev.add_change(c);
+                }
+            }
+            dist.sort_unstable_by_key(|e| e.0);
+            match reference {
+                None => {
+                    *reference = Some(dist);
+                    ev.stationary = true;
+                }
+                Some(r) => {
+                    if !same(r, &dist) {
+                        ev.stationary = false;
+                    }
+                }
+            }
+        }
+    }
+
+    fn merge(mut self, other: Chunk) -> Chunk {
+        self.read += other.read;
+        for i in 0..self.pairs.len() {
+            for idx in 0..self.pairs[i].len() {
+                let theirs = &other.pairs[i][idx];
+                if !theirs.seen {
+                    continue;
+                }
+                let mine_seen = self.pairs[i][idx].seen;
+                let stationary = if mine_seen {
+                    let agree = match (&self.reference[i][idx], &other.reference[i][idx]) {
+                        (Some(x), Some(y)) => same(x, y),
+                        _ => true,
+                    };
+                    self.pairs[i][idx].stationary && theirs.stationary && agree
+                } else {
+                    self.reference[i][idx] = other.reference[i][idx].clone();
+                    theirs.stationary
+                };
+                self.pairs[i][idx].absorb(theirs);
+                self.pairs[i][idx].stationary = stationary;
+            }
+        }
+        self
+    }
+}
+
+/// Run the exact analysis over every valid, non-terminal state.
+pub fn discover_exact(cm: &Compiled, limit: u64) -> Result<Evidence, LimitExceeded> {
+    cm.check_limit(limit)?;
+    let total = cm.space.len() as u64;
+    let chunk = 1 << 14;
+    let chunks: Vec<(u64, u64)> = (0..total.div_ceil(chunk))
+        .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
+        .collect();
+    let merged = chunks
+        .par_iter()
+        .fold(
+            || Chunk::new(cm),
+            |mut acc, &(lo, hi)| {
+                let mut buf = Vec::with_capacity(8);
+                let mut values = vec![0; cm.num_vars()];
+                for s in lo..hi {
+                    cm.space.decode(s, &mut values);
+                    if !cm.is_valid_values(values.as_slice())
+                        || cm.goal_at(values.as_slice()).is_some()
+                    {
+                        continue;
+                    }
+                    for a in 0..cm.num_actions() {
+                        cm.deltas_into(s, &values, a, &mut buf);
+                        acc.observe(&values, a, &buf);
+                        acc.read += 1;
+                    }
+                }
+                acc
+            },
+        )
+        .reduce(|| Chunk::new(cm), Chunk::merge);
+    Ok(Evidence {
+        actions: cm.num_actions(),
+        pairs: merged.pairs,
+        present: super::present_values(cm),
+        how: Discovery::Exact { pairs: merged.read },
+    })
+}

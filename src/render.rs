@@ -1,0 +1,386 @@
+//! Writing a [`Hierarchy`] as text (for a person), DOT (for Graphviz) or
+//! JSON (stable, serde-derived).
+
+use std::fmt::Write;
+
+use serde::Serialize;
+
+use crate::decompose::{hexq::Hexq, ChangedSet, Discovery, Hierarchy, MultiTaskAction, Stats};
+use crate::model::{Compiled, Value};
+
+/// The variables' names, in declaration order.
+fn names(cm: &Compiled) -> Vec<String> {
+    cm.model.vars.iter().map(|v| v.name.clone()).collect()
+}
+
+/// A set of values as runs of consecutive indices: `0..4, 7`.
+pub fn render_values(cm: &Compiled, var: usize, values: &[Value]) -> String {
+    let mut runs: Vec<(Value, Value)> = Vec::new();
+    for &v in values {
+        match runs.last_mut() {
+            Some(run) if run.1 + 1 == v => run.1 = v,
+            _ => runs.push((v, v)),
+        }
+    }
+    let parts: Vec<String> = runs
+        .iter()
+        .map(|&(a, b)| {
+            let la = cm.model.label(var, a);
+            if a == b {
+                la.to_string()
+            } else {
+                format!("{la}..{}", cm.model.label(var, b))
+            }
+        })
+        .collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// A multi-tasking action written like `(x=2, y=9, north)`.
+pub fn render_mta(cm: &Compiled, m: &MultiTaskAction) -> String {
+    let mut parts: Vec<String> = m
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| format!("{}={}", cm.model.vars[i].name, cm.model.label(i, v)))
+        .collect();
+    parts.push(cm.model.actions[m.action].name.clone());
+    format!("({})", parts.join(", "))
+}
+
+fn changed_list(cm: &Compiled, sets: &[ChangedSet]) -> String {
+    let names = names(cm);
+    sets.iter()
+        .map(|c| c.render(&names))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// The hierarchy as text for a person.
+pub fn render_text(cm: &Compiled, h: &Hierarchy) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "domain     {}", cm.model.name);
+    let _ = writeln!(out, "discovery  {}", h.discovery);
+    let _ = writeln!(out, "variables  {}", names(cm).join(", "));
+    let _ = writeln!(out);
+    let _ = writeln!(out, "projections");
+    for p in &h.projections {
+        let name = &cm.model.vars[p.var].name;
+        let _ = writeln!(
+            out,
+            "  {name}: {}, {}",
+            plural(p.regions.len(), "region", "regions"),
+            plural(p.exits.len(), "exit", "exits")
+        );
+        for (r, region) in p.regions.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "    R{r} {} ({}), {}",
+                render_values(cm, p.var, &region.values),
+                plural(region.values.len(), "value", "values"),
+                plural(region.exits.len(), "exit", "exits")
+            );
+        }
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(out, "abstract states ({})", h.abstract_states.len());
+    for (k, st) in h.abstract_states.iter().enumerate() {
+        let regions: Vec<String> = st
+            .regions
+            .iter()
+            .enumerate()
+            .map(|(i, &r)| format!("{}∈R{r}", cm.model.vars[i].name))
+            .collect();
+        let _ = writeln!(
+            out,
+            "  A{k} ({}): {}",
+            regions.join(", "),
+            plural(
+                st.actions.len(),
+                "multi-tasking action",
+                "multi-tasking actions"
+            )
+        );
+        for m in &st.actions {
+            let _ = writeln!(
+                out,
+                "    {}  changes {}",
+                render_mta(cm, m),
+                changed_list(cm, &m.changed)
+            );
+        }
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(out, "subtasks ({})", h.subtasks.len());
+    for s in &h.subtasks {
+        let region = &h.projections[s.var].regions[s.region];
+        let _ = writeln!(
+            out,
+            "  {} -> {} in R{} ({}): {} entries",
+            cm.model.vars[s.var].name,
+            cm.model.label(s.var, s.target),
+            s.region,
+            plural(region.values.len(), "value", "values"),
+            s.entries
+        );
+    }
+    let _ = writeln!(out);
+    out.push_str(&render_stats_block(&h.stats, h.hexq.as_ref()));
+    out
+}
+
+fn render_stats_block(s: &Stats, hexq: Option<&Hexq>) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "table sizes");
+    let _ = writeln!(out, "  flat |S|×|A|      {}", s.flat_entries);
+    let _ = writeln!(out, "  abstract states   {}", s.abstract_states);
+    let _ = writeln!(
+        out,
+        "  root entries      {} ({:.2} per state, {:.2}% of flat)",
+        s.root_entries, s.mtas_per_state, s.root_percent
+    );
+    let _ = writeln!(out, "  subtask entries   {}", s.subtask_entries);
+    let _ = writeln!(
+        out,
+        "  total             {} ({:.2}% of flat)",
+        s.total_entries, s.total_percent
+    );
+    if let Some(hq) = hexq {
+        let _ = writeln!(
+            out,
+            "  HEXQ total        {} (order {})",
+            hq.total_entries,
+            hq.order.join(", ")
+        );
+    }
+    out
+}
+
+/// Escape a label for DOT.
+fn dot_escape(s: &str) -> String {
+    s.replace('\\', "\\\\").replace('"', "\\\"")
+}
+
+/// The hierarchy as a Graphviz digraph: root, abstract states, each
+/// multi-tasking action as a ⊕ node with edges to its subtasks and its
+/// primitive exit action.
+pub fn render_dot(cm: &Compiled, h: &Hierarchy) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "digraph \"{}\" {{", dot_escape(&cm.model.name));
+    let _ = writeln!(out, "  rankdir=TB;");
+    let _ = writeln!(out, "  node [fontname=\"Helvetica\", fontsize=10];");
+    let _ = writeln!(
+        out,
+        "  root [shape=box, style=bold, label=\"root\\n{}\"];",
+        dot_escape(&cm.model.name)
+    );
+    for (k, st) in h.abstract_states.iter().enumerate() {
+        let regions: Vec<String> = st
+            .regions
+            .iter()
+            .enumerate()
+            .map(|(i, &r)| {
+                format!(
+                    "{} ∈ {}",
+                    cm.model.vars[i].name,
+                    render_values(cm, i, &h.projections[i].regions[r].values)
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "  a{k} [shape=ellipse, label=\"A{k}\\n{}\"];",
+            dot_escape(&regions.join("\\n"))
+        );
+        let _ = writeln!(out, "  root -> a{k};");
+        for (j, m) in st.actions.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "  a{k}_m{j} [shape=circle, label=\"⊕\", tooltip=\"{}\"];",
+                dot_escape(&render_mta(cm, m))
+            );
+            let _ = writeln!(
+                out,
+                "  a{k} -> a{k}_m{j} [label=\"{}\"];",
+                dot_escape(&render_mta(cm, m))
+            );
+            for (i, &v) in m.targets.iter().enumerate() {
+                let _ = writeln!(out, "  a{k}_m{j} -> s{i}_{}_{v};", st.regions[i]);
+            }
+            let _ = writeln!(out, "  a{k}_m{j} -> p{} [style=dashed];", m.action);
+        }
+    }
+    for s in &h.subtasks {
+        let _ = writeln!(
+            out,
+            "  s{}_{}_{} [shape=box, label=\"{} → {}\\nR{} ({} entries)\"];",
+            s.var,
+            s.region,
+            s.target,
+            dot_escape(&cm.model.vars[s.var].name),
+            dot_escape(cm.model.label(s.var, s.target)),
+            s.region,
+            s.entries
+        );
+    }
+    let mut used: Vec<usize> = h
+        .abstract_states
+        .iter()
+        .flat_map(|s| s.actions.iter().map(|m| m.action))
+        .collect();
+    used.sort_unstable();
+    used.dedup();
+    for a in used {
+        let _ = writeln!(
+            out,
+            "  p{a} [shape=plaintext, label=\"{}\"];",
+            dot_escape(&cm.model.actions[a].name)
+        );
+    }
+    let _ = writeln!(out, "}}");
+    out
+}
+
+/// The stable JSON form of a hierarchy.
+#[derive(Serialize)]
+pub struct HierarchyJson {
+    pub domain: String,
+    pub discovery: Discovery,
+    pub variables: Vec<VariableJson>,
+    pub abstract_states: Vec<AbstractStateJson>,
+    pub subtasks: Vec<SubtaskJson>,
+    pub stats: Stats,
+    pub hexq: Option<Hexq>,
+}
+
+/// One variable's projection.
+#[derive(Serialize)]
+pub struct VariableJson {
+    pub name: String,
+    pub exits: Vec<ExitJson>,
+    pub regions: Vec<RegionJson>,
+}
+
+/// One exit `(v, a, C)`.
+#[derive(Serialize)]
+pub struct ExitJson {
+    pub value: String,
+    pub action: String,
+    pub changed: String,
+}
+
+/// One region.
+#[derive(Serialize)]
+pub struct RegionJson {
+    pub values: Vec<String>,
+    pub exits: usize,
+}
+
+/// One abstract state.
+#[derive(Serialize)]
+pub struct AbstractStateJson {
+    /// Region index per variable.
+    pub regions: Vec<usize>,
+    pub multi_tasking_actions: Vec<MtaJson>,
+}
+
+/// One multi-tasking action.
+#[derive(Serialize)]
+pub struct MtaJson {
+    /// Target value per variable.
+    pub targets: Vec<String>,
+    pub action: String,
+    pub changed: Vec<String>,
+}
+
+/// One subtask.
+#[derive(Serialize)]
+pub struct SubtaskJson {
+    pub variable: String,
+    pub region: usize,
+    pub target: String,
+    pub entries: u64,
+}
+
+/// The hierarchy as its JSON view.
+pub fn hierarchy_json(cm: &Compiled, h: &Hierarchy) -> HierarchyJson {
+    let names = names(cm);
+    let m = &cm.model;
+    HierarchyJson {
+        domain: m.name.clone(),
+        discovery: h.discovery,
+        variables: h
+            .projections
+            .iter()
+            .map(|p| VariableJson {
+                name: m.vars[p.var].name.clone(),
+                exits: p
+                    .exits
+                    .iter()
+                    .map(|e| ExitJson {
+                        value: m.label(p.var, e.value).to_string(),
+                        action: m.actions[e.action].name.clone(),
+                        changed: e.changed.render(&names),
+                    })
+                    .collect(),
+                regions: p
+                    .regions
+                    .iter()
+                    .map(|r| RegionJson {
+                        values: r
+                            .values
+                            .iter()
+                            .map(|&v| m.label(p.var, v).to_string())
+                            .collect(),
+                        exits: r.exits.len(),
+                    })
+                    .collect(),
+            })
+            .collect(),
+        abstract_states: h
+            .abstract_states
+            .iter()
+            .map(|s| AbstractStateJson {
+                regions: s.regions.clone(),
+                multi_tasking_actions: s
+                    .actions
+                    .iter()
+                    .map(|a| MtaJson {
+                        targets: a
+                            .targets
+                            .iter()
+                            .enumerate()
+                            .map(|(i, &v)| m.label(i, v).to_string())
+                            .collect(),
+                        action: m.actions[a.action].name.clone(),
+                        changed: a.changed.iter().map(|c| c.render(&names)).collect(),
+                    })
+                    .collect(),
+            })
+            .collect(),
+        subtasks: h
+            .subtasks
+            .iter()
+            .map(|s| SubtaskJson {
+                variable: m.vars[s.var].name.clone(),
+                region: s.region,
+                target: m.label(s.var, s.target).to_string(),
+                entries: s.entries,
+            })
+            .collect(),
+        stats: h.stats.clone(),
+        hexq: h.hexq.clone(),
+    }
+}
+
+/// The hierarchy as pretty JSON.
+pub fn render_json(cm: &Compiled, h: &Hierarchy) -> String {
+    let mut s = serde_json::to_string_pretty(&hierarchy_json(cm, h))
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    s.push('\n');
+    s
+}
