@@ -9,4 +9,5 @@ pub mod diagnostics;
 pub mod export;
 pub mod model;
 pub mod render;
+pub mod solve;
 pub mod syntax;
