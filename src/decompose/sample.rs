@@ -29,7 +29,7 @@ use statrs::distribution::{Binomial, DiscreteCDF};
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
-use crate::model::{rng, Compiled, State, Value};
+use crate::model::{rng, Compiled, Value};
 
 /// Settings of the sampled discovery.
 #[derive(Clone, Copy, Debug)]
@@ -66,66 +66,108 @@ const SYMBOLS: usize = 8;
 const STREAMS: u64 = 8;
 
 /// Counts of one stream.
+///
+/// Per-context rows are kept only for pairs that have shown two or more
+/// projected symbols: a pair with a single symbol is stationary whatever
+/// the context. Rows start counting when the second symbol appears; the
+/// samples before that are all of one symbol in every context, so leaving
+/// them out does not bias a row against the rest.
 struct Tally {
     actions: usize,
     pairs: Vec<Vec<PairEvidence>>,
     /// `symbols[i][pair]`: symbols in first-seen order.
     symbols: Vec<Vec<SmallVec<[Value; SYMBOLS]>>>,
-    /// `rows[i][pair][j]`: counts by (value of j, symbol), `radix_j * SYMBOLS`.
-    rows: Vec<Vec<Vec<Vec<u32>>>>,
+    /// `start[i][pair]`: offset of the pair's rows in `arena[i]`, or
+    /// `NO_ROWS`. A pair's rows are, for every other variable `j` in order,
+    /// `radix_j * SYMBOLS` counts by (value of j, symbol).
+    start: Vec<Vec<usize>>,
+    arena: Vec<Vec<u32>>,
+    /// `offset[i][j]`: where variable j's rows begin inside a pair's block.
+    offset: Vec<Vec<usize>>,
+    block: Vec<usize>,
+    /// `counts[i][pair][k]`: samples of symbol slot `k`, pooled over contexts.
+    counts: Vec<Vec<[u32; SYMBOLS]>>,
+    /// `internal[i][pair]`: samples that changed no other variable and did
+    /// not terminate, and the sum of their rewards.
+    internal: Vec<Vec<(u32, f64)>>,
     overflow: bool,
 }
+
+const NO_ROWS: usize = usize::MAX;
 
 impl Tally {
     fn new(cm: &Compiled) -> Tally {
         let n = cm.num_vars();
         let actions = cm.num_actions();
-        let pairs = (0..n)
-            .map(|i| vec![PairEvidence::default(); cm.space.radix(i) as usize * actions])
-            .collect();
-        let symbols = (0..n)
-            .map(|i| vec![SmallVec::new(); cm.space.radix(i) as usize * actions])
-            .collect();
-        let rows = (0..n)
-            .map(|i| vec![Vec::new(); cm.space.radix(i) as usize * actions])
-            .collect();
+        let per = |i: usize| cm.space.radix(i) as usize * actions;
+        let mut offset = vec![vec![NO_ROWS; n]; n];
+        let mut block = vec![0; n];
+        for i in 0..n {
+            for j in (0..n).filter(|&j| j != i) {
+                offset[i][j] = block[i];
+                block[i] += cm.space.radix(j) as usize * SYMBOLS;
+            }
+        }
         Tally {
             actions,
-            pairs,
-            symbols,
-            rows,
+            pairs: (0..n).map(|i| vec![PairEvidence::default(); per(i)]).collect(),
+            symbols: (0..n).map(|i| vec![SmallVec::new(); per(i)]).collect(),
+            start: (0..n).map(|i| vec![NO_ROWS; per(i)]).collect(),
+            arena: vec![Vec::new(); n],
+            offset,
+            block,
+            counts: (0..n).map(|i| vec![[0; SYMBOLS]; per(i)]).collect(),
+            internal: (0..n).map(|i| vec![(0, 0.0); per(i)]).collect(),
             overflow: false,
         }
     }
 
-    fn observe(&mut self, cm: &Compiled, s: State, a: usize, next: Option<State>, terminal: bool) {
-        let n = cm.num_vars();
+    /// The rows block of pair `idx` of variable `i`, allocated on first use.
+    fn rows_of(&mut self, i: usize, idx: usize) -> usize {
+        if self.start[i][idx] == NO_ROWS {
+            self.start[i][idx] = self.arena[i].len();
+            let len = self.arena[i].len() + self.block[i];
+            self.arena[i].resize(len, 0);
+        }
+        self.start[i][idx]
+    }
+
+    fn observe(
+        &mut self,
+        values: &[Value],
+        a: usize,
+        next: Option<&[Value]>,
+        terminal: bool,
+        reward: f64,
+    ) {
         let changed = match (terminal, next) {
             (true, _) | (false, None) => ChangedSet::ALL,
-            (false, Some(nx)) => {
-                let mut bits = 0u64;
-                for j in 0..n {
-                    if cm.space.get(nx, j) != cm.space.get(s, j) {
-                        bits |= 1 << j;
-                    }
-                }
-                ChangedSet(bits)
-            }
+            (false, Some(nx)) => ChangedSet(
+                values
+                    .iter()
+                    .zip(nx)
+                    .enumerate()
+                    .filter(|(_, (x, y))| x != y)
+                    .fold(0u64, |b, (j, _)| b | 1 << j),
+            ),
         };
-        for i in 0..n {
-            let v = cm.space.get(s, i);
+        for (i, &v) in values.iter().enumerate() {
             let idx = v as usize * self.actions + a;
-            let sym = next.map_or(LEFT, |nx| cm.space.get(nx, i));
+            let sym = next.map_or(LEFT, |nx| nx[i]);
             let ev = &mut self.pairs[i][idx];
             ev.seen = true;
-            if sym != v && sym != LEFT {
-                ev.add_next(sym);
+            if sym != v {
+                if sym != LEFT {
+                    ev.add_next(sym);
+                }
+                ev.add_change(changed);
             }
             if changed.has_other_than(i) {
                 ev.add_exit(changed);
-            }
-            if sym != v {
-                ev.add_change(changed);
+            } else {
+                let e = &mut self.internal[i][idx];
+                e.0 += 1;
+                e.1 += reward;
             }
             let syms = &mut self.symbols[i][idx];
             let k = match syms.iter().position(|&x| x == sym) {
@@ -139,24 +181,39 @@ impl Tally {
                     continue;
                 }
             };
-            let rows = &mut self.rows[i][idx];
-            if rows.is_empty() {
-                *rows = (0..n)
-                    .map(|j| {
-                        if j == i {
-                            Vec::new()
-                        } else {
-                            vec![0; cm.space.radix(j) as usize * SYMBOLS]
-                        }
-                    })
-                    .collect();
+            self.counts[i][idx][k] += 1;
+            if self.symbols[i][idx].len() < 2 {
+                continue;
             }
-            for (j, row) in rows.iter_mut().enumerate() {
+            let base = self.rows_of(i, idx);
+            let arena = &mut self.arena[i];
+            for (j, &w) in values.iter().enumerate() {
                 if j != i {
-                    row[cm.space.get(s, j) as usize * SYMBOLS + k] += 1;
+                    arena[base + self.offset[i][j] + w as usize * SYMBOLS + k] += 1;
                 }
             }
         }
+    }
+
+    /// The rows of pair `idx` of variable `i`, one slice per other variable.
+    fn rows(&self, i: usize, idx: usize) -> Vec<&[u32]> {
+        let base = self.start[i][idx];
+        if base == NO_ROWS {
+            return Vec::new();
+        }
+        let n = self.offset.len();
+        (0..n)
+            .filter(|&j| j != i)
+            .map(|j| {
+                let lo = base + self.offset[i][j];
+                let len = if let Some(next) = (j + 1..n).find(|&k| k != i) {
+                    self.offset[i][next] - self.offset[i][j]
+                } else {
+                    self.block[i] - self.offset[i][j]
+                };
+                &self.arena[i][lo..lo + len]
+            })
+            .collect()
     }
 
     /// Fold another stream in: symbol slots are remapped by value.
@@ -168,6 +225,9 @@ impl Tally {
                     continue;
                 }
                 self.pairs[i][idx].absorb(&other.pairs[i][idx]);
+                let (n, r) = other.internal[i][idx];
+                self.internal[i][idx].0 += n;
+                self.internal[i][idx].1 += r;
                 let mut map = [usize::MAX; SYMBOLS];
                 for (k, &sym) in other.symbols[i][idx].iter().enumerate() {
                     let syms = &mut self.symbols[i][idx];
@@ -183,19 +243,21 @@ impl Tally {
                         }
                     };
                 }
-                if self.rows[i][idx].is_empty() {
-                    self.rows[i][idx] = other.rows[i][idx]
-                        .iter()
-                        .map(|r| vec![0; r.len()])
-                        .collect();
+                for (k, &c) in other.counts[i][idx].iter().enumerate() {
+                    if c > 0 && map[k] != usize::MAX {
+                        self.counts[i][idx][map[k]] += c;
+                    }
                 }
-                for (j, theirs) in other.rows[i][idx].iter().enumerate() {
-                    let mine = &mut self.rows[i][idx][j];
-                    for (cell, &count) in theirs.iter().enumerate() {
-                        let (w, k) = (cell / SYMBOLS, cell % SYMBOLS);
-                        if count > 0 && map[k] != usize::MAX {
-                            mine[w * SYMBOLS + map[k]] += count;
-                        }
+                let theirs = other.start[i][idx];
+                if theirs == NO_ROWS {
+                    continue;
+                }
+                let base = self.rows_of(i, idx);
+                for cell in 0..self.block[i] {
+                    let count = other.arena[i][theirs + cell];
+                    let k = cell % SYMBOLS;
+                    if count > 0 && map[k] != usize::MAX {
+                        self.arena[i][base + cell - k + map[k]] += count;
                     }
                 }
             }
@@ -205,7 +267,7 @@ impl Tally {
 }
 
 /// Whether the rows of one pair show a context dependence.
-fn depends_on_context(rows: &[Vec<u32>], symbols: usize, opts: &SampleOptions) -> bool {
+fn depends_on_context(rows: &[&[u32]], symbols: usize, opts: &SampleOptions) -> bool {
     for row in rows.iter().filter(|r| !r.is_empty()) {
         let mut total = [0u64; SYMBOLS];
         for (cell, &c) in row.iter().enumerate() {
@@ -222,8 +284,16 @@ fn depends_on_context(rows: &[Vec<u32>], symbols: usize, opts: &SampleOptions) -
             for k in 0..symbols {
                 let kk = counts[k] as u64;
                 let q = (total[k] - kk) as f64 + 0.5;
-                let q = q / (rest_n as f64 + 1.0);
-                let Ok(b) = Binomial::new(q.clamp(0.0, 1.0), n) else {
+                let q = (q / (rest_n as f64 + 1.0)).clamp(0.0, 1.0);
+                // Within three standard deviations of its expectation a
+                // count is never significant at the levels used here: skip
+                // the exact tail.
+                let mean = n as f64 * q;
+                let sd = (mean * (1.0 - q)).sqrt();
+                if (kk as f64 - mean).abs() <= 3.0 * sd {
+                    continue;
+                }
+                let Ok(b) = Binomial::new(q, n) else {
                     continue;
                 };
                 let upper = if kk == 0 { 1.0 } else { b.sf(kk - 1) };
@@ -239,15 +309,57 @@ fn depends_on_context(rows: &[Vec<u32>], symbols: usize, opts: &SampleOptions) -
 
 /// Explore with the sampler, then derive the evidence.
 pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence, String> {
+    discover_sampled_with_models(cm, opts).map(|(ev, _)| ev)
+}
+
+/// The estimated model of one projected pair `(v, a)` of one variable,
+/// pooled over every context the exploration met it in.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PairModel {
+    /// `(projected next value, samples)` in first-seen order; [`LEFT`] for
+    /// an outcome that left the state space.
+    pub next: SmallVec<[(Value, u32); 4]>,
+    /// Samples of the pair (the sum of the `next` counts).
+    pub samples: u32,
+    /// Samples that changed no other variable and did not terminate.
+    pub internal: u32,
+    /// Mean reward of those internal samples (0 with none).
+    pub internal_reward: f64,
+}
+
+/// The per-variable models that the exploration estimated: what po-hrl
+/// builds its subtask policies from.
+#[derive(Clone, Debug)]
+pub struct VarModels {
+    pub actions: usize,
+    /// `pairs[i][v * actions + a]`.
+    pub pairs: Vec<Vec<PairModel>>,
+}
+
+impl VarModels {
+    /// The model of pair `(v, a)` of variable `i`.
+    pub fn pair(&self, i: usize, v: Value, a: usize) -> &PairModel {
+        &self.pairs[i][v as usize * self.actions + a]
+    }
+}
+
+/// [`discover_sampled`], also returning the estimated per-variable models
+/// (pooled next-value counts, mean internal rewards) of the same samples.
+pub fn discover_sampled_with_models(
+    cm: &Compiled,
+    opts: &SampleOptions,
+) -> Result<(Evidence, VarModels), String> {
     let per_stream = opts.steps / STREAMS;
     let extra = opts.steps % STREAMS;
-    let tally = (0..STREAMS)
+    let mut tally = (0..STREAMS)
         .into_par_iter()
         .map(|k| {
             let mut tally = Tally::new(cm);
             let mut g = rng(opts.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k + 1)));
             let budget = per_stream + u64::from(k < extra);
             let mut done = 0u64;
+            let mut values = vec![0; cm.num_vars()];
+            let mut next = vec![0; cm.num_vars()];
             while done < budget {
                 let Some(mut s) = cm.sample_any(&mut g) else {
                     return Err("no valid non-terminal state to explore from".to_string());
@@ -255,8 +367,27 @@ pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence,
                 let mut len = 0;
                 while done < budget && len < opts.episode_steps {
                     let a = g.gen_range(0..cm.num_actions());
-                    let t = cm.step(s, a, &mut g);
-                    tally.observe(cm, s, a, t.next, t.terminal);
+                    cm.space.decode(s, &mut values);
+                    let d = cm.sample_delta(s, &values, a, &mut g);
+                    let t_next = (!d.left).then(|| cm.apply(s, &values, &d.changes));
+                    if !d.left {
+                        next.copy_from_slice(&values);
+                        for &(j, x) in &d.changes {
+                            next[j] = x;
+                        }
+                    }
+                    tally.observe(
+                        &values,
+                        a,
+                        (!d.left).then_some(next.as_slice()),
+                        d.terminal,
+                        d.reward,
+                    );
+                    let t = crate::model::Transition {
+                        next: t_next,
+                        reward: d.reward,
+                        terminal: d.terminal,
+                    };
                     done += 1;
                     len += 1;
                     match (t.terminal, t.next) {
@@ -276,16 +407,44 @@ pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence,
             "a projected pair showed more than {SYMBOLS} distinct next values; sampled discovery cannot test it"
         ));
     }
-    let mut pairs = tally.pairs;
+    let models = VarModels {
+        actions: cm.num_actions(),
+        pairs: (0..tally.pairs.len())
+            .map(|i| {
+                (0..tally.pairs[i].len())
+                    .map(|idx| {
+                        let next: SmallVec<[(Value, u32); 4]> = tally.symbols[i][idx]
+                            .iter()
+                            .zip(&tally.counts[i][idx])
+                            .filter(|&(_, &c)| c > 0)
+                            .map(|(&v, &c)| (v, c))
+                            .collect();
+                        let (internal, sum) = tally.internal[i][idx];
+                        PairModel {
+                            samples: next.iter().map(|&(_, c)| c).sum(),
+                            next,
+                            internal,
+                            internal_reward: if internal == 0 {
+                                0.0
+                            } else {
+                                sum / internal as f64
+                            },
+                        }
+                    })
+                    .collect()
+            })
+            .collect(),
+    };
+    let mut pairs = std::mem::take(&mut tally.pairs);
     pairs.par_iter_mut().enumerate().for_each(|(i, ps)| {
         for (idx, ev) in ps.iter_mut().enumerate() {
             if ev.seen {
                 let syms = tally.symbols[i][idx].len();
-                ev.stationary = !depends_on_context(&tally.rows[i][idx], syms, opts);
+                ev.stationary = !depends_on_context(&tally.rows(i, idx), syms, opts);
             }
         }
     });
-    Ok(Evidence {
+    let ev = Evidence {
         actions: cm.num_actions(),
         pairs,
         present: super::present_values(cm),
@@ -293,7 +452,8 @@ pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence,
             steps: opts.steps,
             seed: opts.seed,
         },
-    })
+    };
+    Ok((ev, models))
 }
 
 /// The default exploration budget for `cm`: enough that every projected

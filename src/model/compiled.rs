@@ -114,6 +114,8 @@ pub struct Compiled {
     /// One bit per product state: does it satisfy a goal? Built when the
     /// product is at most [`TERMINAL_BITS_LIMIT`] states.
     terminal_bits: Option<Vec<u64>>,
+    /// The start state, when the start condition pins every variable.
+    pinned: Option<State>,
 }
 
 /// The largest product for which terminal states are tabulated (32 MiB).
@@ -196,6 +198,7 @@ impl Compiled {
             locators,
             moves,
             terminal_bits: None,
+            pinned: None,
         };
         if cm.space.len() <= TERMINAL_BITS_LIMIT && !cm.model.goals.is_empty() {
             let n = cm.space.len() as u64;
@@ -209,6 +212,7 @@ impl Compiled {
             }
             cm.terminal_bits = Some(bits);
         }
+        cm.pinned = cm.find_pinned_start();
         cm
     }
 
@@ -598,6 +602,10 @@ impl Compiled {
     /// Draw a state from the start distribution without enumerating: by
     /// rejection over the product, which needs no table.
     pub fn sample_start<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<State> {
+        // A fixed start pins every variable: take it directly.
+        if let Some(s) = self.pinned_start() {
+            return (!self.is_terminal(s)).then_some(s);
+        }
         self.sample_where(rng, |s| self.starts_in(s))
     }
 
@@ -615,10 +623,6 @@ impl Compiled {
         if n == 0 {
             return None;
         }
-        // A fixed start pins every variable: find it directly.
-        if let Some(s) = self.pinned_start() {
-            return keep(s).then_some(s);
-        }
         for _ in 0..1_000_000 {
             let s = rng.gen_range(0..n);
             if self.is_valid(s) && !self.is_terminal(s) && keep(s) {
@@ -631,6 +635,10 @@ impl Compiled {
     /// The single start state when the start condition pins every variable
     /// with equalities (or objects with cells).
     pub fn pinned_start(&self) -> Option<State> {
+        self.pinned
+    }
+
+    fn find_pinned_start(&self) -> Option<State> {
         use super::types::{CmpOp, Cond};
         let mut vals: Vec<Option<Value>> = vec![None; self.num_vars()];
         fn collect(c: &Cond, vals: &mut Vec<Option<Value>>, cc: &Compiled) -> bool {
