@@ -100,12 +100,8 @@ pub struct HexqLevel {
 /// every variable (indexed by variable); the fastest one is reused as level 1.
 pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, LimitExceeded> {
     cm.check_limit(limit)?;
-    let t0 = std::time::Instant::now();
     let dy = Dynamics::new(cm);
-    eprintln!("TIMING flags {:?}", t0.elapsed());
-    let t0 = std::time::Instant::now();
     let rates = change_rates(&dy);
-    eprintln!("TIMING rates {:?}", t0.elapsed());
     let order = order_by_rate(&rates);
     hexq_ordered(&dy, level1, &order, &rates, limit)
 }
@@ -241,11 +237,14 @@ struct Dynamics<'a> {
     locate: Vec<Locate>,
     /// Per action: `(object, choices)` for a move, each choice a probability
     /// and a direction (`None`: the object stays).
-    moves: Vec<Option<(usize, SmallVec<[(f64, Option<Dir>); 4]>)>>,
+    moves: Vec<Option<(usize, Choices)>>,
     /// `resolved[action][cell]`: a move's choices from each cell of its
     /// object (empty for a rule).
     resolved: Vec<Vec<SmallVec<[Resolved; 4]>>>,
 }
+
+/// A move's choices: probability and direction (`None`: stay).
+type Choices = SmallVec<[(f64, Option<Dir>); 4]>;
 
 /// One choice of a move from one cell, resolved.
 #[derive(Clone, Copy, Debug)]
@@ -307,7 +306,7 @@ impl<'a> Dynamics<'a> {
             .iter()
             .map(|a| match a.kind {
                 ActionKind::Move { object, dir, slip } => {
-                    let mut choices: SmallVec<[(f64, Option<Dir>); 4]> = SmallVec::new();
+                    let mut choices: Choices = SmallVec::new();
                     match slip {
                         Slip::None => choices.push((1.0, Some(dir))),
                         Slip::Stay(p) => {
@@ -382,7 +381,8 @@ impl<'a> Dynamics<'a> {
     /// from cell `from` to cell `to`.
     fn shift(&self, o: usize, from: u32, to: u32) -> (i64, u64) {
         let space = &self.cm.space;
-        let diff = |var: usize, a: Value, b: Value| (b as i64 - a as i64) * space.stride(var) as i64;
+        let diff =
+            |var: usize, a: Value, b: Value| (b as i64 - a as i64) * space.stride(var) as i64;
         match &self.locate[o] {
             Locate::Var { var, .. } => (diff(*var, from, to), self.code_bits(o, from, to)),
             Locate::Table { vars, codes, .. } => (
@@ -427,31 +427,6 @@ impl<'a> Dynamics<'a> {
                 (c != u32::MAX).then_some(c)
             }
         }
-    }
-
-    /// State `s` (values `vals`) with object `o` moved to `to`, and the
-    /// variables that changed.
-    #[inline]
-    fn place(&self, o: usize, s: State, vals: &[Value], to: u32) -> (State, u64) {
-        let space = &self.cm.space;
-        let mut next = s;
-        let mut bits = 0u64;
-        let mut put = |var: usize, value: Value| {
-            let old = vals[var];
-            if old != value {
-                next = next - old as u64 * space.stride(var) + value as u64 * space.stride(var);
-                bits |= 1 << var;
-            }
-        };
-        match &self.locate[o] {
-            Locate::Var { var, .. } => put(*var, to),
-            Locate::Table { vars, codes, .. } => {
-                for (k, &var) in vars.iter().enumerate() {
-                    put(var, codes[to as usize][k]);
-                }
-            }
-        }
-        (next, bits)
     }
 
     /// The variables that differ between object `o` at cell `from` and at
@@ -536,12 +511,16 @@ impl<'a> Dynamics<'a> {
             None => out.push(self.land(1.0, s, 0, false)),
             Some(clause) => {
                 for eff in clause.effects.iter().filter(|e| e.p > 0.0) {
-                    // A simultaneous assignment: the last value of a variable wins.
+                    // As the compiled model reads an assignment: the
+                    // values that differ from the current ones, the last
+                    // such one per variable.
                     let mut fin: SmallVec<[(usize, Value); 4]> = SmallVec::new();
                     for &(var, value) in &eff.assign {
-                        match fin.iter_mut().find(|(v, _)| *v == var) {
-                            Some(e) => e.1 = value,
-                            None => fin.push((var, value)),
+                        if vals[var] != value {
+                            match fin.iter_mut().find(|(v, _)| *v == var) {
+                                Some(e) => e.1 = value,
+                                None => fin.push((var, value)),
+                            }
                         }
                     }
                     let mut next = s;
@@ -765,9 +744,9 @@ fn first_level(cm: &Compiled, p: &Projection) -> Level {
     let mut state_of = vec![NONE; radix];
     let mut states = Vec::new();
     let mut region_of = Vec::new();
-    for v in 0..radix {
+    for (v, slot) in state_of.iter_mut().enumerate() {
         if let Some(Some(r)) = p.region_of.get(v) {
-            state_of[v] = states.len() as u32;
+            *slot = states.len() as u32;
             states.push((0, v as Value));
             region_of.push(*r as u32);
         }
@@ -934,6 +913,7 @@ fn analyse(dy: &Dynamics, levels: &[Level], level: &mut Level, later: &[usize]) 
                     };
                     let mut reference: Option<SmallVec<[(u32, f64); 4]>> = None;
                     last.clear();
+                    let mut memo: SmallVec<[(u32, u64, u32); 8]> = SmallVec::new();
                     ctx.iter_mut().for_each(|c| *c = 0);
                     cm.space.decode(base, &mut vals);
                     for k in 0..contexts {
@@ -967,14 +947,27 @@ fn analyse(dy: &Dynamics, levels: &[Level], level: &mut Level, later: &[usize]) 
                                 Some(_) => {
                                     // The level state moves only when a level
                                     // variable does.
-                                    let sym = if o.bits & level_mask == 0 {
+                                    let lbits = o.bits & level_mask;
+                                    let cached = memo.iter().find(|m| {
+                                        o.moved != u32::MAX && m.0 == o.moved && m.1 == lbits
+                                    });
+                                    let sym = if lbits == 0 {
                                         sid
+                                    } else if let Some(m) = cached {
+                                        m.2
                                     } else {
                                         let value = |j: usize| dy.value_after(action, o, &vals, j);
-                                        match level_state(chain, upto, value) {
+                                        let w = match level_state(chain, upto, value) {
                                             NONE => LOST_SYM,
                                             w => w,
+                                        };
+                                        // A move's next level state depends
+                                        // only on where the object went: the
+                                        // level's values are fixed by the pair.
+                                        if o.moved != u32::MAX {
+                                            memo.push((o.moved, lbits, w));
                                         }
+                                        w
                                     };
                                     let c = if o.terminal {
                                         ChangedSet::ALL
@@ -1186,9 +1179,7 @@ fn hexq_ordered(
             });
             break;
         }
-        let t0 = std::time::Instant::now();
         analyse(dy, &levels, &mut level, &order[e + 1..]);
-        eprintln!("TIMING analyse {:?}", t0.elapsed());
         let per = exit_states(&level);
         out.push(HexqLevel {
             var: names[e].clone(),
@@ -1540,6 +1531,233 @@ mod tests {
     fn ordering_rounds_and_breaks_ties() {
         assert_eq!(round_rel(0.1 + 0.2), round_rel(0.3));
         assert_eq!(order_by_rate(&[0.1, 0.3, 0.3, 0.2]), vec![1, 2, 3, 0]);
+    }
+
+    /// A `size`×`size` kitchen with the breakfast rules: bowl, milk and
+    /// cereal (which can also be in the stomach) slip into the other three
+    /// directions, `eat` at the table, and the goal with bowl in the sink
+    /// and milk in the fridge. A door in the west wall ends the episode.
+    fn kitchen(size: u32) -> Compiled {
+        let steps = (0..size * size)
+            .map(|cell| {
+                let (x, y) = (cell % size, cell / size);
+                [
+                    if y + 1 < size {
+                        Step::Cell(cell + size)
+                    } else {
+                        Step::Blocked
+                    },
+                    if x + 1 < size {
+                        Step::Cell(cell + 1)
+                    } else {
+                        Step::Blocked
+                    },
+                    if y > 0 {
+                        Step::Cell(cell - size)
+                    } else {
+                        Step::Blocked
+                    },
+                    if x > 0 {
+                        Step::Cell(cell - 1)
+                    } else if y == 1 {
+                        Step::Door
+                    } else {
+                        Step::Blocked
+                    },
+                ]
+            })
+            .collect();
+        let cells = size * size;
+        let grid = Grid {
+            name: "kitchen".into(),
+            width: size,
+            height: size,
+            steps,
+            landmarks: vec![None; cells as usize],
+            span: span(),
+        };
+        let var = |name: &str, extras: usize| Variable {
+            name: name.into(),
+            labels: (0..cells as usize + extras)
+                .map(|i| i.to_string())
+                .collect(),
+            kind: VariableKind::Cell { grid: 0, extras },
+            span: span(),
+        };
+        let vars = vec![var("bowl", 0), var("milk", 0), var("cereal", 1)];
+        let objects = (0..3)
+            .map(|o| Object {
+                name: vars[o].name.clone(),
+                grid: 0,
+                placement: Placement::CellVar { var: o },
+                span: span(),
+            })
+            .collect();
+        let mut actions: Vec<Action> = Vec::new();
+        for object in 0..3 {
+            for dir in Dir::ALL {
+                actions.push(Action {
+                    name: format!("{object}{dir:?}"),
+                    kind: ActionKind::Move {
+                        object,
+                        dir,
+                        slip: Slip::Others(0.2),
+                    },
+                    span: span(),
+                });
+            }
+        }
+        let (table, sink, fridge) = (size + 1, size - 1, cells - 1);
+        let at = |object: usize, cell: u32| Cond::At { object, cell };
+        actions.push(rule(
+            "eat",
+            vec![clause(
+                Cond::And(vec![at(0, table), at(1, table), at(2, table)]),
+                vec![(2, cells)],
+            )],
+        ));
+        let goals = vec![Goal {
+            cond: Cond::And(vec![eq(2, cells), at(0, sink), at(1, fridge)]),
+            reward: 100.0,
+            span: span(),
+        }];
+        Compiled::new(Model {
+            name: "kitchen".into(),
+            vars,
+            grids: vec![grid],
+            objects,
+            actions,
+            step_reward: -1.0,
+            goals,
+            exit_reward: 0.0,
+            start: Start {
+                cond: Cond::True,
+                span: span(),
+            },
+        })
+    }
+
+    /// A rule model with a stochastic, terminating effect and a repeated
+    /// assignment.
+    fn odd_rules() -> Compiled {
+        let mut jump = clause(eq(0, 1), vec![(1, 2), (1, 0)]);
+        jump.effects[0].p = 0.5;
+        jump.effects.push(Effect {
+            p: 0.5,
+            assign: vec![(0, 2)],
+            reward: 0.0,
+            terminate: true,
+            span: span(),
+        });
+        let step = rule(
+            "step",
+            (0..2).map(|v| clause(eq(0, v), vec![(0, v + 1)])).collect(),
+        );
+        rules_model(
+            vec![range_var("a", 3), range_var("b", 3)],
+            vec![step, rule("jump", vec![jump])],
+            vec![Goal {
+                cond: eq(1, 2),
+                reward: 0.0,
+                span: span(),
+            }],
+        )
+    }
+
+    #[test]
+    fn dynamics_match_the_compiled_model() {
+        for cm in [one_room(), three_bits(), kitchen(3), odd_rules()] {
+            let dy = Dynamics::new(&cm);
+            let mut buf = SmallVec::new();
+            for s in 0..cm.space.len() as u64 {
+                assert_eq!(dy.valid(s), cm.is_valid(s));
+                if !cm.is_valid(s) || cm.is_terminal(s) {
+                    assert!(!dy.live(s));
+                    continue;
+                }
+                assert!(dy.live(s));
+                let vals = cm.space.values(s);
+                for a in 0..cm.num_actions() {
+                    dy.outcomes(s, &vals, a, &mut buf);
+                    let mut mine: Vec<(Option<State>, bool, f64)> = Vec::new();
+                    for o in &buf {
+                        if let Some(next) = o.next {
+                            let bits = (0..cm.num_vars())
+                                .filter(|&j| cm.space.get(next, j) != vals[j])
+                                .fold(0u64, |b, j| b | 1 << j);
+                            assert_eq!(o.bits, bits);
+                            for j in 0..cm.num_vars() {
+                                assert_eq!(dy.value_after(a, o, &vals, j), cm.space.get(next, j));
+                            }
+                        }
+                        match mine.iter_mut().find(|m| m.0 == o.next && m.1 == o.terminal) {
+                            Some(m) => m.2 += o.p,
+                            None => mine.push((o.next, o.terminal, o.p)),
+                        }
+                    }
+                    let mut theirs: Vec<(Option<State>, bool, f64)> = Vec::new();
+                    for o in cm.outcomes(s, a) {
+                        match theirs
+                            .iter_mut()
+                            .find(|m| m.0 == o.next && m.1 == o.terminal)
+                        {
+                            Some(m) => m.2 += o.p,
+                            None => theirs.push((o.next, o.terminal, o.p)),
+                        }
+                    }
+                    let key = |m: &(Option<State>, bool, f64)| (m.0, m.1);
+                    mine.sort_by_key(key);
+                    theirs.sort_by_key(key);
+                    assert_eq!(mine.len(), theirs.len(), "state {s} action {a}");
+                    for (x, y) in mine.iter().zip(&theirs) {
+                        assert_eq!(key(x), key(y));
+                        assert!((x.2 - y.2).abs() < 1e-12);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn change_rates_by_cell_match_the_brute_force() {
+        for cm in [
+            one_room(),
+            three_bits(),
+            kitchen(3),
+            kitchen(4),
+            odd_rules(),
+        ] {
+            let dy = Dynamics::new(&cm);
+            let fast = change_rates(&dy);
+            let slow = change_rates_brute(&dy);
+            for (f, s) in fast.iter().zip(&slow) {
+                assert!(
+                    (f - s).abs() <= 1e-9 * s.abs().max(1e-12),
+                    "{fast:?} {slow:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn kitchen_levels() {
+        // Bowl and milk are symmetric (tie, declaration order); the cereal
+        // changes less (it rests in the stomach).
+        let cm = kitchen(4);
+        let p = projections(&cm);
+        let h = hexq(&cm, &p, DEFAULT_STATE_LIMIT).unwrap();
+        assert_eq!(h.order, vec!["bowl", "milk", "cereal"]);
+        assert_eq!(h.levels[0].change_rate, h.levels[1].change_rate);
+        assert!(h.levels[2].change_rate < h.levels[1].change_rate);
+        assert_eq!(h.levels.len(), 3);
+        assert_eq!(h.levels[1].states, 16);
+        assert_eq!(h.levels[2].states, 17 * h.levels[1].regions.unwrap());
+        assert_eq!(h.total_entries, h.level_entries.iter().sum::<u64>());
+        // Forcing the order through the same entry agrees.
+        let dy = Dynamics::new(&cm);
+        let rates = change_rates(&dy);
+        let again = hexq_ordered(&dy, &p, &[0, 1, 2], &rates, DEFAULT_STATE_LIMIT).unwrap();
+        assert_eq!(again, h);
     }
 
     #[test]
