@@ -184,17 +184,17 @@ pub fn render_dot(cm: &Compiled, h: &Hierarchy) -> String {
             .iter()
             .enumerate()
             .map(|(i, &r)| {
-                format!(
+                dot_escape(&format!(
                     "{} ∈ {}",
                     cm.model.vars[i].name,
                     render_values(cm, i, &h.projections[i].regions[r].values)
-                )
+                ))
             })
             .collect();
         let _ = writeln!(
             out,
             "  a{k} [shape=ellipse, label=\"A{k}\\n{}\"];",
-            dot_escape(&regions.join("\\n"))
+            regions.join("\\n")
         );
         let _ = writeln!(out, "  root -> a{k};");
         for (j, m) in st.actions.iter().enumerate() {

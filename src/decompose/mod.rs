@@ -19,6 +19,7 @@ use serde::Serialize;
 pub use evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 pub use exact::discover_exact;
 pub use sample::{default_explore_steps, discover_sampled, SampleOptions};
+pub use sample::{discover_sampled_with_models, PairModel, VarModels};
 
 use crate::model::{Compiled, Placement, Value};
 

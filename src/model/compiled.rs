@@ -409,13 +409,12 @@ impl Compiled {
         let values = at.1;
         let mut changes: SmallVec<[(usize, Value); 2]> = SmallVec::new();
         for &(var, value) in &eff.assign {
-            if values[var] != value {
-                match changes.iter_mut().find(|c| c.0 == var) {
-                    Some(c) => c.1 = value,
-                    None => changes.push((var, value)),
-                }
+            match changes.iter_mut().find(|c| c.0 == var) {
+                Some(c) => c.1 = value,
+                None => changes.push((var, value)),
             }
         }
+        changes.retain(|c| values[c.0] != c.1);
         changes.sort_unstable_by_key(|&(v, _)| v);
         self.land(
             at,

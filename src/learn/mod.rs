@@ -1,0 +1,226 @@
+//! Learning from experience: flat tabular Q-learning, and po-hrl, the
+//! paper's online path (explore, discover, build subtask policies from the
+//! estimated per-variable models, learn the root by SMDP Q-learning).
+//!
+//! Every method reports the same thing: one [`Episode`] per finished (or
+//! capped) episode, with the primitive steps the run had taken when it
+//! ended. Every primitive step counts, po-hrl's exploration included, so
+//! the curves of [`curve`] compare methods on the experience they used.
+
+pub mod curve;
+pub mod flat;
+pub mod plot;
+pub mod pohrl;
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::model::Compiled;
+
+/// A learning method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Tabular ε-greedy Q-learning with this learning rate.
+    Flat { alpha: f64 },
+    /// Partial-order hierarchical RL, from nothing.
+    PoHrl,
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Method::Flat { alpha } => write!(f, "flat:{alpha}"),
+            Method::PoHrl => write!(f, "po-hrl"),
+        }
+    }
+}
+
+impl FromStr for Method {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Method, String> {
+        let s = s.trim();
+        if s == "po-hrl" {
+            return Ok(Method::PoHrl);
+        }
+        if let Some(alpha) = s.strip_prefix("flat:") {
+            let alpha: f64 = alpha
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{alpha}` is not a learning rate"))?;
+            if !(alpha > 0.0 && alpha <= 1.0) {
+                return Err(format!(
+                    "the learning rate of `{s}` must be in (0, 1], found {alpha}"
+                ));
+            }
+            return Ok(Method::Flat { alpha });
+        }
+        Err(format!(
+            "unknown method `{s}`: expected `flat:ALPHA` (e.g. flat:0.1) or `po-hrl`"
+        ))
+    }
+}
+
+/// Settings shared by every method.
+#[derive(Clone, Copy, Debug)]
+pub struct LearnOptions {
+    /// Primitive steps per run, exploration included.
+    pub steps: u64,
+    /// ε of every ε-greedy choice (flat actions, po-hrl root choices).
+    pub epsilon: f64,
+    /// An episode is cut after this many primitive steps (it is reported
+    /// with the return it had; it is not a terminal transition).
+    pub episode_cap: u64,
+    /// po-hrl: primitive steps of random exploration before discovery.
+    pub explore_steps: u64,
+    /// po-hrl: learning rate of the root SMDP Q-learning.
+    pub root_alpha: f64,
+    /// po-hrl: forbid subtask actions whose samples ever terminated (the
+    /// spec's strict rule, see [`pohrl`]).
+    pub strict_subtasks: bool,
+    /// The most full-product states a flat table may cover.
+    pub max_states: u64,
+}
+
+/// One finished (or capped) episode of one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Episode {
+    pub run: u32,
+    /// Index of the episode within its run, from 0.
+    pub episode: u64,
+    /// Primitive steps of the run when the episode ended.
+    pub steps: u64,
+    pub ret: f64,
+    pub length: u64,
+}
+
+/// What one run of one method produced.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub episodes: Vec<Episode>,
+    /// Free-form facts about the run (po-hrl: what discovery found).
+    pub notes: Vec<String>,
+}
+
+/// Why a method could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    #[error("the flat Q table would cover {size} states, over the limit of {limit} (raise --max-states)")]
+    TooLarge { size: u128, limit: u64 },
+    #[error("the start condition holds in no valid, non-terminal state")]
+    NoStart,
+    #[error("sampled discovery failed: {0}")]
+    Discovery(String),
+    #[error("the subtask solver failed: {0}")]
+    Solve(String),
+}
+
+/// Seed of run `run` of a learning session seeded with `seed`.
+pub fn run_seed(seed: u64, run: u32) -> u64 {
+    seed ^ 0xD1B5_4A32_D192_ED03u64.wrapping_mul(u64::from(run) + 1)
+}
+
+/// Run `method` once. `progress` is told of primitive steps as they are
+/// taken (in batches).
+pub fn run(
+    cm: &Compiled,
+    method: Method,
+    run: u32,
+    seed: u64,
+    opts: &LearnOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<RunResult, LearnError> {
+    let seed = run_seed(seed, run);
+    match method {
+        Method::Flat { alpha } => flat::run(cm, alpha, run, seed, opts, progress),
+        Method::PoHrl => pohrl::run(cm, run, seed, opts, progress),
+    }
+}
+
+/// Collects episodes as a run goes, with the run's step counter.
+pub(crate) struct Recorder {
+    run: u32,
+    pub steps: u64,
+    ret: f64,
+    length: u64,
+    pub episodes: Vec<Episode>,
+    reported: u64,
+}
+
+/// Steps between two progress reports.
+const PROGRESS_EVERY: u64 = 1 << 16;
+
+impl Recorder {
+    pub fn new(run: u32) -> Recorder {
+        Recorder {
+            run,
+            steps: 0,
+            ret: 0.0,
+            length: 0,
+            episodes: Vec::new(),
+            reported: 0,
+        }
+    }
+
+    /// One primitive step of the current episode.
+    #[inline]
+    pub fn step(&mut self, reward: f64, progress: &(dyn Fn(u64) + Sync)) {
+        self.steps += 1;
+        self.ret += reward;
+        self.length += 1;
+        if self.steps - self.reported >= PROGRESS_EVERY {
+            progress(self.steps - self.reported);
+            self.reported = self.steps;
+        }
+    }
+
+    /// Steps outside any episode (exploration): counted, not recorded.
+    pub fn skip(&mut self, steps: u64, progress: &(dyn Fn(u64) + Sync)) {
+        self.steps += steps;
+        progress(self.steps - self.reported);
+        self.reported = self.steps;
+    }
+
+    /// Primitive steps of the current episode.
+    #[inline]
+    pub fn length(&self) -> u64 {
+        self.length
+    }
+
+    /// The current episode ended (terminal or capped).
+    pub fn end_episode(&mut self) {
+        self.episodes.push(Episode {
+            run: self.run,
+            episode: self.episodes.len() as u64,
+            steps: self.steps,
+            ret: self.ret,
+            length: self.length,
+        });
+        self.ret = 0.0;
+        self.length = 0;
+    }
+
+    /// Report the last steps; the open episode is dropped.
+    pub fn finish(self, progress: &(dyn Fn(u64) + Sync)) -> Vec<Episode> {
+        progress(self.steps - self.reported);
+        self.episodes
+    }
+}
+
+/// The CSV of a session: `run,method,episode,steps,return,length`.
+pub fn write_csv(
+    w: &mut dyn std::io::Write,
+    results: &[(Method, Vec<Episode>)],
+) -> std::io::Result<()> {
+    writeln!(w, "run,method,episode,steps,return,length")?;
+    for (m, eps) in results {
+        for e in eps {
+            writeln!(
+                w,
+                "{},{},{},{},{},{}",
+                e.run, m, e.episode, e.steps, e.ret, e.length
+            )?;
+        }
+    }
+    Ok(())
+}

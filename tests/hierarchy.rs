@@ -1,0 +1,211 @@
+//! The partial-order decomposition of every bundled domain: text and DOT
+//! snapshots, DOT that Graphviz renders, exact and sampled discovery giving
+//! the same hierarchy, and the figures of the decomposition spec's worked
+//! examples asserted one by one.
+
+mod common;
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use porl::decompose::{
+    decompose, default_explore_steps, ChangedSet, Choice, Hierarchy, SampleOptions,
+};
+use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::render::{render_dot, render_json, render_mta, render_text};
+
+fn exact(cm: &Compiled) -> Hierarchy {
+    decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition")
+}
+
+/// Bundled domains small enough for every test here to be quick.
+fn quick_domains() -> Vec<String> {
+    common::bundled()
+        .into_iter()
+        .filter(|n| n != "breakfast")
+        .collect()
+}
+
+#[test]
+fn text_and_dot_snapshots_of_every_bundled_domain() {
+    common::with_snapshots(|| {
+        for name in common::bundled() {
+            let cm = common::load(&name);
+            let h = exact(&cm);
+            insta::assert_snapshot!(format!("compile_text@{name}"), render_text(&cm, &h));
+            insta::assert_snapshot!(format!("compile_dot@{name}"), render_dot(&cm, &h));
+        }
+    });
+}
+
+/// Graphviz must draw the DOT of every bundled domain.
+#[test]
+fn dot_renders_with_graphviz() {
+    for name in common::bundled() {
+        let cm = common::load(&name);
+        let dot = render_dot(&cm, &exact(&cm));
+        let mut child = Command::new("dot")
+            .arg("-Tsvg")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("Graphviz `dot` must be installed (apt-get install graphviz)");
+        child
+            .stdin
+            .take()
+            .expect("stdin")
+            .write_all(dot.as_bytes())
+            .expect("write DOT");
+        let out = child.wait_with_output().expect("dot runs");
+        assert!(
+            out.status.success(),
+            "{name}: dot failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let svg = String::from_utf8_lossy(&out.stdout);
+        assert!(svg.contains("<svg"), "{name}: no SVG");
+        assert!(svg.contains("⊕"), "{name}: no multi-tasking action node");
+    }
+}
+
+/// The JSON is stable, parses, and carries the stats contract.
+#[test]
+fn json_has_the_stats_contract() {
+    for name in quick_domains() {
+        let cm = common::load(&name);
+        let h = exact(&cm);
+        let json: serde_json::Value =
+            serde_json::from_str(&render_json(&cm, &h)).expect("valid JSON");
+        let stats = &json["stats"];
+        for key in [
+            "flat_entries",
+            "abstract_states",
+            "root_entries",
+            "mtas_per_state",
+            "subtask_entries",
+            "total_entries",
+            "root_percent",
+            "total_percent",
+            "hexq_entries",
+        ] {
+            assert!(
+                stats.get(key).is_some_and(|v| !v.is_null()),
+                "{name}: stats.{key}"
+            );
+        }
+        assert_eq!(stats["total_entries"], h.stats.total_entries);
+        assert_eq!(
+            render_json(&cm, &h),
+            render_json(&cm, &exact(&cm)),
+            "{name}: stable"
+        );
+    }
+}
+
+/// Sampled discovery at the default budget finds exactly the exact
+/// hierarchy. Breakfast has its own test below: it needs a far larger
+/// budget.
+#[test]
+fn sampled_discovery_matches_exact_on_bundled_domains() {
+    for name in quick_domains() {
+        let cm = common::load(&name);
+        let e = exact(&cm);
+        let opts = SampleOptions::new(default_explore_steps(&cm), 0);
+        let s = decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled");
+        assert!(
+            e.same_structure(&s),
+            "{name}: sampled discovery differs from exact\n--- exact\n{}\n--- sampled\n{}",
+            render_text(&cm, &e),
+            render_text(&cm, &s)
+        );
+    }
+}
+
+/// Too small a budget misses structure: the comparison above can fail.
+#[test]
+fn a_tiny_exploration_budget_misses_structure() {
+    let cm = common::load("one_room");
+    let s = decompose(
+        &cm,
+        Choice::Sample(SampleOptions::new(200, 0)),
+        DEFAULT_STATE_LIMIT,
+    )
+    .expect("sampled");
+    assert!(!exact(&cm).same_structure(&s));
+}
+
+#[test]
+fn one_room_matches_the_worked_example() {
+    let cm = common::load("one_room");
+    let h = exact(&cm);
+    for p in &h.projections {
+        assert_eq!(p.regions.len(), 1);
+        assert_eq!(p.regions[0].values, (0..10).collect::<Vec<u32>>());
+        assert_eq!(
+            p.exits.len(),
+            21,
+            "21 exits per variable (the paper prints 21 and 20)"
+        );
+        let all: Vec<_> = p
+            .exits
+            .iter()
+            .filter(|e| e.changed == ChangedSet::ALL)
+            .collect();
+        assert_eq!(all.len(), 1);
+    }
+    assert_eq!(h.abstract_states.len(), 1);
+    let mtas = &h.abstract_states[0].actions;
+    assert_eq!(mtas.len(), 1);
+    assert_eq!(render_mta(&cm, &mtas[0]), "(x=2, y=9, north)");
+    let s = &h.stats;
+    assert_eq!(
+        (
+            s.flat_entries,
+            s.root_entries,
+            s.subtask_entries,
+            s.total_entries
+        ),
+        (400, 1, 80, 81)
+    );
+    assert!((s.total_percent - 20.25).abs() < 1e-12);
+    assert!((s.root_percent - 0.25).abs() < 1e-12);
+    assert_eq!(s.hexq_entries, Some(610));
+}
+
+#[test]
+fn breakfast_has_two_abstract_states_and_eats_first() {
+    let cm = common::load("breakfast");
+    let h = exact(&cm);
+    assert_eq!(h.stats.flat_entries, 13_130_000);
+    assert_eq!(h.abstract_states.len(), 2);
+    let before = &h.abstract_states[0].actions;
+    assert_eq!(before.len(), 1);
+    assert_eq!(
+        render_mta(&cm, &before[0]),
+        "(bowl=table, milk=table, cereal=table, eat)"
+    );
+    assert_eq!(before[0].changed, vec![ChangedSet::single(2)]);
+    // After eating: one goal action per (neighbour cell, action) of the bowl
+    // and of the milk (spec §11), all changing ALL.
+    let after = &h.abstract_states[1].actions;
+    assert_eq!(after.len(), 16);
+    assert!(after.iter().all(|m| m.changed == vec![ChangedSet::ALL]));
+    assert_eq!(
+        h.projections[2].regions.len(),
+        2,
+        "cereal: kitchen and stomach"
+    );
+    assert_eq!(h.stats.total_entries, 11_730);
+}
+
+/// Breakfast's sampled discovery at its default budget. Slow: run with
+/// `cargo test --release -- --ignored breakfast_sampled`.
+#[test]
+#[ignore = "needs about 2e9 exploration steps; see docs/benchmarks.md"]
+fn breakfast_sampled_matches_exact() {
+    let cm = common::load("breakfast");
+    let opts = SampleOptions::new(default_explore_steps(&cm), 0);
+    let s = decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled");
+    assert!(exact(&cm).same_structure(&s));
+}
