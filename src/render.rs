@@ -6,7 +6,7 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use crate::decompose::{hexq::Hexq, ChangedSet, Discovery, Hierarchy, MultiTaskAction, Stats};
-use crate::model::{Compiled, Value};
+use crate::model::{Compiled, Value, VariableKind};
 
 /// The variables' names, in declaration order.
 fn names(cm: &Compiled) -> Vec<String> {
@@ -15,6 +15,21 @@ fn names(cm: &Compiled) -> Vec<String> {
 
 /// A set of values as runs of consecutive indices: `0..4, 7`.
 pub fn render_values(cm: &Compiled, var: usize, values: &[Value]) -> String {
+    // A cell variable that holds every cell of its grid: name the grid.
+    if let VariableKind::Cell { grid, .. } = cm.model.vars[var].kind {
+        let g = &cm.model.grids[grid];
+        let cells = g.cells();
+        if (0..cells).all(|c| values.binary_search(&c).is_ok()) {
+            let mut parts = vec![format!("{} cells of {}", cells, g.name)];
+            parts.extend(
+                values
+                    .iter()
+                    .filter(|&&v| v >= cells)
+                    .map(|&v| cm.model.label(var, v).to_string()),
+            );
+            return format!("[{}]", parts.join(", "));
+        }
+    }
     let mut runs: Vec<(Value, Value)> = Vec::new();
     for &v in values {
         match runs.last_mut() {

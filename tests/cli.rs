@@ -1,0 +1,279 @@
+//! The `porl` binary itself: exit codes, what it prints, and files written
+//! whole or not at all.
+
+mod common;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn porl() -> Command {
+    let mut cmd = Command::cargo_bin("porl").expect("the porl binary is built");
+    cmd.env("NO_COLOR", "1").env_remove("RUST_BACKTRACE");
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"));
+    cmd
+}
+
+fn stdout_of(args: &[&str]) -> String {
+    let out = porl().args(args).output().expect("porl runs");
+    assert!(
+        out.status.success(),
+        "porl {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8 output")
+}
+
+/// `porl check` on every bundled domain, snapshotted.
+#[test]
+fn check_summarises_every_bundled_domain() {
+    common::with_snapshots(|| {
+        for name in common::bundled() {
+            let path = format!("domains/{name}.dom");
+            insta::assert_snapshot!(format!("check@{name}"), stdout_of(&["check", &path]));
+        }
+    });
+}
+
+#[test]
+fn check_reports_the_flat_sizes_of_the_issue() {
+    let one = stdout_of(&["check", "domains/one_room.dom"]);
+    assert!(one.contains("flat |S|×|A|       400"), "{one}");
+    let breakfast = stdout_of(&["check", "domains/breakfast.dom"]);
+    assert!(
+        breakfast.contains("flat |S|×|A|       13,130,000"),
+        "{breakfast}"
+    );
+    assert!(
+        breakfast.contains("valid states |S|   1,010,000"),
+        "{breakfast}"
+    );
+}
+
+/// Every invalid fixture exits 1 with its diagnostic code on stderr and
+/// nothing on stdout.
+#[test]
+fn invalid_fixtures_exit_one_with_a_coded_diagnostic() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/invalid");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).expect("fixtures") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "dom") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).expect("fixture reads");
+        let mut args = vec!["check".to_string(), path.display().to_string()];
+        for line in src.lines() {
+            if let Some(kv) = line.trim().strip_prefix("# --set ") {
+                args.push("--set".into());
+                args.push(kv.trim().into());
+            }
+        }
+        porl()
+            .args(&args)
+            .assert()
+            .code(1)
+            .stdout(predicate::str::is_empty())
+            .stderr(predicate::str::contains("porl::"));
+        seen += 1;
+    }
+    assert!(seen >= 25, "at least 25 invalid fixtures, found {seen}");
+}
+
+#[test]
+fn a_missing_file_is_an_error_not_a_panic() {
+    porl()
+        .args(["check", "domains/no_such.dom"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("cannot read domains/no_such.dom"))
+        .stderr(predicate::str::contains("panicked").not());
+}
+
+#[test]
+fn an_unknown_override_is_a_diagnostic() {
+    porl()
+        .args(["check", "domains/one_room.dom", "--set", "slpi=0"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("porl::unknown_override"));
+    porl()
+        .args(["check", "domains/one_room.dom", "--set", "slip"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("expected NAME=VALUE"));
+}
+
+#[test]
+fn the_state_limit_is_a_clear_error() {
+    porl()
+        .args(["export", "domains/breakfast.dom", "--max-states", "1000"])
+        .assert()
+        .code(1)
+        .stdout(predicate::str::is_empty())
+        .stderr(predicate::str::contains("porl::state_limit"))
+        .stderr(predicate::str::contains("--max-states"));
+    porl()
+        .args([
+            "compile",
+            "domains/breakfast.dom",
+            "--discovery",
+            "exact",
+            "--max-states",
+            "1000",
+        ])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("porl::state_limit"));
+}
+
+#[test]
+fn stats_prints_the_one_room_row() {
+    let out = stdout_of(&["stats", "domains/one_room.dom"]);
+    let row = out.lines().nth(1).expect("a row");
+    let cols: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(
+        &cols[..9],
+        ["one_room", "400", "1", "1.00", "1", "0.250", "20.25", "81", "610"]
+    );
+    let json: serde_json::Value = serde_json::from_str(&stdout_of(&[
+        "stats",
+        "domains/one_room.dom",
+        "--format",
+        "json",
+    ]))
+    .expect("JSON rows");
+    assert_eq!(json[0]["domain"], "one_room");
+    assert_eq!(json[0]["total_entries"], 81);
+    assert_eq!(json[0]["hexq_entries"], 610);
+}
+
+#[test]
+fn compile_writes_the_output_file_whole() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("one_room.json");
+    porl()
+        .args(["compile", "domains/one_room.dom", "--format", "json", "-o"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::is_empty());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("written")).expect("JSON");
+    assert_eq!(json["stats"]["total_entries"], 81);
+    // Nothing but the output is left in the folder.
+    assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 1);
+}
+
+#[test]
+fn a_failing_compile_leaves_no_output_file() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("bad.txt");
+    porl()
+        .args(["compile", "tests/fixtures/invalid/aliasing.dom", "-o"])
+        .arg(&out)
+        .assert()
+        .code(1);
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 0);
+}
+
+#[test]
+fn compile_says_which_discovery_it_used() {
+    let exact = stdout_of(&["compile", "domains/one_room.dom"]);
+    assert!(
+        exact.contains("discovery  exact (400 state-action pairs)"),
+        "{exact}"
+    );
+    let sampled = stdout_of(&[
+        "compile",
+        "domains/one_room.dom",
+        "--discovery",
+        "sample",
+        "--explore-steps",
+        "200000",
+        "--seed",
+        "3",
+    ]);
+    assert!(
+        sampled.contains("discovery  sampled (200000 exploration steps, seed 3)"),
+        "{sampled}"
+    );
+    // Past the enumeration limit the default falls back to sampling.
+    let auto = stdout_of(&[
+        "compile",
+        "domains/one_room.dom",
+        "--max-states",
+        "10",
+        "--explore-steps",
+        "200000",
+    ]);
+    assert!(auto.contains("discovery  sampled (200000"), "{auto}");
+    let strip = |s: &str| s.lines().skip(2).collect::<Vec<_>>().join("\n");
+    assert_eq!(strip(&exact), strip(&sampled));
+}
+
+#[test]
+fn dot_output_names_the_multi_tasking_action() {
+    let dot = stdout_of(&["compile", "domains/one_room.dom", "--format", "dot"]);
+    assert!(dot.starts_with("digraph \"one_room\" {"));
+    assert!(dot.contains("label=\"(x=2, y=9, north)\""));
+}
+
+#[test]
+fn simulate_reports_rates_and_returns() {
+    let out = stdout_of(&[
+        "simulate",
+        "domains/one_room.dom",
+        "--steps",
+        "200000",
+        "--seed",
+        "5",
+    ]);
+    for key in [
+        "steps per second",
+        "episodes completed",
+        "mean return",
+        "mean length",
+    ] {
+        assert!(out.contains(key), "{key} missing from\n{out}");
+    }
+    // The same seed gives the same episodes.
+    let again = stdout_of(&[
+        "simulate",
+        "domains/one_room.dom",
+        "--steps",
+        "200000",
+        "--seed",
+        "5",
+    ]);
+    let stable = |s: &str| {
+        s.lines()
+            .filter(|l| !l.starts_with("steps per second"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(stable(&out), stable(&again));
+    let episodes: u64 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("episodes completed"))
+        .and_then(|v| v.trim().parse().ok())
+        .expect("a count");
+    assert!(
+        episodes > 100,
+        "a random walk leaves the room often: {episodes}"
+    );
+}
+
+#[test]
+fn export_writes_json_to_a_file() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("flat.json");
+    porl()
+        .args(["export", "domains/one_room.dom", "--format", "json", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("written")).expect("JSON");
+    assert_eq!(json["transitions"].as_array().map(Vec::len), Some(400));
+}
