@@ -184,6 +184,10 @@ pub struct Agent<'a> {
     mta_subtasks: Vec<Vec<Vec<usize>>>,
     /// `q[X][m]`.
     pub q: Vec<Vec<f64>>,
+    /// The abstract state of each tuple of regions, mixed radix over the
+    /// variables' region counts (`None`: the tuple holds no valid state).
+    abs_table: Vec<Option<usize>>,
+    abs_stride: Vec<usize>,
 }
 
 impl<'a> Agent<'a> {
@@ -222,13 +226,40 @@ impl<'a> Agent<'a> {
             .iter()
             .map(|x| vec![0.0; x.actions.len()])
             .collect();
+        let counts: Vec<usize> = hierarchy
+            .projections
+            .iter()
+            .map(|p| p.regions.len())
+            .collect();
+        let mut abs_stride = vec![1usize; counts.len()];
+        for i in (0..counts.len().saturating_sub(1)).rev() {
+            abs_stride[i] = abs_stride[i + 1].saturating_mul(counts[i + 1]);
+        }
+        let len = counts.iter().product::<usize>();
+        let mut abs_table = vec![None; len];
+        for (k, x) in hierarchy.abstract_states.iter().enumerate() {
+            let idx: usize = x.regions.iter().zip(&abs_stride).map(|(r, s)| r * s).sum();
+            abs_table[idx] = Some(k);
+        }
         Ok(Agent {
             cm,
             hierarchy,
             subtasks,
             mta_subtasks,
             q,
+            abs_table,
+            abs_stride,
         })
+    }
+
+    /// The abstract state of `s` (as [`Hierarchy::abstract_of`], by table).
+    #[inline]
+    pub fn abstract_of(&self, s: State) -> Option<usize> {
+        let mut idx = 0;
+        for (i, p) in self.hierarchy.projections.iter().enumerate() {
+            idx += p.region_of[self.cm.space.get(s, i) as usize]? * self.abs_stride[i];
+        }
+        self.abs_table[idx]
     }
 
     /// `Σ_i V_i(s^i)` for action `m` of abstract state `x`, or `None` when a
@@ -258,7 +289,7 @@ impl<'a> Agent<'a> {
 
     /// The value of `s`: the best available `Σ V + Q`, if any is available.
     pub fn value(&self, s: State) -> Option<f64> {
-        let x = self.hierarchy.abstract_of(self.cm, s)?;
+        let x = self.abstract_of(s)?;
         let mut c = Vec::new();
         self.choices(x, s, &mut c);
         c.iter().map(|&(_, v)| v).reduce(f64::max)
@@ -336,7 +367,7 @@ pub fn run(
     let mut next_choices = Vec::new();
     // One decision (or fallback primitive step) per iteration.
     'run: while rec.steps < opts.steps {
-        let x = agent.hierarchy.abstract_of(cm, s);
+        let x = agent.abstract_of(s);
         if let Some(x) = x {
             agent.choices(x, s, &mut choices);
         } else {
@@ -379,7 +410,7 @@ pub fn run(
             let cut = rec.length() >= opts.episode_cap;
             if pending.is_none() {
                 let after = match (t.terminal, t.next) {
-                    (false, Some(n)) => match agent.hierarchy.abstract_of(cm, n) {
+                    (false, Some(n)) => match agent.abstract_of(n) {
                         Some(nx) => {
                             agent.choices(nx, n, &mut next_choices);
                             next_choices
@@ -398,7 +429,7 @@ pub fn run(
             match (t.terminal, t.next) {
                 (false, Some(n)) if !cut => {
                     s = n;
-                    if pending.is_none() || agent.hierarchy.abstract_of(cm, n) != Some(x) {
+                    if pending.is_none() || agent.abstract_of(n) != Some(x) {
                         break;
                     }
                 }
