@@ -26,6 +26,8 @@ pub enum Command {
     Compile(CompileArgs),
     /// One row of Table 1 statistics per domain.
     Stats(StatsArgs),
+    /// The flat optimum (value iteration) against the hierarchical value.
+    Solve(SolveArgs),
 }
 
 /// Options every command that reads a domain shares.
@@ -161,4 +163,24 @@ pub struct StatsArgs {
     pub discovery: DiscoveryArgs,
     #[arg(long, value_enum, default_value_t = StatsFormat::Text)]
     pub format: StatsFormat,
+}
+
+/// `porl solve`.
+#[derive(Args, Debug)]
+pub struct SolveArgs {
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    /// Stop value iteration when the largest Bellman residual of a sweep is
+    /// at most this.
+    #[arg(long, default_value_t = 1e-9)]
+    pub tolerance: f64,
+    /// Stop value iteration after this many sweeps (reported as not converged).
+    #[arg(long, default_value_t = 100_000)]
+    pub max_sweeps: usize,
+    /// Write the hierarchical policy here as JSON (whole or not at all).
+    #[arg(long, value_name = "OUT.json")]
+    pub policy: Option<std::path::PathBuf>,
+    /// Skip the flat value iteration (hierarchical value only).
+    #[arg(long)]
+    pub no_flat: bool,
 }

@@ -15,6 +15,7 @@ fn main() -> ExitCode {
         args::Command::Export(a) => cmd::export::run(a),
         args::Command::Compile(a) => cmd::compile::run(a),
         args::Command::Stats(a) => cmd::stats::run(a),
+        args::Command::Solve(a) => cmd::solve::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

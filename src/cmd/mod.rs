@@ -5,6 +5,7 @@ pub mod check;
 pub mod compile;
 pub mod export;
 pub mod simulate;
+pub mod solve;
 pub mod stats;
 
 use std::io::Write;

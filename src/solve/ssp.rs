@@ -186,7 +186,7 @@ pub fn solve_ssp(ssp: &Ssp, tol: f64, max_sweeps: usize) -> SspSolution {
     let mut converged = live.is_empty();
     while !converged && sweeps < max_sweeps {
         residual = 0.0;
-        let forward = sweeps % 2 == 0;
+        let forward = sweeps.is_multiple_of(2);
         for idx in 0..live.len() {
             let s = if forward {
                 live[idx]

@@ -1,0 +1,224 @@
+//! `porl solve`: the flat optimum by value iteration against the
+//! hierarchical value of the decomposition (spec §9), at the start
+//! distribution, with the table entries and the time of each.
+
+use std::time::Instant;
+
+use miette::{miette, Result};
+use porl::decompose::{decompose, Choice};
+use porl::solve::{solve_flat, solve_hierarchical, FlatOptions};
+
+use crate::args::SolveArgs;
+
+fn secs(s: f64) -> String {
+    format!("{s:.3} s")
+}
+
+pub fn run(a: SolveArgs) -> Result<()> {
+    if !(a.tolerance > 0.0 && a.tolerance.is_finite()) {
+        return Err(miette!(
+            "--tolerance must be a positive number, found {}",
+            a.tolerance
+        ));
+    }
+    let cm = super::load_domain(&a.domain)?;
+    let limit = a.domain.max_states;
+    let start = cm.start_states(limit).map_err(super::limit_error)?;
+    if start.is_empty() {
+        return Err(miette!(
+            "the start condition holds in no valid, non-terminal state"
+        ));
+    }
+    // The hierarchy, from the exact model.
+    let t0 = Instant::now();
+    let h = decompose(&cm, Choice::Exact, limit).map_err(super::compile::decompose_error)?;
+    let decompose_secs = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let hs = solve_hierarchical(&cm, &h, a.tolerance, a.max_sweeps, limit)
+        .map_err(super::limit_error)?;
+    let hier_secs = t1.elapsed().as_secs_f64();
+    let hier_value = hs.policy.mean_value(&cm, &h, &start);
+    let (root_entries, sub_entries) = hs.policy.entries(cm.num_actions());
+
+    let flat = if a.no_flat {
+        None
+    } else {
+        let t2 = Instant::now();
+        let opts = FlatOptions {
+            tolerance: a.tolerance,
+            max_sweeps: a.max_sweeps,
+            limit,
+        };
+        let fs = solve_flat(&cm, &opts).map_err(super::limit_error)?;
+        Some((fs, t2.elapsed().as_secs_f64()))
+    };
+
+    let mut out = String::new();
+    let mut line = |k: &str, v: String| out.push_str(&format!("{k:<22}{v}\n"));
+    line("domain", cm.model.name.clone());
+    line(
+        "start distribution",
+        format!("uniform over {} states", start.len()),
+    );
+    line(
+        "tolerance",
+        format!(
+            "{:e} (largest Bellman residual of a sweep), sweep cap {}",
+            a.tolerance, a.max_sweeps
+        ),
+    );
+    if let Some((fs, wall)) = &flat {
+        let flat_value = fs.mean_value(&cm, &start);
+        line("flat optimum", format!("{flat_value:.9}"));
+        line(
+            "  value iteration",
+            format!(
+                "{} Gauss-Seidel sweeps, residual {:.3e}, {}",
+                fs.sweeps,
+                fs.residual,
+                if fs.converged {
+                    "converged".to_string()
+                } else {
+                    format!("NOT converged within {} sweeps", a.max_sweeps)
+                }
+            ),
+        );
+        line(
+            "  states",
+            format!(
+                "{} non-terminal of {} valid; {} cannot reach the goal surely",
+                fs.model.len(),
+                fs.model.valid,
+                fs.doomed
+            ),
+        );
+        line(
+            "  table entries",
+            format!(
+                "{} (|S| x |A| = {} x {})",
+                fs.entries(),
+                fs.model.valid,
+                cm.num_actions()
+            ),
+        );
+        line(
+            "  transitions",
+            format!(
+                "{} successors, {} patterns, {:.1} MiB of arrays",
+                fs.model.transitions(),
+                fs.model.patterns(),
+                fs.model.bytes() as f64 / (1024.0 * 1024.0)
+            ),
+        );
+        line(
+            "  wall time",
+            format!(
+                "{} (build {}, sweeps {})",
+                secs(*wall),
+                secs(fs.build_secs),
+                secs(fs.solve_secs)
+            ),
+        );
+        line("hierarchical value", format!("{hier_value:.9}"));
+        let gap = flat_value - hier_value;
+        let pct = if flat_value != 0.0 {
+            100.0 * gap / flat_value.abs()
+        } else {
+            0.0
+        };
+        hier_lines(
+            &mut line,
+            &hs,
+            &h,
+            hier_secs,
+            decompose_secs,
+            root_entries,
+            sub_entries,
+        );
+        line(
+            "gap",
+            format!("{gap:.9} ({gap:.3e}; {pct:.6}% of |flat optimum|; flat minus hierarchical)"),
+        );
+        line(
+            "entries ratio",
+            format!(
+                "hierarchy {} / flat {} = {:.4}%",
+                h.stats.total_entries,
+                fs.entries(),
+                100.0 * h.stats.total_entries as f64 / fs.entries().max(1) as f64
+            ),
+        );
+        line(
+            "wall time ratio",
+            format!(
+                "flat / hierarchical solve = {:.1}; flat / (decomposition + hierarchical solve) = {:.1}",
+                wall / hier_secs.max(1e-9),
+                wall / (hier_secs + decompose_secs).max(1e-9)
+            ),
+        );
+    } else {
+        line("hierarchical value", format!("{hier_value:.9}"));
+        hier_lines(
+            &mut line,
+            &hs,
+            &h,
+            hier_secs,
+            decompose_secs,
+            root_entries,
+            sub_entries,
+        );
+    }
+    if let Some(path) = &a.policy {
+        let json = hs.policy.to_json(&cm, &h);
+        super::write_atomic(path, |w| w.write_all(json.as_bytes()))?;
+        line("policy", format!("written to {}", path.display()));
+    }
+    super::emit(None, &out)
+}
+
+fn hier_lines(
+    line: &mut impl FnMut(&str, String),
+    hs: &porl::solve::HierarchicalSolution,
+    h: &porl::decompose::Hierarchy,
+    wall: f64,
+    decompose_secs: f64,
+    root_entries: u64,
+    sub_entries: u64,
+) {
+    line(
+        "  solves",
+        format!(
+            "{} subtasks ({} sweeps in all), root over {} decision points ({} sweeps), largest residual {:.3e}, {}",
+            hs.policy.subtasks.len(),
+            hs.subtask_sweeps,
+            hs.decision_points,
+            hs.root_sweeps,
+            hs.residual,
+            if hs.converged { "converged" } else { "NOT converged" }
+        ),
+    );
+    line(
+        "  allowed actions",
+        format!(
+            "{} (value, action) pairs allowed, {} barred, {} barred as context-dependent",
+            hs.allowed_slots, hs.barred_slots, hs.varying_slots
+        ),
+    );
+    line(
+        "  table entries",
+        format!(
+            "{} (spec Table 1: root {} + subtasks {}); solved per abstract state: root {} + subtasks {}",
+            h.stats.total_entries, h.stats.root_entries, h.stats.subtask_entries, root_entries, sub_entries
+        ),
+    );
+    line(
+        "  wall time",
+        format!(
+            "{} (allowed-action analysis {}, solves {}); decomposition {}",
+            secs(wall),
+            secs(hs.analyse_secs),
+            secs(hs.solve_secs),
+            secs(decompose_secs)
+        ),
+    );
+}

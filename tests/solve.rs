@@ -1,0 +1,236 @@
+//! `porl solve`: the flat optimum, the hierarchical value of spec §9, and the
+//! policy that executes it.
+
+use porl::decompose::{decompose, Choice, Hierarchy};
+use porl::model::Compiled;
+use porl::solve::{solve_flat, solve_hierarchical, FlatOptions, HierarchicalPolicy};
+
+const LIMIT: u64 = 20_000_000;
+
+fn load(name: &str, set: &[(String, f64)]) -> Compiled {
+    let path = format!("{}/domains/{name}.dom", env!("CARGO_MANIFEST_DIR"));
+    let src = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let model = porl::diagnostics::compile_source(&path, &src, set)
+        .unwrap_or_else(|e| panic!("{path} does not compile: {e:?}"));
+    Compiled::new(model)
+}
+
+fn deterministic() -> Vec<(String, f64)> {
+    vec![("slip".into(), 0.0)]
+}
+
+fn hierarchy(cm: &Compiled) -> Hierarchy {
+    decompose(cm, Choice::Exact, LIMIT).expect("decomposes")
+}
+
+/// Hierarchical value equals the flat optimum at every start state.
+fn assert_hierarchy_optimal(name: &str) {
+    let cm = load(name, &deterministic());
+    let h = hierarchy(&cm);
+    let flat = solve_flat(&cm, &FlatOptions::default()).expect("fits");
+    assert!(flat.converged, "{name}: flat VI did not converge");
+    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).expect("fits");
+    assert!(hs.converged, "{name}: hierarchical solve did not converge");
+    let starts = cm.start_states(LIMIT).unwrap();
+    assert!(!starts.is_empty());
+    for &(s, _) in &starts {
+        let f = flat.value_of(&cm, s).unwrap();
+        let v = hs.policy.value(&cm, &h, s);
+        assert!(f.is_finite(), "{name}: flat value at {} is {f}", cm.show(s));
+        assert!(
+            (f - v).abs() <= 1e-9,
+            "{name}: at {} flat {f} vs hierarchical {v}",
+            cm.show(s)
+        );
+    }
+}
+
+#[test]
+fn one_room_deterministic_hierarchy_is_optimal() {
+    assert_hierarchy_optimal("one_room");
+}
+
+#[test]
+fn maze_a_deterministic_hierarchy_is_optimal() {
+    assert_hierarchy_optimal("maze_a");
+}
+
+#[test]
+fn breakfast_deterministic_hierarchy_is_optimal() {
+    assert_hierarchy_optimal("breakfast");
+}
+
+#[test]
+fn flat_one_room_matches_the_closed_form() {
+    let cm = load("one_room", &deterministic());
+    let flat = solve_flat(&cm, &FlatOptions::default()).unwrap();
+    assert!(flat.converged);
+    assert_eq!(flat.model.len(), 100);
+    for x in 0..10u32 {
+        for y in 0..10u32 {
+            let s = cm.space.encode(&[x, y]);
+            let want = -((x as f64 - 2.0).abs() + (9.0 - y as f64) + 1.0);
+            let got = flat.value_of(&cm, s).unwrap();
+            assert!((got - want).abs() <= 1e-9, "({x},{y}): {got} vs {want}");
+        }
+    }
+    // 4 actions per valid state, as Table 1 counts.
+    assert_eq!(flat.entries(), 400);
+}
+
+#[test]
+fn flat_one_room_stochastic_is_the_deterministic_value_over_success() {
+    // Stay-slips only stretch every step by 1 / (1 - slip).
+    let cm = load("one_room", &[]);
+    let flat = solve_flat(&cm, &FlatOptions::default()).unwrap();
+    assert!(flat.converged);
+    for x in 0..10u32 {
+        for y in 0..10u32 {
+            let s = cm.space.encode(&[x, y]);
+            let steps = (x as f64 - 2.0).abs() + (9.0 - y as f64) + 1.0;
+            let got = flat.value_of(&cm, s).unwrap();
+            assert!((got + steps / 0.8).abs() <= 1e-7, "({x},{y}): {got}");
+        }
+    }
+}
+
+/// Mean sampled return of the executed policy against its computed value.
+fn assert_execution_matches_value(name: &str, episodes: usize, seed: u64) {
+    use rand::Rng;
+    let cm = load(name, &[]);
+    let h = hierarchy(&cm);
+    let hs = solve_hierarchical(&cm, &h, 1e-10, 100_000, LIMIT).unwrap();
+    assert!(hs.converged);
+    let starts = cm.start_states(LIMIT).unwrap();
+    let value = hs.policy.mean_value(&cm, &h, &starts);
+    assert!(value.is_finite(), "{name}: hierarchical value {value}");
+    let mut rng = porl::model::rng(seed);
+    let mut returns = Vec::with_capacity(episodes);
+    for _ in 0..episodes {
+        let s = starts[rng.gen_range(0..starts.len())].0;
+        let e = hs
+            .policy
+            .run_episode_detailed(&cm, &h, s, &mut rng, 100_000);
+        assert!(
+            e.finished,
+            "{name}: an episode from {} did not finish",
+            cm.show(s)
+        );
+        returns.push(e.ret);
+    }
+    let n = returns.len() as f64;
+    let mean = returns.iter().sum::<f64>() / n;
+    let var = returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    let se = (var / n).sqrt();
+    assert!(se > 0.0, "{name}: no spread in stochastic returns");
+    assert!(
+        (mean - value).abs() <= 4.0 * se,
+        "{name}: mean return {mean} vs value {value} (se {se})"
+    );
+}
+
+#[test]
+fn one_room_execution_matches_the_hierarchical_value() {
+    assert_execution_matches_value("one_room", 4000, 11);
+}
+
+#[test]
+fn maze_a_execution_matches_the_hierarchical_value() {
+    assert_execution_matches_value("maze_a", 4000, 12);
+}
+
+#[test]
+fn deterministic_execution_returns_exactly_the_value() {
+    let cm = load("maze_a", &deterministic());
+    let h = hierarchy(&cm);
+    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    let mut rng = porl::model::rng(3);
+    for (s, _) in cm.start_states(LIMIT).unwrap() {
+        let (ret, steps) = hs.policy.run_episode(&cm, &h, s, &mut rng, 10_000);
+        assert_eq!(ret, hs.policy.value(&cm, &h, s), "from {}", cm.show(s));
+        assert_eq!(steps as f64, -ret);
+    }
+}
+
+#[test]
+fn policy_json_round_trips_and_replays() {
+    let cm = load("maze_a", &[]);
+    let h = hierarchy(&cm);
+    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    let json = hs.policy.to_json(&cm, &h);
+    let back = HierarchicalPolicy::from_json(&json, &cm, &h).expect("loads");
+    assert_eq!(back, hs.policy);
+    let start = cm.start_states(LIMIT).unwrap()[17].0;
+    let a = hs
+        .policy
+        .run_episode(&cm, &h, start, &mut porl::model::rng(5), 10_000);
+    let b = back.run_episode(&cm, &h, start, &mut porl::model::rng(5), 10_000);
+    assert_eq!(a, b);
+    // A policy for another domain is refused with a reason.
+    let other = load("one_room", &[]);
+    let oh = hierarchy(&other);
+    let err = HierarchicalPolicy::from_json(&json, &other, &oh).unwrap_err();
+    assert!(err.to_string().contains("does not match"), "{err}");
+}
+
+#[test]
+fn policy_built_from_other_values_is_executed_as_given() {
+    // The learning path builds policies from its own values: with every root
+    // value equal, the choice falls to the subtask values alone.
+    let cm = load("one_room", &deterministic());
+    let h = hierarchy(&cm);
+    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    let flat_q: Vec<Vec<f64>> = hs
+        .policy
+        .root_q
+        .iter()
+        .map(|r| vec![0.0; r.len()])
+        .collect();
+    let p = HierarchicalPolicy::new(hs.policy.subtasks.clone(), flat_q);
+    let s = cm.space.encode(&[7, 3]);
+    assert_eq!(p.choose(&cm, &h, s), Some((0, 0)));
+    assert_eq!(p.value(&cm, &h, s), -(5.0 + 6.0));
+}
+
+#[test]
+fn no_allowed_action_varies_with_context() {
+    for name in ["one_room", "maze_a", "breakfast"] {
+        let cm = load(name, &[]);
+        let h = hierarchy(&cm);
+        let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+        assert_eq!(hs.varying_slots, 0, "{name}");
+        assert!(hs.allowed_slots > 0, "{name}");
+    }
+}
+
+#[test]
+fn solve_command_prints_both_values_and_writes_the_policy() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.json");
+    let bin = assert_cmd::Command::cargo_bin("porl")
+        .unwrap()
+        .args([
+            "solve",
+            "domains/one_room.dom",
+            "--set",
+            "slip=0",
+            "--policy",
+        ])
+        .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .assert()
+        .success();
+    let text = String::from_utf8(bin.get_output().stdout.clone()).unwrap();
+    assert!(
+        text.contains("flat optimum          -8.600000000"),
+        "{text}"
+    );
+    assert!(
+        text.contains("hierarchical value    -8.600000000"),
+        "{text}"
+    );
+    assert!(text.contains("table entries       400"), "{text}");
+    assert!(text.contains("81 (spec Table 1"), "{text}");
+    let json = std::fs::read_to_string(&out).unwrap();
+    assert!(json.contains("\"format\": \"porl-hierarchical-policy\""));
+}
