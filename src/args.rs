@@ -18,6 +18,10 @@ pub struct Cli {
 pub enum Command {
     /// Validate a domain and summarise its variables, actions and sizes.
     Check(CheckArgs),
+    /// Write a generated domain family member as .dom text.
+    Generate(GenerateArgs),
+    /// The n-room family's flat and decomposed sizes, as a table and a plot.
+    Scaling(ScalingArgs),
     /// Run random-policy episodes with the seeded sampler.
     Simulate(SimulateArgs),
     /// Export the flat model (every state, action and outcome).
@@ -183,4 +187,39 @@ pub struct SolveArgs {
     /// Skip the flat value iteration (hierarchical value only).
     #[arg(long)]
     pub no_flat: bool,
+}
+
+/// Generated domain families.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    /// n rooms of 5x5 in the (room, position) representation.
+    Rooms,
+}
+
+/// `porl generate`.
+#[derive(Args, Debug)]
+pub struct GenerateArgs {
+    #[arg(value_enum)]
+    pub family: Family,
+    /// The family member's size (for `rooms`, the number of rooms).
+    pub n: u32,
+    /// Write here (whole or not at all) instead of standard output.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// `porl scaling`.
+#[derive(Args, Debug)]
+pub struct ScalingArgs {
+    /// Measure n = 1, 2, 4, ... up to this many rooms.
+    #[arg(long, default_value_t = 1024)]
+    pub max_n: u32,
+    /// Draw the plot here (SVG).
+    #[arg(long, value_name = "OUT.svg")]
+    pub svg: Option<PathBuf>,
+    /// The most states the exact analysis may enumerate.
+    #[arg(long, default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
+    pub max_states: u64,
+    #[arg(long, value_enum, default_value_t = StatsFormat::Text)]
+    pub format: StatsFormat,
 }

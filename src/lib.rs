@@ -7,6 +7,7 @@ pub mod check;
 pub mod decompose;
 pub mod diagnostics;
 pub mod export;
+pub mod generate;
 pub mod learn;
 pub mod model;
 pub mod render;

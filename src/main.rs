@@ -11,6 +11,8 @@ fn main() -> ExitCode {
     let cli = args::Cli::parse();
     let result = match cli.command {
         args::Command::Check(a) => cmd::check::run(a),
+        args::Command::Generate(a) => cmd::generate::run(a),
+        args::Command::Scaling(a) => cmd::scaling::run(a),
         args::Command::Simulate(a) => cmd::simulate::run(a),
         args::Command::Export(a) => cmd::export::run(a),
         args::Command::Compile(a) => cmd::compile::run(a),

@@ -64,7 +64,10 @@ fn maze_a_matches_its_table_1_row() {
     // Two regions for each of x and y: [0..4] and [5..9].
     for p in &h.projections {
         let regions: Vec<Vec<u32>> = p.regions.iter().map(|r| r.values.clone()).collect();
-        assert_eq!(regions, vec![(0..5).collect::<Vec<u32>>(), (5..10).collect()]);
+        assert_eq!(
+            regions,
+            vec![(0..5).collect::<Vec<u32>>(), (5..10).collect()]
+        );
     }
     // Four abstract states, one per room.
     assert_eq!(h.abstract_states.len(), 4);

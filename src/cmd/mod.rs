@@ -4,6 +4,8 @@
 pub mod check;
 pub mod compile;
 pub mod export;
+pub mod generate;
+pub mod scaling;
 pub mod simulate;
 pub mod solve;
 pub mod stats;
