@@ -17,9 +17,30 @@
 //! say what it does. `porl solve` prints how many
 //! (value, action) pairs this bars; on the bundled domains, none (the test
 //! `no_allowed_action_varies_with_context` checks it).
-//! The allowed actions depend on `A`, so a subtask belongs to an abstract
-//! state; the spec's table counts `(region, target)` pairs, which can serve
-//! several abstract states.
+//! **Contexts.** The contexts of subtask `(A, i, v)` are the valid,
+//! non-terminal states with every other variable in its region of `A`,
+//! *except* those in which putting `s^i = v` ends the episode (breakfast,
+//! after eating: the bowl's subtask to the sink is not judged with the milk
+//! already in the fridge). The subtask never runs in such a context: a
+//! multi-tasking action is unavailable at `s` when, running its subtasks in
+//! order from `s`, some subtask would finish on a terminal state (see
+//! [`HierarchicalPolicy::subtask_value`]). Without this exception the
+//! fixture subtasks of breakfast could never reach their targets (the last
+//! step into the sink ends the episode in one context), even with
+//! deterministic moves. With it, deterministic breakfast's hierarchical value
+//! equals its flat optimum. The allowed actions depend on `A` and the target,
+//! so a subtask belongs to an abstract state; the spec's table counts
+//! `(region, target)` pairs, which can serve several abstract states.
+//!
+//! **Stochastic breakfast is `−∞`.** With slips into every direction, a cell
+//! next to a fixture (bowl at `(9,1)` beside the sink) has no allowed action
+//! in the after-eating abstract state: every move there may slip into the
+//! sink, which ends the episode when the milk is in the fridge. Every move
+//! from a neighbouring cell may slip into that dead cell, and so on: no
+//! subtask of that region reaches its target with probability 1, so every
+//! after-eating multi-tasking action is unavailable (except where an object
+//! already sits on its neighbour cell). This is what §9's rule
+//! says; `docs/results.md` reports it.
 //!
 //! Each subtask is solved by [`solve_ssp`]; a value it cannot reach with
 //! probability 1 has value `−∞` there.
