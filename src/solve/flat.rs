@@ -269,7 +269,11 @@ impl FlatModel {
             loop {
                 let mut changed = false;
                 for idx in 0..n {
-                    let k = if sweep.is_multiple_of(2) { idx } else { n - 1 - idx };
+                    let k = if sweep.is_multiple_of(2) {
+                        idx
+                    } else {
+                        n - 1 - idx
+                    };
                     if !keep[k] || reach[k] {
                         continue;
                     }
