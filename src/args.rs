@@ -32,6 +32,8 @@ pub enum Command {
     Stats(StatsArgs),
     /// The flat optimum (value iteration) against the hierarchical value.
     Solve(SolveArgs),
+    /// Learn from experience: flat Q-learning and po-hrl, with curves.
+    Learn(LearnArgs),
 }
 
 /// Options every command that reads a domain shares.
@@ -169,6 +171,54 @@ pub struct StatsArgs {
     pub format: StatsFormat,
 }
 
+/// `porl learn`.
+#[derive(Args, Debug)]
+pub struct LearnArgs {
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    /// Methods, comma separated: `flat:ALPHA` (tabular Q-learning with
+    /// learning rate ALPHA) or `po-hrl`.
+    #[arg(long, value_delimiter = ',', required = true, value_parser = parse_method)]
+    pub method: Vec<porl::learn::Method>,
+    /// Independent runs of each method.
+    #[arg(long, default_value_t = 5)]
+    pub runs: u32,
+    /// Primitive steps per run (po-hrl's exploration included).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub steps: u64,
+    /// Seed of the portable generator; run k of every method derives its own.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// ε of ε-greedy choices (flat: primitive actions; po-hrl: root actions).
+    #[arg(long, default_value_t = 0.1)]
+    pub epsilon: f64,
+    /// Cut an episode after this many primitive steps.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub episode_cap: u64,
+    /// po-hrl: primitive steps of random exploration before discovery.
+    #[arg(long, value_name = "N", default_value_t = 100_000)]
+    pub explore_steps: u64,
+    /// po-hrl: learning rate of the root SMDP Q-learning.
+    #[arg(long, default_value_t = 0.1)]
+    pub root_alpha: f64,
+    /// po-hrl: forbid subtask actions whose samples ever terminated.
+    #[arg(long)]
+    pub strict_subtasks: bool,
+    /// Write every episode here as CSV: run,method,episode,steps,return,length.
+    #[arg(long, value_name = "OUT")]
+    pub csv: Option<PathBuf>,
+    /// Draw the learning curves here (SVG).
+    #[arg(long, value_name = "OUT.svg")]
+    pub plot: Option<PathBuf>,
+    /// Skip the flat value iteration for the optimum line.
+    #[arg(long)]
+    pub no_optimum: bool,
+}
+
+fn parse_method(s: &str) -> Result<porl::learn::Method, String> {
+    s.parse()
+}
+
 /// `porl solve`.
 #[derive(Args, Debug)]
 pub struct SolveArgs {
@@ -222,4 +272,7 @@ pub struct ScalingArgs {
     pub max_states: u64,
     #[arg(long, value_enum, default_value_t = StatsFormat::Text)]
     pub format: StatsFormat,
+    /// Also time the front end and the decomposition of each n (one run).
+    #[arg(long)]
+    pub timings: bool,
 }

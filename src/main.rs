@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         args::Command::Compile(a) => cmd::compile::run(a),
         args::Command::Stats(a) => cmd::stats::run(a),
         args::Command::Solve(a) => cmd::solve::run(a),
+        args::Command::Learn(a) => cmd::learn::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,6 +5,7 @@ pub mod check;
 pub mod compile;
 pub mod export;
 pub mod generate;
+pub mod learn;
 pub mod scaling;
 pub mod simulate;
 pub mod solve;

@@ -1,0 +1,229 @@
+//! `porl learn`: run learning methods, write the episodes as CSV, draw the
+//! curves, and summarise how fast each method approached the optimum.
+
+use std::io::IsTerminal;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use miette::{miette, Result};
+use porl::learn::{curve, plot, Episode, LearnOptions, Method};
+
+use crate::args::LearnArgs;
+
+/// Bins per decade of primitive steps, for the plot and the measurements.
+const PER_DECADE: u32 = 16;
+
+/// The fraction of the optimal mean return a method must reach.
+const FRACTION: f64 = 0.95;
+
+fn validate(a: &LearnArgs) -> Result<()> {
+    if a.runs == 0 {
+        return Err(miette!("--runs must be at least 1"));
+    }
+    if a.steps == 0 {
+        return Err(miette!("--steps must be at least 1"));
+    }
+    if !(0.0..=1.0).contains(&a.epsilon) {
+        return Err(miette!("--epsilon must be in [0, 1], found {}", a.epsilon));
+    }
+    if !(a.root_alpha > 0.0 && a.root_alpha <= 1.0) {
+        return Err(miette!(
+            "--root-alpha must be in (0, 1], found {}",
+            a.root_alpha
+        ));
+    }
+    if a.episode_cap == 0 {
+        return Err(miette!("--episode-cap must be at least 1"));
+    }
+    Ok(())
+}
+
+/// The optimal mean return at the start distribution, or why it is missing.
+fn optimum(cm: &porl::model::Compiled, limit: u64) -> std::result::Result<f64, String> {
+    use porl::solve::flat::{solve_flat, FlatOptions};
+    let opts = FlatOptions {
+        limit,
+        ..FlatOptions::default()
+    };
+    let sol = solve_flat(cm, &opts).map_err(|e| {
+        format!(
+            "optimum omitted: {} states exceed the enumeration limit of {}",
+            e.size, e.limit
+        )
+    })?;
+    if !sol.converged {
+        return Err(format!(
+            "optimum omitted: value iteration did not converge in {} sweeps",
+            sol.sweeps
+        ));
+    }
+    let start = cm
+        .start_states(limit)
+        .map_err(|e| format!("optimum omitted: {} states exceed the limit", e.size))?;
+    Ok(sol.mean_value(cm, &start))
+}
+
+pub fn run(a: LearnArgs) -> Result<()> {
+    validate(&a)?;
+    let cm = super::load_domain(&a.domain)?;
+    cm.sample_start(&mut porl::model::rng(0))
+        .ok_or_else(|| miette!("the start condition holds in no valid, non-terminal state"))?;
+    let opts = LearnOptions {
+        steps: a.steps,
+        epsilon: a.epsilon,
+        episode_cap: a.episode_cap,
+        explore_steps: a.explore_steps,
+        root_alpha: a.root_alpha,
+        strict_subtasks: a.strict_subtasks,
+        max_states: a.domain.max_states,
+    };
+
+    let opt = if a.no_optimum {
+        Err("optimum omitted (--no-optimum)".to_string())
+    } else {
+        let t0 = Instant::now();
+        let o = optimum(&cm, a.domain.max_states);
+        if let Ok(v) = &o {
+            eprintln!(
+                "optimum (flat value iteration, mean over the start distribution): {v:.4} in {:.1}s",
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        o
+    };
+
+    let total = a.steps * a.runs as u64 * a.method.len() as u64;
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(total), target);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{msg:>12} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} steps ({per_sec}, eta {eta})",
+        )
+        .map_err(|e| miette!("{e}"))?,
+    );
+    let progress = |n: u64| bar.inc(n);
+
+    let mut results: Vec<(Method, Vec<Episode>)> = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
+    let mut secs = Vec::new();
+    for &m in &a.method {
+        let mut eps = Vec::new();
+        let t0 = Instant::now();
+        for r in 0..a.runs {
+            bar.set_message(format!("{m} #{r}"));
+            let out = porl::learn::run(&cm, m, r, a.seed, &opts, &progress)
+                .map_err(|e| miette!("{m}, run {r}: {e}"))?;
+            for n in out.notes {
+                notes.push(format!("{m} run {r}: {n}"));
+            }
+            eps.extend(out.episodes);
+        }
+        secs.push(t0.elapsed().as_secs_f64());
+        results.push((m, eps));
+    }
+    bar.finish_and_clear();
+
+    if let Some(path) = &a.csv {
+        super::write_atomic(path, |w| porl::learn::write_csv(w, &results))?;
+    }
+
+    let all: Vec<&[Episode]> = results.iter().map(|(_, e)| e.as_slice()).collect();
+    let log = curve::wants_log(&all);
+    let lo = all
+        .iter()
+        .flat_map(|e| e.iter())
+        .map(|e| e.steps)
+        .min()
+        .unwrap_or(1);
+    let edges = curve::edges(if log { lo } else { 0 }, a.steps, PER_DECADE, log);
+    let curves: Vec<Vec<curve::Point>> = results
+        .iter()
+        .map(|(_, e)| curve::curve(e, a.runs, &edges))
+        .collect();
+
+    println!("domain     {}", cm.model.name);
+    println!(
+        "runs       {}   steps per run {}   seed {}   epsilon {}   episode cap {}",
+        a.runs, a.steps, a.seed, a.epsilon, a.episode_cap
+    );
+    match &opt {
+        Ok(v) => println!(
+            "optimum    {v:.4} (flat value iteration at the start distribution); {:.0}% target {:.4}",
+            FRACTION * 100.0,
+            curve::threshold(*v, FRACTION)
+        ),
+        Err(why) => println!("{why}"),
+    }
+    for n in &notes {
+        println!("note       {n}");
+    }
+    let mut reach: Vec<Option<f64>> = Vec::new();
+    for (k, (m, e)) in results.iter().enumerate() {
+        let finished = e.len();
+        let fin = curve::final_mean(e, a.steps, 0.1);
+        let r = opt.as_ref().ok().and_then(|&o| {
+            curve::steps_to_reach(&curves[k], a.runs, curve::threshold(o, FRACTION))
+        });
+        reach.push(r);
+        println!(
+            "{:<10} episodes {finished:>9}   mean return over the last 10% of steps {}   {}   {:.1}s",
+            m.to_string(),
+            fin.map_or("n/a".to_string(), |f| format!("{f:.3}")),
+            match (&opt, r) {
+                (Err(_), _) => "no optimum to reach".to_string(),
+                (Ok(_), Some(s)) => format!("reaches {:.0}% of the optimum by {s:.0} steps", FRACTION * 100.0),
+                (Ok(_), None) => format!("not within {} steps", a.steps),
+            },
+            secs[k]
+        );
+    }
+    for (k, (m, _)) in results.iter().enumerate() {
+        if *m != Method::PoHrl {
+            continue;
+        }
+        for (j, (f, _)) in results.iter().enumerate() {
+            if let Method::Flat { .. } = f {
+                let line = match (reach[k], reach[j]) {
+                    (Some(p), Some(q)) => format!("{:.1}x", q / p),
+                    (Some(p), None) => format!(
+                        "more than {:.1}x (flat not within {} steps)",
+                        a.steps as f64 / p,
+                        a.steps
+                    ),
+                    (None, _) => "n/a (po-hrl did not reach the target)".to_string(),
+                };
+                println!(
+                    "ratio      steps to {:.0}% of the optimum, {f} : po-hrl = {line}",
+                    FRACTION * 100.0
+                );
+            }
+        }
+    }
+
+    if let Some(path) = &a.plot {
+        let fig = plot::Figure {
+            title: format!(
+                "{}: {} runs each, epsilon {}",
+                cm.model.name, a.runs, a.epsilon
+            ),
+            series: results
+                .iter()
+                .zip(&curves)
+                .map(|((m, _), c)| plot::Series {
+                    label: m.to_string(),
+                    points: c,
+                })
+                .collect(),
+            optimum: opt.as_ref().ok().copied(),
+            log_x: log,
+            note: opt.as_ref().err().cloned(),
+        };
+        let svg = plot::svg(&fig).map_err(|e| miette!("{e}"))?;
+        super::write_atomic(path, |w| w.write_all(svg.as_bytes()))?;
+    }
+    Ok(())
+}
