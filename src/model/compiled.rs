@@ -102,6 +102,9 @@ struct MoveTable {
     grid: usize,
     /// `(cumulative probability, direction or None for stay)`.
     choices: Vec<(f64, Option<Dir>)>,
+    /// Per cell, the merged distribution over where the move leads:
+    /// `Step::Blocked` stands for staying put.
+    by_cell: Vec<SmallVec<[(f64, Step); 4]>>,
 }
 
 /// A compiled domain.
@@ -176,17 +179,34 @@ impl Compiled {
                     }
                     probs.retain(|&(p, _)| p > 0.0);
                     let mut acc = 0.0;
-                    let choices = probs
+                    let choices: Vec<(f64, Option<Dir>)> = probs
                         .into_iter()
                         .map(|(p, d)| {
                             acc += p;
                             (acc, d)
                         })
                         .collect();
+                    let grid = &model.grids[model.objects[object].grid];
+                    let by_cell = (0..grid.cells() as usize)
+                        .map(|cell| {
+                            let mut dist: SmallVec<[(f64, Step); 4]> = SmallVec::new();
+                            let mut prev = 0.0;
+                            for &(acc, dir) in &choices {
+                                let to = dir.map_or(Step::Blocked, |d: Dir| grid.steps[cell][d.index()]);
+                                match dist.iter_mut().find(|e| e.1 == to) {
+                                    Some(e) => e.0 += acc - prev,
+                                    None => dist.push((acc - prev, to)),
+                                }
+                                prev = acc;
+                            }
+                            dist
+                        })
+                        .collect();
                     Some(MoveTable {
                         object,
                         grid: model.objects[object].grid,
                         choices,
+                        by_cell,
                     })
                 }
                 ActionKind::Rule { .. } => None,
@@ -443,10 +463,24 @@ impl Compiled {
             }
         };
         if let Some(mv) = &self.moves[action] {
-            let mut prev = 0.0;
-            for &(acc, dir) in &mv.choices {
-                push(self.move_delta(at, mv, acc - prev, dir));
-                prev = acc;
+            let step = self.model.step_reward;
+            let Some(cell) = self.cell_of(mv.object, values) else {
+                push(self.land(at, 1.0, SmallVec::new(), step, false));
+                return;
+            };
+            // Destinations are distinct, so their outcomes need no merging.
+            for &(p, to) in &mv.by_cell[cell as usize] {
+                out.push(match to {
+                    Step::Cell(c) => self.land(at, p, self.place(mv.object, values, c), step, false),
+                    Step::Blocked => self.land(at, p, SmallVec::new(), step, false),
+                    Step::Door => Delta {
+                        p,
+                        changes: SmallVec::new(),
+                        reward: step + self.model.exit_reward,
+                        terminal: true,
+                        left: true,
+                    },
+                });
             }
             return;
         }
