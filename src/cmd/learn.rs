@@ -170,7 +170,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
         });
         reach.push(r);
         println!(
-            "{:<10} episodes {finished:>9}   mean return over the last 10% of steps {}   {}   {:.1}s",
+            "{:<10} episodes {finished:>9}   mean return (per run, then over runs) in the last 10% of steps {}   {}   {:.1}s",
             m.to_string(),
             fin.map_or("n/a".to_string(), |f| format!("{f:.3}")),
             match (&opt, r) {

@@ -111,16 +111,19 @@ pub fn steps_to_reach(points: &[Point], runs: u32, target: f64) -> Option<f64> {
         .map(|p| p.steps)
 }
 
-/// The mean return of the episodes that ended in the last `fraction` of the
-/// steps of their run.
+/// The mean over runs of each run's mean return over its episodes that
+/// ended in the last `fraction` of the steps (runs weigh equally, however
+/// many episodes they finished).
 pub fn final_mean(episodes: &[Episode], steps: u64, fraction: f64) -> Option<f64> {
     let from = steps as f64 * (1.0 - fraction);
-    let tail: Vec<f64> = episodes
-        .iter()
-        .filter(|e| e.steps as f64 > from)
-        .map(|e| e.ret)
-        .collect();
-    (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64)
+    let mut per: std::collections::BTreeMap<u32, (f64, u64)> = Default::default();
+    for e in episodes.iter().filter(|e| e.steps as f64 > from) {
+        let r = per.entry(e.run).or_default();
+        r.0 += e.ret;
+        r.1 += 1;
+    }
+    (!per.is_empty())
+        .then(|| per.values().map(|&(s, n)| s / n as f64).sum::<f64>() / per.len() as f64)
 }
 
 #[cfg(test)]
