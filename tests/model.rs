@@ -238,3 +238,30 @@ fn one_room_export_follows_the_contract() {
     assert_eq!(east[0]["next"], 44);
     assert_eq!(east[1]["next"], 34);
 }
+
+#[path = "../benches/handwritten.rs"]
+mod handwritten;
+
+/// The benchmark's hand-written breakfast step follows the same dynamics as
+/// the compiled sampler, draw for draw.
+#[test]
+fn handwritten_breakfast_matches_the_compiled_sampler() {
+    use rand::Rng;
+    let cm = common::load("breakfast");
+    let hand = handwritten::Breakfast::new(0.2);
+    assert_eq!(cm.pinned_start(), Some(handwritten::START));
+    let (mut a_rng, mut b_rng) = (porl::model::rng(9), porl::model::rng(9));
+    let mut s = handwritten::START;
+    for _ in 0..200_000 {
+        let a = a_rng.gen_range(0..13);
+        assert_eq!(b_rng.gen_range(0..13), a);
+        let t = cm.step(s, a, &mut a_rng);
+        let (next, reward, terminal) = hand.step(s, a, &mut b_rng);
+        assert_eq!((t.next, t.reward, t.terminal), (next, reward, terminal));
+        s = if terminal {
+            handwritten::START
+        } else {
+            next.expect("stays in the space")
+        };
+    }
+}

@@ -234,3 +234,36 @@ fn solve_command_prints_both_values_and_writes_the_policy() {
     let json = std::fs::read_to_string(&out).unwrap();
     assert!(json.contains("\"format\": \"porl-hierarchical-policy\""));
 }
+
+/// Stochastic breakfast: with goal steps tolerated inside subtasks, the
+/// hierarchy finishes the task from the start, and its additive value is a
+/// lower estimate of what the executed policy earns (a subtask may finish
+/// the task early).
+#[test]
+fn breakfast_policy_earns_at_least_its_hierarchical_value() {
+    let cm = load("breakfast", &[]);
+    let h = hierarchy(&cm);
+    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    assert!(hs.converged);
+    let start = cm.pinned_start().expect("breakfast starts in one state");
+    let value = hs.policy.value(&cm, &h, start);
+    assert!(value > 900.0, "hierarchical value {value}");
+    let mut rng = porl::model::rng(11);
+    let returns: Vec<f64> = (0..3000)
+        .map(|_| {
+            let e = hs
+                .policy
+                .run_episode_detailed(&cm, &h, start, &mut rng, 100_000);
+            assert!(e.finished, "an episode did not finish");
+            e.ret
+        })
+        .collect();
+    let n = returns.len() as f64;
+    let mean = returns.iter().sum::<f64>() / n;
+    let se = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    assert!(
+        mean >= value - 4.0 * se,
+        "mean return {mean} below value {value} (se {se})"
+    );
+    eprintln!("breakfast: hierarchical value {value}, executed mean {mean} ± {se}");
+}

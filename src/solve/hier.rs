@@ -32,15 +32,21 @@
 //! so a subtask belongs to an abstract state; the spec's table counts
 //! `(region, target)` pairs, which can serve several abstract states.
 //!
-//! **Stochastic breakfast is `−∞`.** With slips into every direction, a cell
-//! next to a fixture (bowl at `(9,1)` beside the sink) has no allowed action
-//! in the after-eating abstract state: every move there may slip into the
-//! sink, which ends the episode when the milk is in the fridge. Every move
-//! from a neighbouring cell may slip into that dead cell, and so on: no
-//! subtask of that region reaches its target with probability 1, so every
-//! after-eating multi-tasking action is unavailable (except where an object
-//! already sits on its neighbour cell). This is what §9's rule
-//! says; `docs/results.md` reports it.
+//! **Goal steps are tolerated.** An outcome that ends the episode by
+//! entering a goal state does not bar its action: the region MDP sees the
+//! move it makes (the projected next value), without the goal's reward. The
+//! spec's rule bars every terminating action, and on stochastic breakfast
+//! that leaves no hierarchy at all: after eating, every move of the bowl
+//! next to the sink may slip into it, which ends the episode when the milk
+//! is in the fridge; such a cell has no allowed action, every move from a
+//! neighbouring cell may slip into it, and so on, so no after-eating subtask
+//! reaches its target with probability 1 and the value is `−∞`. With the
+//! tolerance, the additive value `Σ V_i + Q(m)` ignores the chance that a
+//! subtask finishes the task early (which only shortens the episode and
+//! earns the goal sooner), so for breakfast it is a lower estimate of what
+//! the policy earns; `docs/results.md` reports both. On domains whose goal
+//! steps are the exit actions themselves (the rooms and mazes) nothing
+//! changes.
 //!
 //! Each subtask is solved by [`solve_ssp`]; a value it cannot reach with
 //! probability 1 has value `−∞` there.
@@ -524,6 +530,8 @@ impl RegionModels {
                                 }
                                 let slot = here[i].get_or_insert_with(|| {
                                     judge(
+                                        cm,
+                                        s,
                                         &deltas,
                                         &values,
                                         i,
@@ -568,6 +576,8 @@ impl RegionModels {
 /// What the outcomes `deltas` of one (state, action) say about variable `i`
 /// in region `region`: barred, or allowed with this reward and projection.
 fn judge(
+    cm: &Compiled,
+    s: State,
     deltas: &[Delta],
     values: &[Value],
     i: usize,
@@ -584,10 +594,20 @@ fn judge(
             }
             w = x;
         }
-        if d.terminal || d.left || region_of[w as usize] != Some(region) {
+        if d.left || region_of[w as usize] != Some(region) {
             return Slot::Barred;
         }
-        reward += d.p * d.reward;
+        // A step that reaches a goal state is tolerated (see the module
+        // docs): the region MDP sees the move it makes, without the goal's
+        // reward. Any other termination bars the action.
+        let mut r = d.reward;
+        if d.terminal {
+            match cm.goal_of(cm.apply(s, values, &d.changes)) {
+                Some(g) => r -= cm.model.goals[g].reward,
+                None => return Slot::Barred,
+            }
+        }
+        reward += d.p * r;
         match dist.iter_mut().find(|e| e.0 == w) {
             Some(e) => e.1 += d.p,
             None => dist.push((w, d.p)),
