@@ -3,6 +3,7 @@
 //! `400 + 8n`; printed as a table and drawn as an SVG plot.
 
 use std::path::Path;
+use std::time::Instant;
 
 use miette::{miette, Result};
 use plotters::prelude::*;
@@ -27,15 +28,26 @@ struct Row {
     /// The paper's `400 + 8n`.
     paper: u64,
     hexq: Option<u64>,
+    /// With `--timings`: milliseconds to parse, check and lower the text.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    front_end_ms: Option<f64>,
+    /// With `--timings`: milliseconds of `decompose` (exact analysis, the
+    /// hierarchy and HEXQ's accounting).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    decompose_ms: Option<f64>,
 }
 
-fn measure(n: u32, max_states: u64) -> Result<Row> {
+fn measure(n: u32, max_states: u64, timings: bool) -> Result<Row> {
     let layout = porl::generate::rooms_layout(n).map_err(|e| miette!("{e}"))?;
     let src = porl::generate::rooms_domain(n).map_err(|e| miette!("{e}"))?;
     let name = format!("rooms_{n}.dom");
+    let t0 = Instant::now();
     let model = porl::diagnostics::compile_source(&name, &src, &[]).map_err(miette::Report::new)?;
     let cm = Compiled::new(model);
+    let t1 = Instant::now();
     let h = decompose(&cm, Choice::Exact, max_states).map_err(super::compile::decompose_error)?;
+    let t2 = Instant::now();
+    let ms = |d: std::time::Duration| timings.then_some(d.as_secs_f64() * 1000.0);
     let s = &h.stats;
     Ok(Row {
         n,
@@ -48,6 +60,8 @@ fn measure(n: u32, max_states: u64) -> Result<Row> {
         total: s.total_entries,
         paper: 400 + 8 * u64::from(n),
         hexq: s.hexq_entries,
+        front_end_ms: ms(t1 - t0),
+        decompose_ms: ms(t2 - t1),
     })
 }
 
@@ -55,7 +69,7 @@ pub fn run(a: ScalingArgs) -> Result<()> {
     let mut rows = Vec::new();
     let mut n = 1u32;
     while n <= a.max_n {
-        rows.push(measure(n, a.max_states)?);
+        rows.push(measure(n, a.max_states, a.timings)?);
         n = match n.checked_mul(2) {
             Some(m) => m,
             None => break,
@@ -76,8 +90,9 @@ pub fn run(a: ScalingArgs) -> Result<()> {
 }
 
 fn table(rows: &[Row]) -> String {
+    let timings = rows.iter().any(|r| r.front_end_ms.is_some());
     let mut out = format!(
-        "{:>5} {:>8} {:>5} {:>9} {:>7} {:>7} {:>9} {:>9} {:>9} {:>8} {:>9}\n",
+        "{:>5} {:>8} {:>5} {:>9} {:>7} {:>7} {:>9} {:>9} {:>9} {:>8} {:>9}",
         "n",
         "rooms",
         "ring",
@@ -90,9 +105,13 @@ fn table(rows: &[Row]) -> String {
         "Tot%",
         "HEXQ"
     );
+    if timings {
+        out.push_str(&format!(" {:>13} {:>13}", "front end ms", "decompose ms"));
+    }
+    out.push('\n');
     for r in rows {
         out.push_str(&format!(
-            "{:>5} {:>8} {:>5} {:>9} {:>7} {:>7} {:>9} {:>9} {:>9} {:>8.2} {:>9}\n",
+            "{:>5} {:>8} {:>5} {:>9} {:>7} {:>7} {:>9} {:>9} {:>9} {:>8.2} {:>9}",
             r.n,
             r.layout,
             if r.ring { "yes" } else { "no" },
@@ -105,9 +124,16 @@ fn table(rows: &[Row]) -> String {
             100.0 * r.total as f64 / r.flat as f64,
             r.hexq.map_or("-".to_string(), |h| h.to_string()),
         ));
+        if let (Some(f), Some(d)) = (r.front_end_ms, r.decompose_ms) {
+            out.push_str(&format!(" {f:>13.1} {d:>13.1}"));
+        }
+        out.push('\n');
     }
     out
 }
+
+/// A plotted line: label, points, colour, dashed.
+type Line<'a> = (&'a str, &'a Vec<(f64, f64)>, RGBColor, bool);
 
 /// Log-log plot of flat, paper and porl totals (and HEXQ's, when known).
 fn plot(rows: &[Row], path: &Path) -> Result<()> {
@@ -154,7 +180,7 @@ fn plot(rows: &[Row], path: &Path) -> Result<()> {
         let hexq = series(&|r| r.hexq);
         // Drawn in this order; the paper's line last and dashed, since porl's
         // total lies one entry above it from n = 4 on.
-        let lines: [(&str, &Vec<(f64, f64)>, RGBColor, bool); 4] = [
+        let lines: [Line; 4] = [
             ("flat: 100n", &flat, RGBColor(200, 60, 40), false),
             ("HEXQ", &hexq, RGBColor(40, 150, 60), false),
             ("porl (exact analysis)", &porl, RGBColor(30, 90, 200), false),
