@@ -104,3 +104,21 @@ fn maze_a_matches_its_table_1_row() {
     assert_eq!(s.total_entries, 441);
     assert!((s.total_percent - 110.25).abs() < 1e-12);
 }
+
+/// Spec §10: the sampled path finds the same exits, regions, multi-tasking
+/// actions and subtasks as the exact analysis, with its default budget.
+#[test]
+fn sampled_discovery_finds_the_exact_structure() {
+    for name in MAZES {
+        let cm = load(name);
+        let exact = hierarchy(&cm);
+        let steps = porl::decompose::default_explore_steps(&cm);
+        let opts = porl::decompose::SampleOptions::new(steps, 0);
+        let sampled =
+            decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled discovery");
+        assert!(
+            sampled.same_structure(&exact),
+            "{name}: sampled discovery ({steps} steps) differs from the exact analysis"
+        );
+    }
+}
