@@ -277,3 +277,22 @@ fn export_writes_json_to_a_file() {
         serde_json::from_str(&std::fs::read_to_string(&out).expect("written")).expect("JSON");
     assert_eq!(json["transitions"].as_array().map(Vec::len), Some(400));
 }
+
+/// Output files get the usual permissions, not the temporary file's 0600.
+#[cfg(unix)]
+#[test]
+fn output_files_are_readable_by_others() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("one_room.txt");
+    porl()
+        .args(["compile", "domains/one_room.dom", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let mode = std::fs::metadata(&out)
+        .expect("written")
+        .permissions()
+        .mode();
+    assert_eq!(mode & 0o044, 0o044, "mode {mode:o}");
+}

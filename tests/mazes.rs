@@ -1,13 +1,9 @@
-//! The paper's six mazes (Figure 3, Table 1): snapshots of `porl compile`'s
-//! text and DOT output for each, and the figures of maze (a) asserted one by
-//! one.
-//!
-//! The snapshots leave HEXQ's accounting out (it is the baseline, owned and
-//! tested by `src/decompose/hexq.rs`): they pin the partial-order hierarchy.
+//! The paper's six mazes (Figure 3, Table 1): the figures of maze (a)
+//! asserted one by one. The text and DOT snapshots of every bundled domain,
+//! and the exact-against-sampled comparison, are in `tests/hierarchy.rs`.
 
 use porl::decompose::{decompose, Choice, Hierarchy};
 use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
-use porl::render::{render_dot, render_text};
 
 const MAZES: [&str; 6] = ["maze_a", "maze_b", "maze_c", "maze_d", "maze_e", "maze_f"];
 
@@ -25,25 +21,6 @@ fn hierarchy(cm: &Compiled) -> Hierarchy {
     h.hexq = None;
     h.stats.hexq_entries = None;
     h
-}
-
-fn with_snapshot_settings(f: impl FnOnce()) {
-    let mut settings = insta::Settings::clone_current();
-    settings.set_snapshot_path(concat!(env!("CARGO_MANIFEST_DIR"), "/snapshots"));
-    settings.set_prepend_module_to_snapshot(false);
-    settings.bind(f);
-}
-
-#[test]
-fn every_maze_compiles_and_matches_its_snapshots() {
-    with_snapshot_settings(|| {
-        for name in MAZES {
-            let cm = load(name);
-            let h = hierarchy(&cm);
-            insta::assert_snapshot!(format!("{name}.text"), render_text(&cm, &h));
-            insta::assert_snapshot!(format!("{name}.dot"), render_dot(&cm, &h));
-        }
-    });
 }
 
 /// Each maze is a 10x10 grid with four moves: 400 flat entries.
@@ -103,22 +80,4 @@ fn maze_a_matches_its_table_1_row() {
     assert_eq!(s.subtask_entries, 400);
     assert_eq!(s.total_entries, 441);
     assert!((s.total_percent - 110.25).abs() < 1e-12);
-}
-
-/// Spec §10: the sampled path finds the same exits, regions, multi-tasking
-/// actions and subtasks as the exact analysis, with its default budget.
-#[test]
-fn sampled_discovery_finds_the_exact_structure() {
-    for name in MAZES {
-        let cm = load(name);
-        let exact = hierarchy(&cm);
-        let steps = porl::decompose::default_explore_steps(&cm);
-        let opts = porl::decompose::SampleOptions::new(steps, 0);
-        let sampled =
-            decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled discovery");
-        assert!(
-            sampled.same_structure(&exact),
-            "{name}: sampled discovery ({steps} steps) differs from the exact analysis"
-        );
-    }
 }

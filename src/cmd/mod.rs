@@ -88,6 +88,17 @@ pub fn write_atomic(
             .into_diagnostic()
             .wrap_err_with(|| format!("cannot write {}", path.display()))?;
     }
+    // A temporary file is private (0600); the output gets the usual mode.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path)
+            .map(|m| m.permissions().mode())
+            .unwrap_or(0o644);
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(mode))
+            .into_diagnostic()?;
+    }
     tmp.persist(path)
         .map_err(|e| miette!("cannot write {}: {}", path.display(), e.error))?;
     Ok(())
