@@ -202,7 +202,7 @@ fn breakfast_has_two_abstract_states_and_eats_first() {
 /// Breakfast's sampled discovery at its default budget. Slow: run with
 /// `cargo test --release -- --ignored breakfast_sampled`.
 #[test]
-#[ignore = "needs about 2e9 exploration steps; see docs/benchmarks.md"]
+#[ignore = "1.3e9 exploration steps, about 6 minutes on 2 cores; see docs/benchmarks.md"]
 fn breakfast_sampled_matches_exact() {
     let cm = common::load("breakfast");
     let opts = SampleOptions::new(default_explore_steps(&cm), 0);

@@ -110,7 +110,9 @@ impl Tally {
         }
         Tally {
             actions,
-            pairs: (0..n).map(|i| vec![PairEvidence::default(); per(i)]).collect(),
+            pairs: (0..n)
+                .map(|i| vec![PairEvidence::default(); per(i)])
+                .collect(),
             symbols: (0..n).map(|i| vec![SmallVec::new(); per(i)]).collect(),
             start: (0..n).map(|i| vec![NO_ROWS; per(i)]).collect(),
             arena: vec![Vec::new(); n],
@@ -456,9 +458,13 @@ pub fn discover_sampled_with_models(
     Ok((ev, models))
 }
 
-/// The default exploration budget for `cm`: enough that every projected
-/// exit of the bundled domains is seen (see docs/benchmarks.md).
+/// The default exploration budget for `cm`: 100 steps per valid
+/// state-action pair, at least 10^6 and at most 4·10^9. That is enough for
+/// every bundled domain: breakfast needs between 5·10^8 and 10^9 steps to
+/// see its rarest exits (a slip into the sink beside it, with the milk in
+/// the fridge and the cereal eaten), and gets 1.313·10^9 (see
+/// docs/benchmarks.md).
 pub fn default_explore_steps(cm: &Compiled) -> u64 {
     let pairs = (super::valid_count(cm) as u64).saturating_mul(cm.num_actions() as u64);
-    pairs.saturating_mul(500).clamp(1_000_000, 4_000_000_000)
+    pairs.saturating_mul(100).clamp(1_000_000, 4_000_000_000)
 }
