@@ -192,7 +192,8 @@ impl Compiled {
                             let mut dist: SmallVec<[(f64, Step); 4]> = SmallVec::new();
                             let mut prev = 0.0;
                             for &(acc, dir) in &choices {
-                                let to = dir.map_or(Step::Blocked, |d: Dir| grid.steps[cell][d.index()]);
+                                let to =
+                                    dir.map_or(Step::Blocked, |d: Dir| grid.steps[cell][d.index()]);
                                 match dist.iter_mut().find(|e| e.1 == to) {
                                     Some(e) => e.0 += acc - prev,
                                     None => dist.push((acc - prev, to)),
@@ -471,7 +472,9 @@ impl Compiled {
             // Destinations are distinct, so their outcomes need no merging.
             for &(p, to) in &mv.by_cell[cell as usize] {
                 out.push(match to {
-                    Step::Cell(c) => self.land(at, p, self.place(mv.object, values, c), step, false),
+                    Step::Cell(c) => {
+                        self.land(at, p, self.place(mv.object, values, c), step, false)
+                    }
                     Step::Blocked => self.land(at, p, SmallVec::new(), step, false),
                     Step::Door => Delta {
                         p,
