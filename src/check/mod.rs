@@ -528,6 +528,24 @@ impl<'a> Lowerer<'a> {
             ast::VarType::Names(names) => {
                 let first = names.first()?;
                 let grid = self.grids.iter().position(|g| g.grid.name == first.name);
+                // `var bowl : kitchn` would quietly declare a named value:
+                // a first name one typo away from a grid is refused.
+                if grid.is_none() {
+                    let grids: Vec<String> =
+                        self.grids.iter().map(|g| g.grid.name.clone()).collect();
+                    if let Some(s) = suggest(&first.name, grids.iter()) {
+                        self.errors.push(Error::UnknownName {
+                            kind: "grid".into(),
+                            name: first.name.clone(),
+                            span: first.span,
+                            help: format!(
+                                "did you mean `{s}`? A variable's first alternative names a grid, \
+                                 or starts its list of named values"
+                            ),
+                        });
+                        return None;
+                    }
+                }
                 let mut labels = Vec::new();
                 let mut table = HashMap::new();
                 let mut spans: HashMap<&str, SourceSpan> = HashMap::new();
