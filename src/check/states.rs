@@ -67,13 +67,16 @@ pub fn check(
         })
         .collect();
 
+    // The compiled lookup tables find an encoded object's cell directly
+    // (the model's own lookup scans every cell's code).
+    let cm = crate::model::Compiled::new(model.clone());
     let mut values: Vec<Value> = vec![0; model.vars.len()];
     let mut next: Vec<Value> = vec![0; model.vars.len()];
     let mut holds: Vec<usize> = Vec::new();
     let len = space.len() as u64;
     for state in 0..len {
         space.decode(state, &mut values);
-        if !model.is_valid(values.as_slice()) {
+        if !cm.is_valid_values(values.as_slice()) {
             continue;
         }
         let mut terminal = false;
@@ -123,7 +126,7 @@ pub fn check(
                     }
                     if let Some(o) = (0..model.objects.len()).find(|&o| {
                         matches!(model.objects[o].placement, Placement::Encoded { .. })
-                            && model.object_cell(o, next.as_slice()).is_none()
+                            && cm.cell_of(o, next.as_slice()).is_none()
                     }) {
                         bad_next.push((a, c, e, o, show(model, &values)));
                     }
