@@ -59,8 +59,7 @@ use smallvec::SmallVec;
 
 use super::{ChangedSet, Projection};
 use crate::model::{
-    ActionKind, Compiled, Dir, LimitExceeded, Placement, Slip, Space, State, Step as GridStep,
-    Value,
+    ActionKind, Compiled, Delta, LimitExceeded, Overlay, Placement, State, Value, Values,
 };
 
 /// HEXQ's decomposition sizes.
@@ -100,10 +99,10 @@ pub struct HexqLevel {
 /// every variable (indexed by variable); the fastest one is reused as level 1.
 pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, LimitExceeded> {
     cm.check_limit(limit)?;
-    let dy = Dynamics::new(cm);
-    let rates = change_rates(&dy);
+    let tab = Tables::new(cm);
+    let rates = change_rates(&tab);
     let order = order_by_rate(&rates);
-    hexq_ordered(&dy, level1, &order, &rates, limit)
+    hexq_ordered(&tab, level1, &order, &rates, limit)
 }
 
 /// No abstract state: the lookup failed.
@@ -152,6 +151,9 @@ struct Level {
 /// probability.
 type Signature = SmallVec<[(u32, ChangedSet, u64, f64); 8]>;
 
+/// Some variables' new values, as in [`Delta::changes`].
+type Changes = SmallVec<[(usize, Value); 2]>;
+
 /// What one (state, exit action) pair of a level shows over its contexts.
 #[derive(Default)]
 struct PairResult {
@@ -197,71 +199,16 @@ const VALID: u8 = 1;
 /// `flags` bit: the state is terminal (satisfies a goal).
 const TERMINAL: u8 = 2;
 
-/// One outcome as the analysis sees it.
-#[derive(Clone, Copy, Debug)]
-struct Out {
-    p: f64,
-    /// `None` when the episode leaves the state space (a door).
-    next: Option<State>,
-    terminal: bool,
-    /// The variables whose value differs in `next` (0 without a next state).
-    bits: u64,
-    /// For a move that changed something, the object's new cell, else
-    /// `u32::MAX`: it gives the new values without decoding `next`.
-    moved: u32,
-}
-
-/// Where an object's cell is stored (mirrors the compiled model's locators).
-enum Locate {
-    Var {
-        var: usize,
-        cells: u32,
-    },
-    Table {
-        vars: Vec<usize>,
-        sub_stride: Vec<u64>,
-        cell_of: Vec<u32>,
-        codes: Vec<Vec<Value>>,
-    },
-}
-
-/// The model's dynamics, with the semantics of [`Compiled::outcomes_into`]
-/// (the unit tests compare the two on every state and action), restated
-/// for speed: validity and termination of every state are tabulated once,
-/// and a step reads the decoded values of its state, so it costs a few
-/// table lookups instead of a goal evaluation and several divisions per
-/// outcome. Rewards are left out: nothing in HEXQ's structure reads them.
-struct Dynamics<'a> {
+/// The compiled model, with the validity and termination of every state
+/// tabulated once (the analysis asks for them millions of times). All
+/// dynamics come from [`Compiled::deltas_into`] and [`Compiled::apply`].
+struct Tables<'a> {
     cm: &'a Compiled,
     flags: Vec<u8>,
-    locate: Vec<Locate>,
-    /// Per action: `(object, choices)` for a move, each choice a probability
-    /// and a direction (`None`: the object stays).
-    moves: Vec<Option<(usize, Choices)>>,
-    /// `resolved[action][cell]`: a move's choices from each cell of its
-    /// object (empty for a rule).
-    resolved: Vec<Vec<SmallVec<[Resolved; 4]>>>,
 }
 
-/// A move's choices: probability and direction (`None`: stay).
-type Choices = SmallVec<[(f64, Option<Dir>); 4]>;
-
-/// One choice of a move from one cell, resolved.
-#[derive(Clone, Copy, Debug)]
-struct Resolved {
-    p: f64,
-    /// Through a door: the episode ends with no next state.
-    door: bool,
-    /// Added to the state index.
-    delta: i64,
-    /// Variables changed.
-    bits: u64,
-    /// The new cell when something changed, else `u32::MAX`.
-    moved: u32,
-}
-
-impl<'a> Dynamics<'a> {
-    fn new(cm: &'a Compiled) -> Dynamics<'a> {
+impl<'a> Tables<'a> {
+    fn new(cm: &'a Compiled) -> Tables<'a> {
         let total = cm.space.len() as usize;
         let mut flags = vec![0u8; total];
         flags
@@ -276,123 +223,7 @@ impl<'a> Dynamics<'a> {
                     }
                 }
             });
-        let locate = cm
-            .model
-            .objects
-            .iter()
-            .map(|obj| match &obj.placement {
-                Placement::CellVar { var } => Locate::Var {
-                    var: *var,
-                    cells: cm.model.grids[obj.grid].cells(),
-                },
-                Placement::Encoded { vars, codes } => {
-                    let sub = Space::from_radix(vars.iter().map(|&v| cm.space.radix(v)).collect());
-                    let mut cell_of = vec![u32::MAX; sub.len() as usize];
-                    for (cell, code) in codes.iter().enumerate() {
-                        cell_of[sub.encode(code) as usize] = cell as u32;
-                    }
-                    Locate::Table {
-                        vars: vars.clone(),
-                        sub_stride: (0..vars.len()).map(|k| sub.stride(k)).collect(),
-                        cell_of,
-                        codes: codes.clone(),
-                    }
-                }
-            })
-            .collect();
-        let moves = cm
-            .model
-            .actions
-            .iter()
-            .map(|a| match a.kind {
-                ActionKind::Move { object, dir, slip } => {
-                    let mut choices: Choices = SmallVec::new();
-                    match slip {
-                        Slip::None => choices.push((1.0, Some(dir))),
-                        Slip::Stay(p) => {
-                            choices.push((1.0 - p, Some(dir)));
-                            choices.push((p, None));
-                        }
-                        Slip::Others(p) => {
-                            choices.push((1.0 - p, Some(dir)));
-                            for d in Dir::ALL.into_iter().filter(|&d| d != dir) {
-                                choices.push((p / 3.0, Some(d)));
-                            }
-                        }
-                    }
-                    choices.retain(|c| c.0 > 0.0);
-                    Some((object, choices))
-                }
-                ActionKind::Rule { .. } => None,
-            })
-            .collect();
-        let mut dy = Dynamics {
-            cm,
-            flags,
-            locate,
-            moves,
-            resolved: Vec::new(),
-        };
-        dy.resolved = dy
-            .moves
-            .iter()
-            .map(|mv| {
-                let Some((object, choices)) = mv else {
-                    return Vec::new();
-                };
-                let grid = &cm.model.grids[cm.model.objects[*object].grid];
-                (0..grid.cells())
-                    .map(|from| {
-                        choices
-                            .iter()
-                            .map(|&(p, dir)| {
-                                let step = dir.map_or(GridStep::Blocked, |d| {
-                                    grid.steps[from as usize][d.index()]
-                                });
-                                match step {
-                                    GridStep::Cell(to) => {
-                                        let (delta, bits) = dy.shift(*object, from, to);
-                                        Resolved {
-                                            p,
-                                            door: false,
-                                            delta,
-                                            bits,
-                                            moved: if bits != 0 { to } else { u32::MAX },
-                                        }
-                                    }
-                                    GridStep::Blocked | GridStep::Door => Resolved {
-                                        p,
-                                        door: step == GridStep::Door,
-                                        delta: 0,
-                                        bits: 0,
-                                        moved: u32::MAX,
-                                    },
-                                }
-                            })
-                            .collect()
-                    })
-                    .collect()
-            })
-            .collect();
-        dy
-    }
-
-    /// How the state index and the variables change when object `o` moves
-    /// from cell `from` to cell `to`.
-    fn shift(&self, o: usize, from: u32, to: u32) -> (i64, u64) {
-        let space = &self.cm.space;
-        let diff =
-            |var: usize, a: Value, b: Value| (b as i64 - a as i64) * space.stride(var) as i64;
-        match &self.locate[o] {
-            Locate::Var { var, .. } => (diff(*var, from, to), self.code_bits(o, from, to)),
-            Locate::Table { vars, codes, .. } => (
-                vars.iter()
-                    .enumerate()
-                    .map(|(k, &v)| diff(v, codes[from as usize][k], codes[to as usize][k]))
-                    .sum(),
-                self.code_bits(o, from, to),
-            ),
-        }
+        Tables { cm, flags }
     }
 
     /// Whether `s` is valid and not terminal: a state the analysis reads.
@@ -406,190 +237,77 @@ impl<'a> Dynamics<'a> {
     fn valid(&self, s: State) -> bool {
         self.flags[s as usize] & VALID != 0
     }
+}
 
-    /// The cell of object `o` in a state with values `vals`.
-    #[inline]
-    fn cell(&self, o: usize, vals: &[Value]) -> Option<u32> {
-        match &self.locate[o] {
-            Locate::Var { var, cells } => (vals[*var] < *cells).then_some(vals[*var]),
-            Locate::Table {
-                vars,
-                sub_stride,
-                cell_of,
-                ..
-            } => {
-                let idx: u64 = vars
-                    .iter()
-                    .zip(sub_stride)
-                    .map(|(&v, &st)| vals[v] as u64 * st)
-                    .sum();
-                let c = cell_of[idx as usize];
-                (c != u32::MAX).then_some(c)
-            }
-        }
-    }
+/// The variables an outcome changes.
+#[inline]
+fn changed_bits(d: &Delta) -> u64 {
+    d.changes.iter().fold(0, |b, &(var, _)| b | 1 << var)
+}
 
-    /// The variables that differ between object `o` at cell `from` and at
-    /// cell `to`.
-    fn code_bits(&self, o: usize, from: u32, to: u32) -> u64 {
-        match &self.locate[o] {
-            Locate::Var { var, .. } => u64::from(from != to) << var,
-            Locate::Table { vars, codes, .. } => vars
-                .iter()
-                .enumerate()
-                .filter(|&(k, _)| codes[from as usize][k] != codes[to as usize][k])
-                .fold(0, |b, (_, &v)| b | 1 << v),
-        }
-    }
-
-    #[inline]
-    fn land(&self, p: f64, next: State, bits: u64, terminate: bool) -> Out {
-        Out {
-            p,
-            next: Some(next),
-            terminal: terminate || self.flags[next as usize] & TERMINAL != 0,
-            bits,
-            moved: u32::MAX,
-        }
-    }
-
-    /// The value of variable `j` after outcome `o` of `action` from a state
-    /// with values `vals`.
-    #[inline]
-    fn value_after(&self, action: usize, o: &Out, vals: &[Value], j: usize) -> Value {
-        if o.bits & (1 << j) == 0 {
-            return vals[j];
-        }
-        if let (Some((object, _)), true) = (&self.moves[action], o.moved != u32::MAX) {
-            match &self.locate[*object] {
-                Locate::Var { .. } => return o.moved,
-                Locate::Table { vars, codes, .. } => {
-                    if let Some(k) = vars.iter().position(|&v| v == j) {
-                        return codes[o.moved as usize][k];
-                    }
-                }
-            }
-        }
-        o.next.map_or(vals[j], |next| self.cm.space.get(next, j))
-    }
-
-    /// The outcomes of `action` in live state `s`, whose values are `vals`,
-    /// into `out` (cleared first). Outcomes are not merged; callers
-    /// accumulate by symbol.
-    fn outcomes(&self, s: State, vals: &[Value], action: usize, out: &mut SmallVec<[Out; 8]>) {
-        out.clear();
-        let cm = self.cm;
-        if let Some((object, choices)) = &self.moves[action] {
-            match self.cell(*object, vals) {
-                Some(c) => {
-                    for r in &self.resolved[action][c as usize] {
-                        out.push(if r.door {
-                            Out {
-                                p: r.p,
-                                next: None,
-                                terminal: true,
-                                bits: 0,
-                                moved: u32::MAX,
-                            }
-                        } else {
-                            Out {
-                                moved: r.moved,
-                                ..self.land(r.p, s.wrapping_add_signed(r.delta), r.bits, false)
-                            }
-                        });
-                    }
-                }
-                // Off the grid (an extra value): the object stays.
-                None => out.extend(choices.iter().map(|&(p, _)| self.land(p, s, 0, false))),
-            }
-            return;
-        }
-        let ActionKind::Rule { clauses } = &cm.model.actions[action].kind else {
-            return;
-        };
-        match clauses.iter().find(|c| c.guard.eval(&cm.model, vals)) {
-            None => out.push(self.land(1.0, s, 0, false)),
-            Some(clause) => {
-                for eff in clause.effects.iter().filter(|e| e.p > 0.0) {
-                    // As the compiled model reads an assignment: the
-                    // values that differ from the current ones, the last
-                    // such one per variable.
-                    let mut fin: SmallVec<[(usize, Value); 4]> = SmallVec::new();
-                    for &(var, value) in &eff.assign {
-                        if vals[var] != value {
-                            match fin.iter_mut().find(|(v, _)| *v == var) {
-                                Some(e) => e.1 = value,
-                                None => fin.push((var, value)),
-                            }
-                        }
-                    }
-                    let mut next = s;
-                    let mut bits = 0u64;
-                    for (var, value) in fin {
-                        let old = vals[var];
-                        if old != value {
-                            let st = cm.space.stride(var);
-                            next = next - old as u64 * st + value as u64 * st;
-                            bits |= 1 << var;
-                        }
-                    }
-                    out.push(self.land(eff.p, next, bits, eff.terminate));
-                }
-            }
-        }
-    }
+/// Half-open chunks of the state indices, for the parallel scans.
+fn chunks(cm: &Compiled) -> Vec<(u64, u64)> {
+    let total = u64::try_from(cm.space.len()).unwrap_or(u64::MAX);
+    let chunk = 1u64 << 14;
+    (0..total.div_ceil(chunk))
+        .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
+        .collect()
 }
 
 /// Per variable, the expected number of changes per uniformly random
 /// (valid non-terminal state, action) pair, rounded by [`round_rel`].
 ///
-/// A move changes only its object's variables, by an amount that depends
-/// only on the object's cell, so moves are summed per cell, weighted by the
-/// number of valid non-terminal states with the object there; rules are
-/// evaluated state by state.
-fn change_rates(dy: &Dynamics) -> Vec<f64> {
-    let cm = dy.cm;
+/// A move changes only its object's variables, to values fixed by the
+/// object's cell, so each move is evaluated once per cell (at the first live
+/// state with the object there; one more slot for off its grid) and weighted
+/// by the number of live states with the object there; rules are evaluated
+/// state by state.
+fn change_rates(tab: &Tables) -> Vec<f64> {
+    let cm = tab.cm;
     let n = cm.num_vars();
     let actions = cm.num_actions();
     let cells: Vec<usize> = cm
         .model
         .objects
         .iter()
-        .map(|o| cm.model.grids[o.grid].cells() as usize)
+        .map(|o| cm.model.grids[o.grid].cells() as usize + 1)
         .collect();
-    let rules: Vec<usize> = (0..actions).filter(|&a| dy.moves[a].is_none()).collect();
-    let total = u64::try_from(cm.space.len()).unwrap_or(u64::MAX);
-    let chunk = 1u64 << 14;
-    let chunks: Vec<(u64, u64)> = (0..total.div_ceil(chunk))
-        .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
-        .collect();
-    // Per chunk: live states, live states per (object, cell), rule sums.
-    // Collected in chunk order and summed sequentially: the same result on
-    // any number of threads.
-    type Part = (u64, Vec<Vec<u64>>, Vec<f64>);
-    let parts: Vec<Part> = chunks
+    let mover = |a: usize| match cm.model.actions[a].kind {
+        ActionKind::Move { object, .. } => Some(object),
+        ActionKind::Rule { .. } => None,
+    };
+    let rules: Vec<usize> = (0..actions).filter(|&a| mover(a).is_none()).collect();
+    // Per chunk: live states, live states and the first of them per
+    // (object, cell), rule sums. Collected in chunk order and summed
+    // sequentially: the same result on any number of threads.
+    type Part = (u64, Vec<Vec<(u64, State)>>, Vec<f64>);
+    let fresh =
+        || -> Vec<Vec<(u64, State)>> { cells.iter().map(|&c| vec![(0, State::MAX); c]).collect() };
+    let parts: Vec<Part> = chunks(cm)
         .par_iter()
         .map(|&(lo, hi)| {
             let mut live = 0u64;
-            let mut at: Vec<Vec<u64>> = cells.iter().map(|&c| vec![0; c]).collect();
+            let mut at = fresh();
             let mut sums = vec![0.0; n];
-            let mut buf: SmallVec<[Out; 8]> = SmallVec::new();
+            let mut buf: Vec<Delta> = Vec::with_capacity(8);
             let mut vals = vec![0 as Value; n];
             for s in lo..hi {
-                if !dy.live(s) {
+                if !tab.live(s) {
                     continue;
                 }
                 live += 1;
                 cm.space.decode(s, &mut vals);
                 for (o, counts) in at.iter_mut().enumerate() {
-                    if let Some(c) = dy.cell(o, &vals) {
-                        counts[c as usize] += 1;
-                    }
+                    let off = counts.len() - 1;
+                    let c = cm.cell_of(o, vals.as_slice()).map_or(off, |c| c as usize);
+                    let e = &mut counts[c];
+                    e.0 += 1;
+                    e.1 = e.1.min(s);
                 }
                 for &a in &rules {
-                    dy.outcomes(s, &vals, a, &mut buf);
-                    for o in &buf {
-                        add_bits(&mut sums, o.bits, o.p);
+                    cm.deltas_into(s, &vals, a, &mut buf);
+                    for d in &buf {
+                        add_bits(&mut sums, changed_bits(d), d.p);
                     }
                 }
             }
@@ -597,27 +315,30 @@ fn change_rates(dy: &Dynamics) -> Vec<f64> {
         })
         .collect();
     let mut live = 0u64;
-    let mut at: Vec<Vec<u64>> = cells.iter().map(|&c| vec![0; c]).collect();
+    let mut at = fresh();
     let mut sums = vec![0.0; n];
     for (l, a, s) in parts {
         live += l;
         for (acc, x) in at.iter_mut().flatten().zip(a.into_iter().flatten()) {
-            *acc += x;
+            acc.0 += x.0;
+            acc.1 = acc.1.min(x.1);
         }
         for (acc, x) in sums.iter_mut().zip(s) {
             *acc += x;
         }
     }
-    for (object, choices) in dy.moves.iter().flatten() {
-        let grid = &cm.model.grids[cm.model.objects[*object].grid];
-        for (c, &k) in at[*object].iter().enumerate() {
+    let mut buf: Vec<Delta> = Vec::with_capacity(8);
+    let mut vals = vec![0 as Value; n];
+    for (o, slots) in at.iter().enumerate() {
+        for &(k, s) in slots {
             if k == 0 {
                 continue;
             }
-            for &(p, dir) in choices {
-                let Some(d) = dir else { continue };
-                if let GridStep::Cell(to) = grid.steps[c][d.index()] {
-                    add_bits(&mut sums, dy.code_bits(*object, c as u32, to), k as f64 * p);
+            cm.space.decode(s, &mut vals);
+            for a in (0..actions).filter(|&a| mover(a) == Some(o)) {
+                cm.deltas_into(s, &vals, a, &mut buf);
+                for d in &buf {
+                    add_bits(&mut sums, changed_bits(d), k as f64 * d.p);
                 }
             }
         }
@@ -645,42 +366,30 @@ fn add_bits(sums: &mut [f64], mut bits: u64, p: f64) {
 
 #[cfg(test)]
 /// [`change_rates`] the slow way, every (state, action) pair: the tests'
-/// reference.
-///
-/// Per variable, the expected number of changes per uniformly random
-/// (valid non-terminal state, action) pair, rounded by [`round_rel`].
-fn change_rates_brute(dy: &Dynamics) -> Vec<f64> {
-    let cm = dy.cm;
+/// reference for the per-cell shortcut.
+fn change_rates_brute(tab: &Tables) -> Vec<f64> {
+    let cm = tab.cm;
     let n = cm.num_vars();
     let actions = cm.num_actions();
-    let total = u64::try_from(cm.space.len()).unwrap_or(u64::MAX);
-    let chunk = 1u64 << 14;
-    let chunks: Vec<(u64, u64)> = (0..total.div_ceil(chunk))
-        .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
-        .collect();
     // Collected in chunk order and summed sequentially: the same result on
     // any number of threads.
-    let parts: Vec<(u64, Vec<f64>)> = chunks
+    let parts: Vec<(u64, Vec<f64>)> = chunks(cm)
         .par_iter()
         .map(|&(lo, hi)| {
             let mut sums = vec![0.0; n];
             let mut pairs = 0u64;
-            let mut buf: SmallVec<[Out; 8]> = SmallVec::new();
+            let mut buf: Vec<Delta> = Vec::new();
             let mut cur = vec![0 as Value; n];
             for s in lo..hi {
-                if !dy.live(s) {
+                if !tab.live(s) {
                     continue;
                 }
                 cm.space.decode(s, &mut cur);
                 for a in 0..actions {
-                    dy.outcomes(s, &cur, a, &mut buf);
+                    cm.deltas_into(s, &cur, a, &mut buf);
                     pairs += 1;
-                    for o in &buf {
-                        let mut bits = o.bits;
-                        while bits != 0 {
-                            sums[bits.trailing_zeros() as usize] += o.p;
-                            bits &= bits - 1;
-                        }
+                    for d in &buf {
+                        add_bits(&mut sums, changed_bits(d), d.p);
                     }
                 }
             }
@@ -805,26 +514,21 @@ fn all_valid(cm: &Compiled) -> bool {
 
 /// The states of the level after `levels` that adds variable `var`: the pairs
 /// (region of the last level, value of `var`) that hold a valid state.
-fn next_states(dy: &Dynamics, levels: &[Level], var: usize) -> Level {
-    let cm = dy.cm;
+fn next_states(tab: &Tables, levels: &[Level], var: usize) -> Level {
+    let cm = tab.cm;
     let prev = levels.last().map_or(1, |l| l.regions.len());
     let radix = cm.space.radix(var) as usize;
     let held: Vec<bool> = if all_valid(cm) {
         vec![true; prev * radix]
     } else {
-        let total = cm.space.len() as u64;
-        let chunk = 1u64 << 14;
-        let chunks: Vec<(u64, u64)> = (0..total.div_ceil(chunk))
-            .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
-            .collect();
         let upto = levels.len() - 1;
-        chunks
+        chunks(cm)
             .par_iter()
             .fold(
                 || vec![false; prev * radix],
                 |mut held, &(lo, hi)| {
                     for s in lo..hi {
-                        if !dy.valid(s) {
+                        if !tab.valid(s) {
                             continue;
                         }
                         let sid = level_state(levels, upto, |j| cm.space.get(s, j));
@@ -864,8 +568,8 @@ fn next_states(dy: &Dynamics, levels: &[Level], var: usize) -> Level {
 
 /// The transitions, edges, regions and exits of `level`, the level after
 /// `levels`, whose not-yet-included variables are `later`.
-fn analyse(dy: &Dynamics, levels: &[Level], level: &mut Level, later: &[usize]) {
-    let cm = dy.cm;
+fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
+    let cm = tab.cm;
     let below = levels.last().expect("level 1 exists");
     let stride = cm.space.stride(level.var);
     let n = cm.num_vars();
@@ -896,11 +600,15 @@ fn analyse(dy: &Dynamics, levels: &[Level], level: &mut Level, later: &[usize]) 
                 .map(|e| (e.at, e.action))
                 .collect();
             pairs.dedup();
-            let mut buf: SmallVec<[Out; 8]> = SmallVec::new();
+            let mut buf: Vec<Delta> = Vec::with_capacity(8);
             let mut ctx = vec![0 as Value; later.len()];
             let mut vals = vec![0 as Value; n];
             let mut sig: Signature = SmallVec::new();
             let mut last: Signature = SmallVec::new();
+            // Next level states by the outcome's changes to the level's
+            // variables, for the current pair: the level's values are fixed
+            // by the pair, so those changes determine the next level state.
+            let mut memo: SmallVec<[(Changes, u32); 8]> = SmallVec::new();
             pairs
                 .into_iter()
                 .map(|(at, action)| {
@@ -913,7 +621,7 @@ fn analyse(dy: &Dynamics, levels: &[Level], level: &mut Level, later: &[usize]) 
                     };
                     let mut reference: Option<SmallVec<[(u32, f64); 4]>> = None;
                     last.clear();
-                    let mut memo: SmallVec<[(u32, u64, u32); 8]> = SmallVec::new();
+                    memo.clear();
                     ctx.iter_mut().for_each(|c| *c = 0);
                     cm.space.decode(base, &mut vals);
                     for k in 0..contexts {
@@ -933,51 +641,49 @@ fn analyse(dy: &Dynamics, levels: &[Level], level: &mut Level, later: &[usize]) 
                             .iter()
                             .zip(&ctx)
                             .fold(base, |acc, (&j, &c)| acc + c as u64 * cm.space.stride(j));
-                        if !dy.live(s) {
+                        if !tab.live(s) {
                             continue;
                         }
-                        dy.outcomes(s, &vals, action, &mut buf);
+                        cm.deltas_into(s, &vals, action, &mut buf);
                         // What the analysis reads of each outcome: its next
                         // level state, changed set, the change restricted to
                         // the level's variables, and probability.
                         sig.clear();
-                        for o in &buf {
-                            let (sym, changed) = match o.next {
-                                None => (LEFT_SYM, ChangedSet::ALL),
-                                Some(_) => {
-                                    // The level state moves only when a level
-                                    // variable does.
-                                    let lbits = o.bits & level_mask;
-                                    let cached = memo.iter().find(|m| {
-                                        o.moved != u32::MAX && m.0 == o.moved && m.1 == lbits
-                                    });
-                                    let sym = if lbits == 0 {
-                                        sid
-                                    } else if let Some(m) = cached {
-                                        m.2
-                                    } else {
-                                        let value = |j: usize| dy.value_after(action, o, &vals, j);
-                                        let w = match level_state(chain, upto, value) {
-                                            NONE => LOST_SYM,
-                                            w => w,
-                                        };
-                                        // A move's next level state depends
-                                        // only on where the object went: the
-                                        // level's values are fixed by the pair.
-                                        if o.moved != u32::MAX {
-                                            memo.push((o.moved, lbits, w));
-                                        }
-                                        w
+                        for d in &buf {
+                            let bits = changed_bits(d);
+                            let lbits = bits & level_mask;
+                            let (sym, changed) = if d.left {
+                                (LEFT_SYM, ChangedSet::ALL)
+                            } else {
+                                // The level state moves only when a level
+                                // variable does.
+                                let ours =
+                                    || d.changes.iter().filter(|c| level_mask >> c.0 & 1 == 1);
+                                let sym = if lbits == 0 {
+                                    sid
+                                } else if let Some(m) = memo.iter().find(|m| m.0.iter().eq(ours()))
+                                {
+                                    m.1
+                                } else {
+                                    let next = Overlay {
+                                        base: &vals,
+                                        changes: &d.changes,
                                     };
-                                    let c = if o.terminal {
-                                        ChangedSet::ALL
-                                    } else {
-                                        ChangedSet(o.bits)
+                                    let w = match level_state(chain, upto, |j| next.value(j)) {
+                                        NONE => LOST_SYM,
+                                        w => w,
                                     };
-                                    (sym, c)
-                                }
+                                    memo.push((ours().copied().collect(), w));
+                                    w
+                                };
+                                let c = if d.terminal {
+                                    ChangedSet::ALL
+                                } else {
+                                    ChangedSet(bits)
+                                };
+                                (sym, c)
                             };
-                            sig.push((sym, changed, o.bits & level_mask, o.p));
+                            sig.push((sym, changed, lbits, d.p));
                         }
                         // Most contexts repeat the previous one exactly.
                         if sig == last {
@@ -1099,13 +805,13 @@ fn exit_states(level: &Level) -> Vec<u64> {
 
 /// HEXQ with a given variable order (the public entry computes it).
 fn hexq_ordered(
-    dy: &Dynamics,
+    tab: &Tables,
     level1: &[Projection],
     order: &[usize],
     rates: &[f64],
     limit: u64,
 ) -> Result<Hexq, LimitExceeded> {
-    let cm = dy.cm;
+    let cm = tab.cm;
     cm.check_limit(limit)?;
     let names: Vec<String> = order
         .iter()
@@ -1160,7 +866,7 @@ fn hexq_ordered(
         });
     }
     for (e, &var) in order.iter().enumerate().skip(1) {
-        let mut level = next_states(dy, &levels, var);
+        let mut level = next_states(tab, &levels, var);
         let below = levels.last().expect("level 1 exists");
         let actions_at: Vec<u64> = level
             .states
@@ -1179,7 +885,7 @@ fn hexq_ordered(
             });
             break;
         }
-        analyse(dy, &levels, &mut level, &order[e + 1..]);
+        analyse(tab, &levels, &mut level, &order[e + 1..]);
         let per = exit_states(&level);
         out.push(HexqLevel {
             var: names[e].clone(),
@@ -1417,9 +1123,9 @@ mod tests {
         assert_eq!(h.levels[0].change_rate, h.levels[1].change_rate);
         assert!((h.levels[0].change_rate - 0.36).abs() < 1e-12);
 
-        let dy = Dynamics::new(&cm);
-        let rates = change_rates(&dy);
-        let h = hexq_ordered(&dy, &p, &[1, 0], &rates, DEFAULT_STATE_LIMIT).unwrap();
+        let tab = Tables::new(&cm);
+        let rates = change_rates(&tab);
+        let h = hexq_ordered(&tab, &p, &[1, 0], &rates, DEFAULT_STATE_LIMIT).unwrap();
         assert_eq!(h.order, vec!["y", "x"]);
         assert_eq!(h.level_entries, vec![400, 210]);
         assert_eq!(h.total_entries, 610);
@@ -1665,60 +1371,6 @@ mod tests {
     }
 
     #[test]
-    fn dynamics_match_the_compiled_model() {
-        for cm in [one_room(), three_bits(), kitchen(3), odd_rules()] {
-            let dy = Dynamics::new(&cm);
-            let mut buf = SmallVec::new();
-            for s in 0..cm.space.len() as u64 {
-                assert_eq!(dy.valid(s), cm.is_valid(s));
-                if !cm.is_valid(s) || cm.is_terminal(s) {
-                    assert!(!dy.live(s));
-                    continue;
-                }
-                assert!(dy.live(s));
-                let vals = cm.space.values(s);
-                for a in 0..cm.num_actions() {
-                    dy.outcomes(s, &vals, a, &mut buf);
-                    let mut mine: Vec<(Option<State>, bool, f64)> = Vec::new();
-                    for o in &buf {
-                        if let Some(next) = o.next {
-                            let bits = (0..cm.num_vars())
-                                .filter(|&j| cm.space.get(next, j) != vals[j])
-                                .fold(0u64, |b, j| b | 1 << j);
-                            assert_eq!(o.bits, bits);
-                            for j in 0..cm.num_vars() {
-                                assert_eq!(dy.value_after(a, o, &vals, j), cm.space.get(next, j));
-                            }
-                        }
-                        match mine.iter_mut().find(|m| m.0 == o.next && m.1 == o.terminal) {
-                            Some(m) => m.2 += o.p,
-                            None => mine.push((o.next, o.terminal, o.p)),
-                        }
-                    }
-                    let mut theirs: Vec<(Option<State>, bool, f64)> = Vec::new();
-                    for o in cm.outcomes(s, a) {
-                        match theirs
-                            .iter_mut()
-                            .find(|m| m.0 == o.next && m.1 == o.terminal)
-                        {
-                            Some(m) => m.2 += o.p,
-                            None => theirs.push((o.next, o.terminal, o.p)),
-                        }
-                    }
-                    let key = |m: &(Option<State>, bool, f64)| (m.0, m.1);
-                    mine.sort_by_key(key);
-                    theirs.sort_by_key(key);
-                    assert_eq!(mine.len(), theirs.len(), "state {s} action {a}");
-                    for (x, y) in mine.iter().zip(&theirs) {
-                        assert_eq!(key(x), key(y));
-                        assert!((x.2 - y.2).abs() < 1e-12);
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
     fn change_rates_by_cell_match_the_brute_force() {
         for cm in [
             one_room(),
@@ -1727,9 +1379,13 @@ mod tests {
             kitchen(4),
             odd_rules(),
         ] {
-            let dy = Dynamics::new(&cm);
-            let fast = change_rates(&dy);
-            let slow = change_rates_brute(&dy);
+            let tab = Tables::new(&cm);
+            for st in 0..cm.space.len() as u64 {
+                assert_eq!(tab.valid(st), cm.is_valid(st));
+                assert_eq!(tab.live(st), cm.is_valid(st) && !cm.is_terminal(st));
+            }
+            let fast = change_rates(&tab);
+            let slow = change_rates_brute(&tab);
             for (f, s) in fast.iter().zip(&slow) {
                 assert!(
                     (f - s).abs() <= 1e-9 * s.abs().max(1e-12),
@@ -1754,9 +1410,9 @@ mod tests {
         assert_eq!(h.levels[2].states, 17 * h.levels[1].regions.unwrap());
         assert_eq!(h.total_entries, h.level_entries.iter().sum::<u64>());
         // Forcing the order through the same entry agrees.
-        let dy = Dynamics::new(&cm);
-        let rates = change_rates(&dy);
-        let again = hexq_ordered(&dy, &p, &[0, 1, 2], &rates, DEFAULT_STATE_LIMIT).unwrap();
+        let tab = Tables::new(&cm);
+        let rates = change_rates(&tab);
+        let again = hexq_ordered(&tab, &p, &[0, 1, 2], &rates, DEFAULT_STATE_LIMIT).unwrap();
         assert_eq!(again, h);
     }
 
