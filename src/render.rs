@@ -155,14 +155,17 @@ fn render_stats_block(s: &Stats, hexq: Option<&Hexq>) -> String {
     let _ = writeln!(out, "  abstract states   {}", s.abstract_states);
     let _ = writeln!(
         out,
-        "  root entries      {} ({:.2} per state, {:.2}% of flat)",
-        s.root_entries, s.mtas_per_state, s.root_percent
+        "  root entries      {} ({:.2} per state, {}% of flat)",
+        s.root_entries,
+        s.mtas_per_state,
+        percent(s.root_percent)
     );
     let _ = writeln!(out, "  subtask entries   {}", s.subtask_entries);
     let _ = writeln!(
         out,
-        "  total             {} ({:.2}% of flat)",
-        s.total_entries, s.total_percent
+        "  total             {} ({}% of flat)",
+        s.total_entries,
+        percent(s.total_percent)
     );
     if let Some(hq) = hexq {
         let _ = writeln!(
@@ -173,6 +176,16 @@ fn render_stats_block(s: &Stats, hexq: Option<&Hexq>) -> String {
         );
     }
     out
+}
+
+/// A percentage with two decimals, or two significant digits when smaller
+/// than 0.1 (breakfast's root is 0.00013% of its flat table).
+fn percent(x: f64) -> String {
+    if x == 0.0 || x >= 0.1 || !x.is_finite() {
+        return format!("{x:.2}");
+    }
+    let decimals = (-x.log10()).ceil() as usize + 1;
+    format!("{x:.decimals$}")
 }
 
 /// Escape a label for DOT.
