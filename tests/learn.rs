@@ -12,13 +12,7 @@ use porl::model::Compiled;
 use porl::solve::{solve_flat, FlatOptions};
 use predicates::prelude::*;
 
-fn load(name: &str) -> Compiled {
-    let path = common::domain_path(name);
-    let src = std::fs::read_to_string(&path).expect("bundled domain");
-    let model = porl::diagnostics::compile_source(&path.display().to_string(), &src, &[])
-        .expect("bundled domain compiles");
-    Compiled::new(model)
-}
+use common::load;
 
 fn optimum(cm: &Compiled) -> f64 {
     let sol = solve_flat(cm, &FlatOptions::default()).expect("fits");

@@ -2,18 +2,13 @@
 //! asserted one by one. The text and DOT snapshots of every bundled domain,
 //! and the exact-against-sampled comparison, are in `tests/hierarchy.rs`.
 
+mod common;
+
+use common::load;
 use porl::decompose::{decompose, Choice, Hierarchy};
 use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
 
 const MAZES: [&str; 6] = ["maze_a", "maze_b", "maze_c", "maze_d", "maze_e", "maze_f"];
-
-fn load(name: &str) -> Compiled {
-    let path = format!("{}/domains/{name}.dom", env!("CARGO_MANIFEST_DIR"));
-    let src = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let model = porl::diagnostics::compile_source(&path, &src, &[])
-        .unwrap_or_else(|r| panic!("{path} does not compile: {r:?}"));
-    Compiled::new(model)
-}
 
 /// The exact hierarchy, without the HEXQ baseline.
 fn hierarchy(cm: &Compiled) -> Hierarchy {

@@ -7,16 +7,15 @@ use porl::solve::{solve_flat, solve_hierarchical, FlatOptions, HierarchicalPolic
 
 const LIMIT: u64 = 20_000_000;
 
-fn load(name: &str, set: &[(String, f64)]) -> Compiled {
-    let path = format!("{}/domains/{name}.dom", env!("CARGO_MANIFEST_DIR"));
-    let src = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let model = porl::diagnostics::compile_source(&path, &src, set)
-        .unwrap_or_else(|e| panic!("{path} does not compile: {e:?}"));
-    Compiled::new(model)
+mod common;
+
+/// A bundled domain with constant overrides.
+fn load(name: &str, set: &[(&str, f64)]) -> Compiled {
+    common::load_with(name, set)
 }
 
-fn deterministic() -> Vec<(String, f64)> {
-    vec![("slip".into(), 0.0)]
+fn deterministic() -> Vec<(&'static str, f64)> {
+    vec![("slip", 0.0)]
 }
 
 fn hierarchy(cm: &Compiled) -> Hierarchy {
