@@ -112,7 +112,7 @@ pub enum HierarchyFormat {
 /// Discovery paths.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DiscoveryArg {
-    /// Exact when the state space fits `--max-states`, sampled otherwise.
+    /// Exact when the state space fits `--max-states`, an error otherwise.
     Auto,
     /// Read the compiled model.
     Exact,
@@ -142,6 +142,9 @@ pub struct CompileArgs {
     pub discovery: DiscoveryArgs,
     #[arg(long, value_enum, default_value_t = HierarchyFormat::Text)]
     pub format: HierarchyFormat,
+    /// Also compute HEXQ's decomposition, the baseline (enumerates states).
+    #[arg(long)]
+    pub hexq: bool,
     /// Write here (whole or not at all) instead of standard output.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -237,6 +240,16 @@ pub struct SolveArgs {
     /// Skip the flat value iteration (hierarchical value only).
     #[arg(long)]
     pub no_flat: bool,
+    /// Also run the hierarchical policy for this many episodes with the
+    /// sampler and report its mean return with a 95% confidence interval.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub episodes: u64,
+    /// Seed of those episodes.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Cut an evaluation episode after this many primitive steps.
+    #[arg(long, value_name = "N", default_value_t = 100_000)]
+    pub episode_cap: u64,
 }
 
 /// Generated domain families.

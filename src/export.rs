@@ -10,6 +10,7 @@ use std::io::Write;
 
 use serde::Serialize;
 
+use crate::error::Error;
 use crate::model::{Compiled, LimitExceeded};
 
 /// One variable of the export.
@@ -37,7 +38,41 @@ struct TransitionOut {
 }
 
 /// Write the flat export of `cm` as JSON to `w`, streaming the transitions.
-pub fn write_flat_json<W: Write>(cm: &Compiled, limit: u64, w: &mut W) -> Result<(), ExportError> {
+pub fn write_flat_json<W: Write>(cm: &Compiled, limit: u64, w: &mut W) -> Result<(), Error> {
+    write_json(cm, limit, w).map_err(|e| match e {
+        Failure::Limit(l) => Error::from(l),
+        Failure::Io(source) => Error::Write {
+            what: "the export".to_string(),
+            source,
+        },
+    })
+}
+
+/// An export stopped by the state limit or by the writer.
+enum Failure {
+    Limit(LimitExceeded),
+    Io(std::io::Error),
+}
+
+impl From<LimitExceeded> for Failure {
+    fn from(e: LimitExceeded) -> Self {
+        Failure::Limit(e)
+    }
+}
+
+impl From<std::io::Error> for Failure {
+    fn from(e: std::io::Error) -> Self {
+        Failure::Io(e)
+    }
+}
+
+impl From<serde_json::Error> for Failure {
+    fn from(e: serde_json::Error) -> Self {
+        Failure::Io(std::io::Error::other(e))
+    }
+}
+
+fn write_json<W: Write>(cm: &Compiled, limit: u64, w: &mut W) -> Result<(), Failure> {
     let states = cm.valid_states(limit)?;
     // Dense index of each valid state.
     let mut dense = vec![u32::MAX; cm.space.len() as usize];
@@ -107,21 +142,4 @@ pub fn write_flat_json<W: Write>(cm: &Compiled, limit: u64, w: &mut W) -> Result
     }
     w.write_all(b"\n  ]\n}\n")?;
     Ok(())
-}
-
-/// Why an export failed.
-#[derive(Debug, thiserror::Error)]
-pub enum ExportError {
-    #[error("state space of {} states exceeds the limit of {}", .0.size, .0.limit)]
-    Limit(LimitExceeded),
-    #[error(transparent)]
-    Io(#[from] std::io::Error),
-    #[error(transparent)]
-    Json(#[from] serde_json::Error),
-}
-
-impl From<LimitExceeded> for ExportError {
-    fn from(e: LimitExceeded) -> Self {
-        ExportError::Limit(e)
-    }
 }

@@ -7,6 +7,8 @@
 
 use std::fmt::Write;
 
+use crate::error::Error;
+
 /// Side of a room, in cells.
 pub const ROOM: u32 = 5;
 
@@ -26,27 +28,34 @@ pub struct RoomsLayout {
     pub ring: bool,
 }
 
-/// Why a family member cannot be generated.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum GenerateError {
-    #[error("the number of rooms must be at least 1")]
-    Empty,
-    #[error(
-        "{n} rooms do not fit: the nearest-to-square grid of rooms is {cols} x {rows}, \
-         {} x {} cells, and a grid side may be at most {MAX_CELLS} cells",
-        cols * ROOM,
-        rows * ROOM
-    )]
-    TooLarge { n: u32, cols: u32, rows: u32 },
+/// No rooms: the family starts at one.
+fn empty() -> Error {
+    Error::Generate {
+        what: "the number of rooms must be at least 1".to_string(),
+        help: "ask for `porl generate rooms N` with N >= 1".to_string(),
+    }
+}
+
+/// `n` rooms whose grid would be wider than a grid may be.
+fn too_large(n: u32, cols: u32, rows: u32) -> Error {
+    Error::Generate {
+        what: format!(
+            "{n} rooms do not fit: the nearest-to-square grid of rooms is {cols} x {rows}, \
+             {} x {} cells, and a grid side may be at most {MAX_CELLS} cells",
+            cols * ROOM,
+            rows * ROOM
+        ),
+        help: "choose an n with a divisor near its square root, or fewer rooms".to_string(),
+    }
 }
 
 /// The layout of `n` rooms: a grid of `rows × cols` rooms, as close to
 /// square as `n`'s divisors allow (`rows <= cols`). When the grid has a
 /// cycle through every room (n even, at least two rows) the doorways make a
 /// ring; otherwise they make a snake path, row by row.
-pub fn rooms_layout(n: u32) -> Result<RoomsLayout, GenerateError> {
+pub fn rooms_layout(n: u32) -> Result<RoomsLayout, Error> {
     if n == 0 {
-        return Err(GenerateError::Empty);
+        return Err(empty());
     }
     let rows = (1..=n)
         .take_while(|&r| u64::from(r) * u64::from(r) <= u64::from(n))
@@ -55,7 +64,7 @@ pub fn rooms_layout(n: u32) -> Result<RoomsLayout, GenerateError> {
         .unwrap_or(1);
     let cols = n / rows;
     if cols * ROOM > MAX_CELLS {
-        return Err(GenerateError::TooLarge { n, cols, rows });
+        return Err(too_large(n, cols, rows));
     }
     if rows >= 2 && n.is_multiple_of(2) {
         // A Hamiltonian cycle on a grid with an even side: go up the first
@@ -194,7 +203,7 @@ fn rooms_map(layout: &RoomsLayout) -> String {
 /// The `.dom` text of the n-room problem: `n` rooms of 5×5 in the (room,
 /// position) representation, the one-room dynamics (80% as intended, 20%
 /// stay, −1 a step, start anywhere) and one goal door.
-pub fn rooms_domain(n: u32) -> Result<String, GenerateError> {
+pub fn rooms_domain(n: u32) -> Result<String, Error> {
     let layout = rooms_layout(n)?;
     let mut s = String::new();
     let shape = if layout.ring {
@@ -275,10 +284,10 @@ mod tests {
         }
         assert!(rooms_layout(16).unwrap().ring);
         assert!(!rooms_layout(9).unwrap().ring);
-        assert_eq!(rooms_layout(0), Err(GenerateError::Empty));
+        assert!(matches!(rooms_layout(0), Err(Error::Generate { .. })));
         assert!(matches!(
             rooms_layout(211),
-            Err(GenerateError::TooLarge { .. })
+            Err(Error::Generate { what, .. }) if what.contains("211 rooms do not fit")
         ));
     }
 

@@ -5,7 +5,8 @@ use std::fmt::Write;
 
 use serde::Serialize;
 
-use crate::decompose::{hexq::Hexq, ChangedSet, Discovery, Hierarchy, MultiTaskAction, Stats};
+use crate::baseline::hexq::Hexq;
+use crate::decompose::{ChangedSet, Discovery, Hierarchy, MultiTaskAction, Stats};
 use crate::model::{Compiled, Value, VariableKind};
 
 /// The variables' names, in declaration order.
@@ -75,8 +76,9 @@ fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
-/// The hierarchy as text for a person.
-pub fn render_text(cm: &Compiled, h: &Hierarchy) -> String {
+/// The hierarchy as text for a person, with HEXQ's accounting beside it
+/// when given.
+pub fn render_text(cm: &Compiled, h: &Hierarchy, hexq: Option<&Hexq>) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "domain     {}", cm.model.name);
     let _ = writeln!(out, "discovery  {}", h.discovery);
@@ -144,7 +146,7 @@ pub fn render_text(cm: &Compiled, h: &Hierarchy) -> String {
         );
     }
     let _ = writeln!(out);
-    out.push_str(&render_stats_block(&h.stats, h.hexq.as_ref()));
+    out.push_str(&render_stats_block(&h.stats, hexq));
     out
 }
 
@@ -282,6 +284,7 @@ pub struct HierarchyJson {
     pub abstract_states: Vec<AbstractStateJson>,
     pub subtasks: Vec<SubtaskJson>,
     pub stats: Stats,
+    /// HEXQ's accounting, when it was asked for.
     pub hexq: Option<Hexq>,
 }
 
@@ -335,7 +338,7 @@ pub struct SubtaskJson {
 }
 
 /// The hierarchy as its JSON view.
-pub fn hierarchy_json(cm: &Compiled, h: &Hierarchy) -> HierarchyJson {
+pub fn hierarchy_json(cm: &Compiled, h: &Hierarchy, hexq: Option<&Hexq>) -> HierarchyJson {
     let names = names(cm);
     let m = &cm.model;
     HierarchyJson {
@@ -401,13 +404,13 @@ pub fn hierarchy_json(cm: &Compiled, h: &Hierarchy) -> HierarchyJson {
             })
             .collect(),
         stats: h.stats.clone(),
-        hexq: h.hexq.clone(),
+        hexq: hexq.cloned(),
     }
 }
 
 /// The hierarchy as pretty JSON.
-pub fn render_json(cm: &Compiled, h: &Hierarchy) -> String {
-    let mut s = serde_json::to_string_pretty(&hierarchy_json(cm, h))
+pub fn render_json(cm: &Compiled, h: &Hierarchy, hexq: Option<&Hexq>) -> String {
+    let mut s = serde_json::to_string_pretty(&hierarchy_json(cm, h, hexq))
         .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
     s.push('\n');
     s

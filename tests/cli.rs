@@ -198,16 +198,17 @@ fn compile_says_which_discovery_it_used() {
         sampled.contains("discovery  sampled (200000 exploration steps, seed 3)"),
         "{sampled}"
     );
-    // Past the enumeration limit the default falls back to sampling.
-    let auto = stdout_of(&[
-        "compile",
-        "domains/one_room.dom",
-        "--max-states",
-        "10",
-        "--explore-steps",
-        "200000",
-    ]);
-    assert!(auto.contains("discovery  sampled (200000"), "{auto}");
+    // Past the enumeration limit the default refuses, and names the
+    // sampled alternative with its budget: no long run starts unasked.
+    porl()
+        .args(["compile", "domains/one_room.dom", "--max-states", "10"])
+        .args(["--explore-steps", "200000"])
+        .assert()
+        .code(1)
+        .stdout("")
+        .stderr(predicate::str::contains("porl::too_large_to_enumerate"))
+        .stderr(predicate::str::contains("--discovery sample"))
+        .stderr(predicate::str::contains("200000 steps"));
     let strip = |s: &str| s.lines().skip(2).collect::<Vec<_>>().join("\n");
     assert_eq!(strip(&exact), strip(&sampled));
 }

@@ -8,6 +8,7 @@ mod common;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
+use porl::baseline::hexq::{hexq, Hexq};
 use porl::decompose::{
     decompose, default_explore_steps, ChangedSet, Choice, Hierarchy, SampleOptions,
 };
@@ -16,6 +17,11 @@ use porl::render::{render_dot, render_json, render_mta, render_text};
 
 fn exact(cm: &Compiled) -> Hierarchy {
     decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition")
+}
+
+/// HEXQ's accounting beside the hierarchy `h` of `cm`.
+fn baseline(cm: &Compiled, h: &Hierarchy) -> Hexq {
+    hexq(cm, &h.projections, DEFAULT_STATE_LIMIT).expect("HEXQ fits")
 }
 
 /// Bundled domains small enough for every test here to be quick.
@@ -32,7 +38,11 @@ fn text_and_dot_snapshots_of_every_bundled_domain() {
         for name in common::bundled() {
             let cm = common::load(&name);
             let h = exact(&cm);
-            insta::assert_snapshot!(format!("compile_text@{name}"), render_text(&cm, &h));
+            let hq = baseline(&cm, &h);
+            insta::assert_snapshot!(
+                format!("compile_text@{name}"),
+                render_text(&cm, &h, Some(&hq))
+            );
             insta::assert_snapshot!(format!("compile_dot@{name}"), render_dot(&cm, &h));
         }
     });
@@ -75,8 +85,9 @@ fn json_has_the_stats_contract() {
     for name in quick_domains() {
         let cm = common::load(&name);
         let h = exact(&cm);
+        let hq = baseline(&cm, &h);
         let json: serde_json::Value =
-            serde_json::from_str(&render_json(&cm, &h)).expect("valid JSON");
+            serde_json::from_str(&render_json(&cm, &h, Some(&hq))).expect("valid JSON");
         let stats = &json["stats"];
         for key in [
             "flat_entries",
@@ -87,7 +98,6 @@ fn json_has_the_stats_contract() {
             "total_entries",
             "root_percent",
             "total_percent",
-            "hexq_entries",
         ] {
             assert!(
                 stats.get(key).is_some_and(|v| !v.is_null()),
@@ -95,9 +105,15 @@ fn json_has_the_stats_contract() {
             );
         }
         assert_eq!(stats["total_entries"], h.stats.total_entries);
+        assert_eq!(json["hexq"]["total_entries"], hq.total_entries, "{name}");
+        // Without the baseline, the hierarchy says so, and nothing else moves.
+        let plain: serde_json::Value =
+            serde_json::from_str(&render_json(&cm, &h, None)).expect("valid JSON");
+        assert!(plain["hexq"].is_null(), "{name}");
+        assert_eq!(plain["stats"], json["stats"], "{name}");
         assert_eq!(
-            render_json(&cm, &h),
-            render_json(&cm, &exact(&cm)),
+            render_json(&cm, &h, None),
+            render_json(&cm, &exact(&cm), None),
             "{name}: stable"
         );
     }
@@ -116,8 +132,8 @@ fn sampled_discovery_matches_exact_on_bundled_domains() {
         assert!(
             e.same_structure(&s),
             "{name}: sampled discovery differs from exact\n--- exact\n{}\n--- sampled\n{}",
-            render_text(&cm, &e),
-            render_text(&cm, &s)
+            render_text(&cm, &e, None),
+            render_text(&cm, &s, None)
         );
     }
 }
@@ -170,7 +186,7 @@ fn one_room_matches_the_worked_example() {
     );
     assert!((s.total_percent - 20.25).abs() < 1e-12);
     assert!((s.root_percent - 0.25).abs() < 1e-12);
-    assert_eq!(s.hexq_entries, Some(610));
+    assert_eq!(baseline(&cm, &h).total_entries, 610);
 }
 
 #[test]

@@ -9,13 +9,18 @@ use std::path::Path;
 use assert_cmd::Command;
 use porl::learn::{curve, Episode, LearnOptions, Method};
 use porl::model::Compiled;
-use porl::solve::{solve_flat, FlatOptions};
+use porl::solve::{solve_flat, SolveOptions};
 use predicates::prelude::*;
 
 use common::load;
 
 fn optimum(cm: &Compiled) -> f64 {
-    let sol = solve_flat(cm, &FlatOptions::default()).expect("fits");
+    let sol = solve_flat(
+        cm,
+        &SolveOptions::default(),
+        porl::model::DEFAULT_STATE_LIMIT,
+    )
+    .expect("fits");
     assert!(sol.converged);
     let start = cm.start_states(porl::model::DEFAULT_STATE_LIMIT).unwrap();
     sol.mean_value(cm, &start)
@@ -124,16 +129,17 @@ fn po_hrl_discovers_maze_a_and_learns_its_root() {
 fn subtask_policies_reach_their_targets_in_one_room() {
     let cm = load("one_room");
     let (agent, _) = porl::learn::pohrl::prepare(&cm, 1, &opts(0, 0.0, 20_000)).unwrap();
-    assert_eq!(agent.subtasks.len(), 2);
+    assert_eq!(agent.solved_subtasks, 2);
+    assert_eq!(agent.policy.subtasks.len(), 2);
     for st in 0..100 {
-        assert_eq!(agent.abstract_of(st), agent.hierarchy.abstract_of(&cm, st));
+        assert_eq!(agent.hierarchy.abstract_of(&cm, st), Some(0));
     }
-    for st in &agent.subtasks {
+    for st in &agent.policy.subtasks {
         // x -> 2 and y -> 9, each reachable from all ten values; the
         // expected cost of moving d cells at 80% success is d / 0.8.
         for v in 0..10u32 {
             let d = (v as f64 - st.target as f64).abs();
-            let got = st.value[v as usize];
+            let got = st.value_at(v);
             assert!(
                 (got + d / 0.8).abs() < 0.1 * d.max(1.0),
                 "{} from {v}: {got}",

@@ -2,10 +2,49 @@
 //! policy that executes it.
 
 use porl::decompose::{decompose, Choice, Hierarchy};
-use porl::model::Compiled;
-use porl::solve::{solve_flat, solve_hierarchical, FlatOptions, HierarchicalPolicy};
+use porl::episode::{self, End, EpisodeEnd, Limits};
+use porl::model::{Compiled, State};
+use porl::solve::policy::Greedy;
+use porl::solve::{
+    solve_flat, solve_hierarchical, HierarchicalPolicy, HierarchicalSolution, SolveOptions,
+};
 
 const LIMIT: u64 = 20_000_000;
+
+/// Solve options with this tolerance.
+fn tol(tolerance: f64) -> SolveOptions {
+    SolveOptions {
+        tolerance,
+        ..SolveOptions::default()
+    }
+}
+
+fn solve_h(cm: &Compiled, h: &Hierarchy, tolerance: f64) -> HierarchicalSolution {
+    solve_hierarchical(cm, h, &tol(tolerance), LIMIT).expect("fits")
+}
+
+/// One greedy episode of `p` from `start`, cut after `cap` steps.
+fn episode_from(
+    cm: &Compiled,
+    h: &Hierarchy,
+    p: &HierarchicalPolicy,
+    start: State,
+    rng: &mut porl::model::Rng,
+    cap: u64,
+) -> EpisodeEnd {
+    let mut out = None;
+    episode::run_from(
+        cm,
+        &mut Greedy::new(p, h),
+        rng,
+        Limits::episodes(1, cap),
+        |_, _| Some(start),
+        |e| out = Some(e),
+        &|_| {},
+    )
+    .expect("runs");
+    out.expect("one episode")
+}
 
 mod common;
 
@@ -26,9 +65,9 @@ fn hierarchy(cm: &Compiled) -> Hierarchy {
 fn assert_hierarchy_optimal(name: &str) {
     let cm = load(name, &deterministic());
     let h = hierarchy(&cm);
-    let flat = solve_flat(&cm, &FlatOptions::default()).expect("fits");
+    let flat = solve_flat(&cm, &SolveOptions::default(), LIMIT).expect("fits");
     assert!(flat.converged, "{name}: flat VI did not converge");
-    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).expect("fits");
+    let hs = solve_h(&cm, &h, 1e-9);
     assert!(hs.converged, "{name}: hierarchical solve did not converge");
     let starts = cm.start_states(LIMIT).unwrap();
     assert!(!starts.is_empty());
@@ -62,7 +101,7 @@ fn breakfast_deterministic_hierarchy_is_optimal() {
 #[test]
 fn flat_one_room_matches_the_closed_form() {
     let cm = load("one_room", &deterministic());
-    let flat = solve_flat(&cm, &FlatOptions::default()).unwrap();
+    let flat = solve_flat(&cm, &SolveOptions::default(), LIMIT).unwrap();
     assert!(flat.converged);
     assert_eq!(flat.model.len(), 100);
     for x in 0..10u32 {
@@ -81,7 +120,7 @@ fn flat_one_room_matches_the_closed_form() {
 fn flat_one_room_stochastic_is_the_deterministic_value_over_success() {
     // Stay-slips only stretch every step by 1 / (1 - slip).
     let cm = load("one_room", &[]);
-    let flat = solve_flat(&cm, &FlatOptions::default()).unwrap();
+    let flat = solve_flat(&cm, &SolveOptions::default(), LIMIT).unwrap();
     assert!(flat.converged);
     for x in 0..10u32 {
         for y in 0..10u32 {
@@ -98,7 +137,7 @@ fn assert_execution_matches_value(name: &str, episodes: usize, seed: u64) {
     use rand::Rng;
     let cm = load(name, &[]);
     let h = hierarchy(&cm);
-    let hs = solve_hierarchical(&cm, &h, 1e-10, 100_000, LIMIT).unwrap();
+    let hs = solve_h(&cm, &h, 1e-10);
     assert!(hs.converged);
     let starts = cm.start_states(LIMIT).unwrap();
     let value = hs.policy.mean_value(&cm, &h, &starts);
@@ -107,11 +146,9 @@ fn assert_execution_matches_value(name: &str, episodes: usize, seed: u64) {
     let mut returns = Vec::with_capacity(episodes);
     for _ in 0..episodes {
         let s = starts[rng.gen_range(0..starts.len())].0;
-        let e = hs
-            .policy
-            .run_episode_detailed(&cm, &h, s, &mut rng, 100_000);
+        let e = episode_from(&cm, &h, &hs.policy, s, &mut rng, 100_000);
         assert!(
-            e.finished,
+            e.end == End::Terminal,
             "{name}: an episode from {} did not finish",
             cm.show(s)
         );
@@ -142,12 +179,13 @@ fn maze_a_execution_matches_the_hierarchical_value() {
 fn deterministic_execution_returns_exactly_the_value() {
     let cm = load("maze_a", &deterministic());
     let h = hierarchy(&cm);
-    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    let hs = solve_h(&cm, &h, 1e-9);
     let mut rng = porl::model::rng(3);
     for (s, _) in cm.start_states(LIMIT).unwrap() {
-        let (ret, steps) = hs.policy.run_episode(&cm, &h, s, &mut rng, 10_000);
-        assert_eq!(ret, hs.policy.value(&cm, &h, s), "from {}", cm.show(s));
-        assert_eq!(steps as f64, -ret);
+        let e = episode_from(&cm, &h, &hs.policy, s, &mut rng, 10_000);
+        assert_eq!(e.end, End::Terminal);
+        assert_eq!(e.ret, hs.policy.value(&cm, &h, s), "from {}", cm.show(s));
+        assert_eq!(e.length as f64, -e.ret);
     }
 }
 
@@ -155,15 +193,13 @@ fn deterministic_execution_returns_exactly_the_value() {
 fn policy_json_round_trips_and_replays() {
     let cm = load("maze_a", &[]);
     let h = hierarchy(&cm);
-    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    let hs = solve_h(&cm, &h, 1e-9);
     let json = hs.policy.to_json(&cm, &h);
     let back = HierarchicalPolicy::from_json(&json, &cm, &h).expect("loads");
     assert_eq!(back, hs.policy);
     let start = cm.start_states(LIMIT).unwrap()[17].0;
-    let a = hs
-        .policy
-        .run_episode(&cm, &h, start, &mut porl::model::rng(5), 10_000);
-    let b = back.run_episode(&cm, &h, start, &mut porl::model::rng(5), 10_000);
+    let a = episode_from(&cm, &h, &hs.policy, start, &mut porl::model::rng(5), 10_000);
+    let b = episode_from(&cm, &h, &back, start, &mut porl::model::rng(5), 10_000);
     assert_eq!(a, b);
     // A policy for another domain is refused with a reason.
     let other = load("one_room", &[]);
@@ -178,14 +214,14 @@ fn policy_built_from_other_values_is_executed_as_given() {
     // value equal, the choice falls to the subtask values alone.
     let cm = load("one_room", &deterministic());
     let h = hierarchy(&cm);
-    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    let hs = solve_h(&cm, &h, 1e-9);
     let flat_q: Vec<Vec<f64>> = hs
         .policy
         .root_q
         .iter()
         .map(|r| vec![0.0; r.len()])
         .collect();
-    let p = HierarchicalPolicy::new(hs.policy.subtasks.clone(), flat_q);
+    let p = HierarchicalPolicy::new(&h, hs.policy.subtasks.clone(), flat_q);
     let s = cm.space.encode(&[7, 3]);
     assert_eq!(p.choose(&cm, &h, s), Some((0, 0)));
     assert_eq!(p.value(&cm, &h, s), -(5.0 + 6.0));
@@ -196,7 +232,7 @@ fn no_allowed_action_varies_with_context() {
     for name in ["one_room", "maze_a", "breakfast"] {
         let cm = load(name, &[]);
         let h = hierarchy(&cm);
-        let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+        let hs = solve_h(&cm, &h, 1e-9);
         assert_eq!(hs.varying_slots, 0, "{name}");
         assert!(hs.allowed_slots > 0, "{name}");
     }
@@ -242,7 +278,7 @@ fn solve_command_prints_both_values_and_writes_the_policy() {
 fn breakfast_policy_earns_at_least_its_hierarchical_value() {
     let cm = load("breakfast", &[]);
     let h = hierarchy(&cm);
-    let hs = solve_hierarchical(&cm, &h, 1e-9, 100_000, LIMIT).unwrap();
+    let hs = solve_h(&cm, &h, 1e-9);
     assert!(hs.converged);
     let start = cm.pinned_start().expect("breakfast starts in one state");
     let value = hs.policy.value(&cm, &h, start);
@@ -250,10 +286,8 @@ fn breakfast_policy_earns_at_least_its_hierarchical_value() {
     let mut rng = porl::model::rng(11);
     let returns: Vec<f64> = (0..3000)
         .map(|_| {
-            let e = hs
-                .policy
-                .run_episode_detailed(&cm, &h, start, &mut rng, 100_000);
-            assert!(e.finished, "an episode did not finish");
+            let e = episode_from(&cm, &h, &hs.policy, start, &mut rng, 100_000);
+            assert_eq!(e.end, End::Terminal, "an episode did not finish");
             e.ret
         })
         .collect();

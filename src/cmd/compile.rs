@@ -1,7 +1,8 @@
 //! `porl compile`: the partial-order task hierarchy as text, DOT or JSON.
 
-use miette::{miette, Result};
-use porl::decompose::{decompose, DecomposeError};
+use miette::Result;
+use porl::baseline::hexq::hexq;
+use porl::decompose::decompose;
 use porl::render::{render_dot, render_json, render_text};
 
 use crate::args::{CompileArgs, HierarchyFormat};
@@ -9,19 +10,18 @@ use crate::args::{CompileArgs, HierarchyFormat};
 pub fn run(a: CompileArgs) -> Result<()> {
     let cm = super::load_domain(&a.domain)?;
     let choice = super::choice(&cm, &a.discovery);
-    let h = decompose(&cm, choice, a.domain.max_states).map_err(decompose_error)?;
+    let limit = a.domain.max_states;
+    let h = decompose(&cm, choice, limit)?;
+    // HEXQ is a baseline: computed only when asked for.
+    let hq = if a.hexq {
+        Some(hexq(&cm, &h.projections, limit)?)
+    } else {
+        None
+    };
     let text = match a.format {
-        HierarchyFormat::Text => render_text(&cm, &h),
+        HierarchyFormat::Text => render_text(&cm, &h, hq.as_ref()),
         HierarchyFormat::Dot => render_dot(&cm, &h),
-        HierarchyFormat::Json => render_json(&cm, &h),
+        HierarchyFormat::Json => render_json(&cm, &h, hq.as_ref()),
     };
     super::emit(a.output.as_deref(), &text)
-}
-
-/// A decomposition failure as a diagnostic.
-pub fn decompose_error(e: DecomposeError) -> miette::Report {
-    match e {
-        DecomposeError::Limit(l) => super::limit_error(l),
-        DecomposeError::Sample(s) => miette!("sampled discovery failed: {s}"),
-    }
 }

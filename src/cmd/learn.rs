@@ -5,9 +5,12 @@ use std::io::IsTerminal;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use miette::{miette, Result};
-use porl::learn::{curve, plot, Episode, LearnOptions, Method};
+use miette::Result;
+use porl::learn::{curve, Episode, LearnOptions, Method};
+use porl::solve::{solve_flat, SolveOptions};
 
+use super::error::CliError;
+use super::plot;
 use crate::args::LearnArgs;
 
 /// Bins per decade of primitive steps, for the plot and the measurements.
@@ -18,39 +21,27 @@ const FRACTION: f64 = 0.95;
 
 fn validate(a: &LearnArgs) -> Result<()> {
     if a.runs == 0 {
-        return Err(miette!("--runs must be at least 1"));
+        return Err(CliError::option("runs", "at least 1", a.runs).into());
     }
     if a.steps == 0 {
-        return Err(miette!("--steps must be at least 1"));
+        return Err(CliError::option("steps", "at least 1", a.steps).into());
     }
     if !(0.0..=1.0).contains(&a.epsilon) {
-        return Err(miette!("--epsilon must be in [0, 1], found {}", a.epsilon));
+        return Err(CliError::option("epsilon", "in [0, 1]", a.epsilon).into());
     }
     if !(a.root_alpha > 0.0 && a.root_alpha <= 1.0) {
-        return Err(miette!(
-            "--root-alpha must be in (0, 1], found {}",
-            a.root_alpha
-        ));
+        return Err(CliError::option("root-alpha", "in (0, 1]", a.root_alpha).into());
     }
     if a.episode_cap == 0 {
-        return Err(miette!("--episode-cap must be at least 1"));
+        return Err(CliError::option("episode-cap", "at least 1", a.episode_cap).into());
     }
     Ok(())
 }
 
 /// The optimal mean return at the start distribution, or why it is missing.
 fn optimum(cm: &porl::model::Compiled, limit: u64) -> std::result::Result<f64, String> {
-    use porl::solve::flat::{solve_flat, FlatOptions};
-    let opts = FlatOptions {
-        limit,
-        ..FlatOptions::default()
-    };
-    let sol = solve_flat(cm, &opts).map_err(|e| {
-        format!(
-            "optimum omitted: {} states exceed the enumeration limit of {}",
-            e.size, e.limit
-        )
-    })?;
+    let sol = solve_flat(cm, &SolveOptions::default(), limit)
+        .map_err(|e| format!("optimum omitted: {e}"))?;
     if !sol.converged {
         return Err(format!(
             "optimum omitted: value iteration did not converge in {} sweeps",
@@ -59,7 +50,7 @@ fn optimum(cm: &porl::model::Compiled, limit: u64) -> std::result::Result<f64, S
     }
     let start = cm
         .start_states(limit)
-        .map_err(|e| format!("optimum omitted: {} states exceed the limit", e.size))?;
+        .map_err(|e| format!("optimum omitted: {}", porl::Error::from(e)))?;
     Ok(sol.mean_value(cm, &start))
 }
 
@@ -67,7 +58,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
     validate(&a)?;
     let cm = super::load_domain(&a.domain)?;
     cm.sample_start(&mut porl::model::rng(0))
-        .ok_or_else(|| miette!("the start condition holds in no valid, non-terminal state"))?;
+        .ok_or(porl::Error::NoStartState)?;
     let opts = LearnOptions {
         steps: a.steps,
         epsilon: a.epsilon,
@@ -103,7 +94,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
         ProgressStyle::with_template(
             "{msg:>12} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} steps ({per_sec}, eta {eta})",
         )
-        .map_err(|e| miette!("{e}"))?,
+        .expect("a valid template"),
     );
     let progress = |n: u64| bar.inc(n);
 
@@ -115,8 +106,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
         let t0 = Instant::now();
         for r in 0..a.runs {
             bar.set_message(format!("{m} #{r}"));
-            let out = porl::learn::run(&cm, m, r, a.seed, &opts, &progress)
-                .map_err(|e| miette!("{m}, run {r}: {e}"))?;
+            let out = porl::learn::run(&cm, m, r, a.seed, &opts, &progress)?;
             for n in out.notes {
                 notes.push(format!("{m} run {r}: {n}"));
             }
@@ -222,7 +212,10 @@ pub fn run(a: LearnArgs) -> Result<()> {
             log_x: log,
             note: opt.as_ref().err().cloned(),
         };
-        let svg = plot::svg(&fig).map_err(|e| miette!("{e}"))?;
+        let svg = plot::svg(&fig).map_err(|e| CliError::Draw {
+            what: path.display().to_string(),
+            why: e.to_string(),
+        })?;
         super::write_atomic(path, |w| w.write_all(svg.as_bytes()))?;
     }
     Ok(())

@@ -3,9 +3,11 @@
 
 pub mod check;
 pub mod compile;
+pub mod error;
 pub mod export;
 pub mod generate;
 pub mod learn;
+pub mod plot;
 pub mod scaling;
 pub mod simulate;
 pub mod solve;
@@ -22,9 +24,10 @@ use crate::args::{DiscoveryArg, DiscoveryArgs, DomainArgs};
 
 /// Read, parse, check and compile a domain file.
 pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
-    let src = std::fs::read_to_string(file)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot read {}", file.display()))?;
+    let src = std::fs::read_to_string(file).map_err(|source| error::CliError::ReadFile {
+        path: file.display().to_string(),
+        source,
+    })?;
     let name = file.display().to_string();
     let model = porl::diagnostics::compile_source(&name, &src, set).map_err(miette::Report::new)?;
     Ok(Compiled::new(model))
@@ -33,14 +36,6 @@ pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
 /// Load from the shared domain options.
 pub fn load_domain(d: &DomainArgs) -> Result<Compiled> {
     load(&d.file, &d.set)
-}
-
-/// The state-space limit error as a diagnostic.
-pub fn limit_error(e: porl::model::LimitExceeded) -> miette::Report {
-    miette::Report::new(porl::diagnostics::Error::StateLimit {
-        size: e.size,
-        limit: e.limit,
-    })
 }
 
 /// The discovery path the options ask for.

@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use miette::{miette, Result};
+use miette::Result;
 use plotters::prelude::*;
 use porl::decompose::{decompose, Choice};
 use porl::model::Compiled;
@@ -38,15 +38,16 @@ struct Row {
 }
 
 fn measure(n: u32, max_states: u64, timings: bool) -> Result<Row> {
-    let layout = porl::generate::rooms_layout(n).map_err(|e| miette!("{e}"))?;
-    let src = porl::generate::rooms_domain(n).map_err(|e| miette!("{e}"))?;
+    let layout = porl::generate::rooms_layout(n)?;
+    let src = porl::generate::rooms_domain(n)?;
     let name = format!("rooms_{n}.dom");
     let t0 = Instant::now();
     let model = porl::diagnostics::compile_source(&name, &src, &[]).map_err(miette::Report::new)?;
     let cm = Compiled::new(model);
     let t1 = Instant::now();
-    let h = decompose(&cm, Choice::Exact, max_states).map_err(super::compile::decompose_error)?;
+    let h = decompose(&cm, Choice::Exact, max_states)?;
     let t2 = Instant::now();
+    let hexq = porl::baseline::hexq::hexq(&cm, &h.projections, max_states)?;
     let ms = |d: std::time::Duration| timings.then_some(d.as_secs_f64() * 1000.0);
     let s = &h.stats;
     Ok(Row {
@@ -59,7 +60,7 @@ fn measure(n: u32, max_states: u64, timings: bool) -> Result<Row> {
         subtasks: s.subtask_entries,
         total: s.total_entries,
         paper: 400 + 8 * u64::from(n),
-        hexq: s.hexq_entries,
+        hexq: Some(hexq.total_entries),
         front_end_ms: ms(t1 - t0),
         decompose_ms: ms(t2 - t1),
     })
@@ -80,7 +81,7 @@ pub fn run(a: ScalingArgs) -> Result<()> {
     }
     let out = match a.format {
         StatsFormat::Json => {
-            let mut s = serde_json::to_string_pretty(&rows).map_err(|e| miette!("{e}"))?;
+            let mut s = serde_json::to_string_pretty(&rows).expect("rows serialize");
             s.push('\n');
             s
         }
@@ -137,7 +138,10 @@ type Line<'a> = (&'a str, &'a Vec<(f64, f64)>, RGBColor, bool);
 
 /// Log-log plot of flat, paper and porl totals (and HEXQ's, when known).
 fn plot(rows: &[Row], path: &Path) -> Result<()> {
-    let err = |e: &dyn std::fmt::Display| miette!("cannot draw {}: {e}", path.display());
+    let err = |e: &dyn std::fmt::Display| super::error::CliError::Draw {
+        what: path.display().to_string(),
+        why: e.to_string(),
+    };
     let max_n = rows.iter().map(|r| r.n).max().unwrap_or(1).max(2) as f64;
     let max_y = rows
         .iter()

@@ -2,69 +2,67 @@
 
 use std::time::Instant;
 
-use miette::{miette, Result};
-use rand::Rng;
+use miette::Result;
+use porl::episode::{self, End, Limits, RandomController};
 
 use crate::args::SimulateArgs;
+use crate::cmd::error::CliError;
 
 pub fn run(a: SimulateArgs) -> Result<()> {
+    if a.episode_cap == Some(0) {
+        return Err(CliError::option("episode-cap", "at least 1", 0).into());
+    }
     let cm = super::load_domain(&a.domain)?;
     let mut rng = porl::model::rng(a.seed);
-    let start = || {
-        cm.sample_start(&mut porl::model::rng(0))
-            .ok_or_else(|| miette!("the start condition holds in no valid, non-terminal state"))
-    };
-    start()?;
-    let actions = cm.num_actions();
-    let mut state = cm
-        .sample_start(&mut rng)
-        .ok_or_else(|| miette!("no start state"))?;
-    let (mut ret, mut len) = (0.0f64, 0u64);
     let (mut episodes, mut truncated) = (0u64, 0u64);
-    let (mut sum_ret, mut sum_len) = (0.0f64, 0u64);
+    let (mut sum_ret, mut sum_len, mut ended_len) = (0.0f64, 0u64, 0u64);
     let t0 = Instant::now();
-    for _ in 0..a.steps {
-        let act = rng.gen_range(0..actions);
-        let t = cm.step(state, act, &mut rng);
-        ret += t.reward;
-        len += 1;
-        let cut = a.episode_cap.is_some_and(|c| len >= c);
-        match (t.terminal, t.next) {
-            (false, Some(n)) if !cut => state = n,
-            (ended, _) => {
-                if ended {
+    let limits = Limits::steps(a.steps, a.episode_cap.unwrap_or(u64::MAX));
+    let done = episode::run(
+        &cm,
+        &mut RandomController,
+        &mut rng,
+        limits,
+        |e| {
+            ended_len += e.length;
+            match e.end {
+                End::Terminal => {
                     episodes += 1;
-                    sum_ret += ret;
-                    sum_len += len;
-                } else {
-                    truncated += 1;
+                    sum_ret += e.ret;
+                    sum_len += e.length;
                 }
-                ret = 0.0;
-                len = 0;
-                state = cm
-                    .sample_start(&mut rng)
-                    .ok_or_else(|| miette!("no start state"))?;
+                End::Cut | End::Stuck => truncated += 1,
             }
-        }
-    }
+        },
+        &|_| {},
+    )?;
     let secs = t0.elapsed().as_secs_f64();
-    println!("domain              {}", cm.model.name);
-    println!("steps               {}", a.steps);
-    println!("seed                {}", a.seed);
-    println!("steps per second    {:.0}", a.steps as f64 / secs.max(1e-9));
-    println!("episodes completed  {episodes}");
+    let open = done.steps - ended_len;
+    let mut out = String::new();
+    let mut line = |k: &str, v: String| out.push_str(&format!("{k:<20}{v}\n"));
+    line("domain", cm.model.name.clone());
+    line("steps", a.steps.to_string());
+    line("seed", a.seed.to_string());
+    line(
+        "steps per second",
+        format!("{:.0}", a.steps as f64 / secs.max(1e-9)),
+    );
+    line("episodes completed", episodes.to_string());
     if a.episode_cap.is_some() {
-        println!("episodes truncated  {truncated}");
+        line("episodes truncated", truncated.to_string());
     }
     if episodes > 0 {
-        println!("mean return         {:.3}", sum_ret / episodes as f64);
-        println!(
-            "mean length         {:.3}",
-            sum_len as f64 / episodes as f64
+        line("mean return", format!("{:.3}", sum_ret / episodes as f64));
+        line(
+            "mean length",
+            format!("{:.3}", sum_len as f64 / episodes as f64),
         );
     } else {
-        println!("mean return         n/a (no episode completed)");
-        println!("mean length         n/a (no episode completed; {len} steps in the open one)");
+        line("mean return", "n/a (no episode completed)".to_string());
+        line(
+            "mean length",
+            format!("n/a (no episode completed; {open} steps in the open one)"),
+        );
     }
-    Ok(())
+    super::emit(None, &out)
 }

@@ -4,11 +4,14 @@
 
 use std::time::Instant;
 
-use miette::{miette, Result};
+use miette::Result;
 use porl::decompose::{decompose, Choice};
-use porl::solve::{solve_flat, solve_hierarchical, FlatOptions};
+use porl::episode::End;
+use porl::solve::policy::evaluate;
+use porl::solve::{solve_flat, solve_hierarchical, SolveOptions};
 
 use crate::args::SolveArgs;
+use crate::cmd::error::CliError;
 
 fn secs(s: f64) -> String {
     format!("{s:.3} s")
@@ -16,27 +19,40 @@ fn secs(s: f64) -> String {
 
 pub fn run(a: SolveArgs) -> Result<()> {
     if !(a.tolerance > 0.0 && a.tolerance.is_finite()) {
-        return Err(miette!(
-            "--tolerance must be a positive number, found {}",
-            a.tolerance
-        ));
+        return Err(CliError::option("tolerance", "a positive number", a.tolerance).into());
+    }
+    if a.max_sweeps == 0 {
+        return Err(CliError::option("max-sweeps", "at least 1", a.max_sweeps).into());
+    }
+    if a.episode_cap == 0 {
+        return Err(CliError::option("episode-cap", "at least 1", a.episode_cap).into());
     }
     let cm = super::load_domain(&a.domain)?;
     let limit = a.domain.max_states;
-    let start = cm.start_states(limit).map_err(super::limit_error)?;
+    let start = cm.start_states(limit).map_err(porl::Error::from)?;
     if start.is_empty() {
-        return Err(miette!(
-            "the start condition holds in no valid, non-terminal state"
-        ));
+        return Err(porl::Error::NoStartState.into());
     }
+    let opts = SolveOptions {
+        tolerance: a.tolerance,
+        max_sweeps: a.max_sweeps,
+        policy: true,
+    };
     // The hierarchy, from the exact model.
     let t0 = Instant::now();
-    let h = decompose(&cm, Choice::Exact, limit).map_err(super::compile::decompose_error)?;
+    let h = decompose(&cm, Choice::Exact, limit)?;
     let decompose_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let hs = solve_hierarchical(&cm, &h, a.tolerance, a.max_sweeps, limit)
-        .map_err(super::limit_error)?;
+    let hs = solve_hierarchical(&cm, &h, &opts, limit)?;
     let hier_secs = t1.elapsed().as_secs_f64();
+    if !hs.converged {
+        return Err(porl::Error::NotConverged {
+            what: "the hierarchy".to_string(),
+            sweeps: hs.subtask_sweeps.max(hs.root_sweeps),
+            residual: hs.residual,
+        }
+        .into());
+    }
     let hier_value = hs.policy.mean_value(&cm, &h, &start);
     let (root_entries, sub_entries) = hs.policy.entries(cm.num_actions());
 
@@ -44,12 +60,15 @@ pub fn run(a: SolveArgs) -> Result<()> {
         None
     } else {
         let t2 = Instant::now();
-        let opts = FlatOptions {
-            tolerance: a.tolerance,
-            max_sweeps: a.max_sweeps,
-            limit,
-        };
-        let fs = solve_flat(&cm, &opts).map_err(super::limit_error)?;
+        let fs = solve_flat(&cm, &opts, limit)?;
+        if !fs.converged {
+            return Err(porl::Error::NotConverged {
+                what: "the flat model".to_string(),
+                sweeps: fs.sweeps,
+                residual: fs.residual,
+            }
+            .into());
+        }
         Some((fs, t2.elapsed().as_secs_f64()))
     };
 
@@ -73,14 +92,8 @@ pub fn run(a: SolveArgs) -> Result<()> {
         line(
             "  value iteration",
             format!(
-                "{} Gauss-Seidel sweeps, residual {:.3e}, {}",
-                fs.sweeps,
-                fs.residual,
-                if fs.converged {
-                    "converged".to_string()
-                } else {
-                    format!("NOT converged within {} sweeps", a.max_sweeps)
-                }
+                "{} Gauss-Seidel sweeps, residual {:.3e}, converged",
+                fs.sweeps, fs.residual,
             ),
         );
         line(
@@ -105,8 +118,8 @@ pub fn run(a: SolveArgs) -> Result<()> {
             "  transitions",
             format!(
                 "{} successors, {} patterns, {:.1} MiB of arrays",
-                fs.model.transitions(),
-                fs.model.patterns(),
+                fs.model.ssp.transitions(),
+                fs.model.ssp.patterns(),
                 fs.model.bytes() as f64 / (1024.0 * 1024.0)
             ),
         );
@@ -168,6 +181,24 @@ pub fn run(a: SolveArgs) -> Result<()> {
             sub_entries,
         );
     }
+    if a.episodes > 0 {
+        let mut g = porl::model::rng(a.seed);
+        let eps = evaluate(&cm, &h, &hs.policy, a.episodes, a.episode_cap, &mut g)?;
+        let n = eps.len() as f64;
+        let mean = eps.iter().map(|e| e.ret).sum::<f64>() / n;
+        let var = eps.iter().map(|e| (e.ret - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        let half = 1.96 * (var / n).sqrt();
+        let unfinished = eps.iter().filter(|e| e.end != End::Terminal).count();
+        line(
+            "executed policy",
+            format!(
+                "mean return {mean:.6} ± {half:.6} (95% interval) over {} episodes, seed {}; {} cut or stuck",
+                eps.len(),
+                a.seed,
+                unfinished
+            ),
+        );
+    }
     if let Some(path) = &a.policy {
         let json = hs.policy.to_json(&cm, &h);
         super::write_atomic(path, |w| w.write_all(json.as_bytes()))?;
@@ -188,13 +219,12 @@ fn hier_lines(
     line(
         "  solves",
         format!(
-            "{} subtasks ({} sweeps in all), root over {} decision points ({} sweeps), largest residual {:.3e}, {}",
+            "{} subtasks ({} sweeps in all), root over {} decision points ({} sweeps), largest residual {:.3e}, converged",
             hs.policy.subtasks.len(),
             hs.subtask_sweeps,
             hs.decision_points,
             hs.root_sweeps,
             hs.residual,
-            if hs.converged { "converged" } else { "NOT converged" }
         ),
     );
     line(

@@ -1,6 +1,7 @@
 //! `porl stats`: Table 1 rows, one per domain, plus HEXQ's total.
 
 use miette::Result;
+use porl::baseline::hexq::hexq;
 use porl::decompose::{decompose, Stats};
 use serde::Serialize;
 
@@ -15,6 +16,8 @@ struct Row {
     hexq_order: Option<Vec<String>>,
     #[serde(flatten)]
     stats: Stats,
+    /// HEXQ's total, when the state space can be enumerated.
+    hexq_entries: Option<u64>,
 }
 
 pub fn run(a: StatsArgs) -> Result<()> {
@@ -22,18 +25,24 @@ pub fn run(a: StatsArgs) -> Result<()> {
     for file in &a.files {
         let cm = super::load(file, &a.set)?;
         let choice = super::choice(&cm, &a.discovery);
-        let h = decompose(&cm, choice, a.max_states).map_err(super::compile::decompose_error)?;
+        let h = decompose(&cm, choice, a.max_states)?;
+        let hq = if cm.check_limit(a.max_states).is_ok() {
+            Some(hexq(&cm, &h.projections, a.max_states)?)
+        } else {
+            None
+        };
         rows.push(Row {
             domain: cm.model.name.clone(),
             file: file.display().to_string(),
             discovery: h.discovery,
-            hexq_order: h.hexq.as_ref().map(|x| x.order.clone()),
+            hexq_order: hq.as_ref().map(|x| x.order.clone()),
+            hexq_entries: hq.as_ref().map(|x| x.total_entries),
             stats: h.stats,
         });
     }
     let out = match a.format {
         StatsFormat::Json => {
-            let mut s = serde_json::to_string_pretty(&rows).map_err(|e| miette::miette!("{e}"))?;
+            let mut s = serde_json::to_string_pretty(&rows).expect("rows serialize");
             s.push('\n');
             s
         }
@@ -59,7 +68,7 @@ fn table(rows: &[Row]) -> String {
             s.root_percent,
             s.total_percent,
             s.total_entries,
-            s.hexq_entries.map_or("-".to_string(), |h| h.to_string()),
+            r.hexq_entries.map_or("-".to_string(), |h| h.to_string()),
             r.hexq_order
                 .as_ref()
                 .map_or("-".to_string(), |o| o.join(", ")),

@@ -7,18 +7,13 @@ use smallvec::SmallVec;
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
 use crate::model::{Compiled, Delta, LimitExceeded, Value};
+use crate::numeric::{same_dist, CHUNK};
 
 /// A projected next-value distribution, sorted by symbol.
 type Dist = SmallVec<[(Value, f64); 4]>;
 
-/// Distributions agree when every probability is within this of the other.
-const TOLERANCE: f64 = 1e-9;
-
 fn same(a: &Dist, b: &Dist) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(x, y)| x.0 == y.0 && (x.1 - y.1).abs() <= TOLERANCE)
+    same_dist(a, b)
 }
 
 /// One chunk's findings: evidence plus the first context's distribution of
@@ -154,7 +149,7 @@ impl Chunk {
 pub fn discover_exact(cm: &Compiled, limit: u64) -> Result<Evidence, LimitExceeded> {
     cm.check_limit(limit)?;
     let total = cm.space.len() as u64;
-    let chunk = 1 << 14;
+    let chunk = CHUNK;
     let chunks: Vec<(u64, u64)> = (0..total.div_ceil(chunk))
         .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
         .collect();

@@ -7,21 +7,21 @@
 
 mod evidence;
 mod exact;
-pub mod hexq;
 mod sample;
+pub(crate) mod scc;
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use petgraph::algo::tarjan_scc;
-use petgraph::graph::DiGraph;
 use serde::Serialize;
+use smallvec::SmallVec;
 
 pub use evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 pub use exact::discover_exact;
 pub use sample::{default_explore_steps, discover_sampled, SampleOptions};
 pub use sample::{discover_sampled_with_models, PairModel, VarModels};
 
-use crate::model::{Compiled, Placement, Value};
+use crate::error::Error;
+use crate::model::{Compiled, Placement, State, Value};
 
 /// How the evidence was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -114,8 +114,6 @@ pub struct Stats {
     pub total_entries: u64,
     pub root_percent: f64,
     pub total_percent: f64,
-    /// HEXQ's total, when it was computed.
-    pub hexq_entries: Option<u64>,
 }
 
 /// The whole partial-order task hierarchy.
@@ -126,7 +124,45 @@ pub struct Hierarchy {
     pub abstract_states: Vec<AbstractState>,
     pub subtasks: Vec<Subtask>,
     pub stats: Stats,
-    pub hexq: Option<hexq::Hexq>,
+    index: AbstractIndex,
+}
+
+/// Finds the abstract state of a concrete state: a dense table over the
+/// tuples of regions when there are few, a binary search otherwise.
+#[derive(Clone, Debug, Default)]
+struct AbstractIndex {
+    /// Mixed-radix strides over the variables' region counts.
+    stride: Vec<u64>,
+    /// `table[code]`: the abstract state of a region tuple, or `u32::MAX`.
+    table: Option<Vec<u32>>,
+}
+
+/// The most region tuples tabulated densely.
+const DENSE_ABSTRACT: u64 = 1 << 22;
+
+impl AbstractIndex {
+    fn new(projections: &[Projection], states: &[AbstractState]) -> AbstractIndex {
+        let mut stride = vec![1u64; projections.len()];
+        let mut size = Some(1u64);
+        for i in (0..projections.len()).rev() {
+            stride[i] = size.unwrap_or(0);
+            size = size.and_then(|z| z.checked_mul(projections[i].regions.len() as u64));
+        }
+        let table = size.filter(|&z| z <= DENSE_ABSTRACT).map(|z| {
+            let mut t = vec![u32::MAX; z as usize];
+            for (k, st) in states.iter().enumerate() {
+                let code: u64 = st
+                    .regions
+                    .iter()
+                    .zip(&stride)
+                    .map(|(&r, &w)| r as u64 * w)
+                    .sum();
+                t[code as usize] = k as u32;
+            }
+            t
+        });
+        AbstractIndex { stride, table }
+    }
 }
 
 impl Hierarchy {
@@ -138,17 +174,24 @@ impl Hierarchy {
             && self.subtasks == other.subtasks
     }
 
-    /// The abstract state holding concrete `state`.
-    pub fn abstract_of(&self, cm: &Compiled, state: crate::model::State) -> Option<usize> {
-        let regions: Option<Vec<usize>> = self
-            .projections
-            .iter()
-            .enumerate()
-            .map(|(i, p)| p.region_of[cm.space.get(state, i) as usize])
-            .collect();
-        let regions = regions?;
+    /// The abstract state holding concrete `state`: `None` when a value
+    /// lies in no region or the tuple of regions is no abstract state.
+    #[inline]
+    pub fn abstract_of(&self, cm: &Compiled, state: State) -> Option<usize> {
+        let region = |i: usize| self.projections[i].region_of[cm.space.get(state, i) as usize];
+        if let Some(table) = &self.index.table {
+            let mut code = 0u64;
+            for i in 0..self.projections.len() {
+                code += region(i)? as u64 * self.index.stride[i];
+            }
+            let k = table[code as usize];
+            return (k != u32::MAX).then_some(k as usize);
+        }
+        let regions: SmallVec<[usize; 8]> = (0..self.projections.len())
+            .map(region)
+            .collect::<Option<_>>()?;
         self.abstract_states
-            .binary_search_by(|a| a.regions.cmp(&regions))
+            .binary_search_by(|a| a.regions.as_slice().cmp(regions.as_slice()))
             .ok()
     }
 }
@@ -196,8 +239,7 @@ pub fn valid_count(cm: &Compiled) -> u128 {
 pub fn project(ev: &Evidence, present: &[bool], i: usize) -> Projection {
     let radix = present.len();
     let actions = ev.actions;
-    let mut graph = DiGraph::<Value, ()>::with_capacity(radix, radix * 4);
-    let nodes: Vec<_> = (0..radix).map(|v| graph.add_node(v as Value)).collect();
+    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(radix * 4);
     let mut exits: BTreeSet<Exit> = BTreeSet::new();
     let mut nonstationary = Vec::new();
     for v in 0..radix {
@@ -214,9 +256,7 @@ pub fn project(ev: &Evidence, present: &[bool], i: usize) -> Projection {
                 });
             }
             if pe.stationary {
-                for &w in &pe.next {
-                    graph.add_edge(nodes[v], nodes[w as usize], ());
-                }
+                edges.extend(pe.next.iter().map(|&w| (v as u32, w)));
             } else {
                 nonstationary.push((v as Value, a));
                 for &c in &pe.change_sets {
@@ -229,26 +269,7 @@ pub fn project(ev: &Evidence, present: &[bool], i: usize) -> Projection {
             }
         }
     }
-    let mut sccs: Vec<Vec<Value>> = tarjan_scc(&graph)
-        .into_iter()
-        .map(|c| {
-            let mut vs: Vec<Value> = c
-                .into_iter()
-                .map(|n| graph[n])
-                .filter(|&v| present[v as usize])
-                .collect();
-            vs.sort_unstable();
-            vs
-        })
-        .filter(|c| !c.is_empty())
-        .collect();
-    sccs.sort();
-    let mut region_of = vec![None; radix];
-    for (r, c) in sccs.iter().enumerate() {
-        for &v in c {
-            region_of[v as usize] = Some(r);
-        }
-    }
+    let (sccs, region_of) = scc::regions(radix, &edges, |v| present[v as usize]);
     // An edge across regions is also an exit (v, a, {i}).
     for v in 0..radix {
         for a in 0..actions {
@@ -270,17 +291,17 @@ pub fn project(ev: &Evidence, present: &[bool], i: usize) -> Projection {
         .into_iter()
         .filter(|e| region_of[e.value as usize].is_some())
         .collect();
+    // One pass hands every exit to its region, in sorted order.
+    let mut by_region: Vec<Vec<Exit>> = vec![Vec::new(); sccs.len()];
+    for e in &exits {
+        if let Some(r) = region_of[e.value as usize] {
+            by_region[r].push(*e);
+        }
+    }
     let regions = sccs
         .into_iter()
-        .enumerate()
-        .map(|(r, values)| Region {
-            values,
-            exits: exits
-                .iter()
-                .copied()
-                .filter(|e| region_of[e.value as usize] == Some(r))
-                .collect(),
-        })
+        .zip(by_region)
+        .map(|(values, exits)| Region { values, exits })
         .collect();
     Projection {
         var: i,
@@ -449,52 +470,43 @@ pub fn build(cm: &Compiled, ev: &Evidence) -> Hierarchy {
         total_entries: root + sub,
         root_percent: pct(root),
         total_percent: pct(root + sub),
-        hexq_entries: None,
     };
+    let index = AbstractIndex::new(&projections, &abstract_states);
     Hierarchy {
         discovery: ev.how,
         projections,
         abstract_states,
         subtasks,
         stats,
-        hexq: None,
+        index,
     }
 }
 
 /// Which discovery path to take.
 #[derive(Clone, Copy, Debug)]
 pub enum Choice {
-    /// Exact when the state space fits the limit, sampled otherwise.
+    /// Exact when the state space fits the limit; otherwise an error that
+    /// names the sampled alternative and its budget.
     Auto(SampleOptions),
     Exact,
     Sample(SampleOptions),
 }
 
-/// Why a decomposition could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum DecomposeError {
-    #[error("state space of {} states exceeds the enumeration limit of {}", .0.size, .0.limit)]
-    Limit(crate::model::LimitExceeded),
-    #[error("sampled discovery failed: {0}")]
-    Sample(String),
-}
-
-/// Discover the evidence by the chosen path, build the hierarchy and, when
-/// the state space can be enumerated, HEXQ's accounting.
-pub fn decompose(cm: &Compiled, choice: Choice, limit: u64) -> Result<Hierarchy, DecomposeError> {
+/// Discover the evidence by the chosen path and build the hierarchy.
+pub fn decompose(cm: &Compiled, choice: Choice, limit: u64) -> Result<Hierarchy, Error> {
     let fits = cm.check_limit(limit).is_ok();
     let ev = match choice {
-        Choice::Exact => discover_exact(cm, limit).map_err(DecomposeError::Limit)?,
-        Choice::Auto(_) if fits => discover_exact(cm, limit).map_err(DecomposeError::Limit)?,
-        Choice::Auto(opts) | Choice::Sample(opts) => {
-            discover_sampled(cm, &opts).map_err(DecomposeError::Sample)?
+        Choice::Exact => discover_exact(cm, limit)?,
+        Choice::Auto(_) if fits => discover_exact(cm, limit)?,
+        // A long exploration only when asked for.
+        Choice::Auto(opts) => {
+            return Err(Error::TooLargeToEnumerate {
+                size: cm.space.len(),
+                limit,
+                steps: opts.steps,
+            })
         }
+        Choice::Sample(opts) => discover_sampled(cm, &opts)?,
     };
-    let mut h = build(cm, &ev);
-    if fits {
-        let hq = hexq::hexq(cm, &h.projections, limit).map_err(DecomposeError::Limit)?;
-        h.stats.hexq_entries = Some(hq.total_entries);
-        h.hexq = Some(hq);
-    }
-    Ok(h)
+    Ok(build(cm, &ev))
 }

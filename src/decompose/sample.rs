@@ -25,11 +25,12 @@
 use rand::Rng;
 use rayon::prelude::*;
 use smallvec::SmallVec;
-use statrs::distribution::{Binomial, DiscreteCDF};
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
+use crate::error::Error;
 use crate::model::{rng, Compiled, Value};
+use crate::numeric::{binomial_cdf, binomial_sf, derive_seed, SeedUse};
 
 /// Settings of the sampled discovery.
 #[derive(Clone, Copy, Debug)]
@@ -90,7 +91,8 @@ struct Tally {
     /// `internal[i][pair]`: samples that changed no other variable and did
     /// not terminate, and the sum of their rewards.
     internal: Vec<Vec<(u32, f64)>>,
-    overflow: bool,
+    /// The first variable with a pair that showed too many symbols.
+    overflow: Option<usize>,
 }
 
 const NO_ROWS: usize = usize::MAX;
@@ -120,7 +122,7 @@ impl Tally {
             block,
             counts: (0..n).map(|i| vec![[0; SYMBOLS]; per(i)]).collect(),
             internal: (0..n).map(|i| vec![(0, 0.0); per(i)]).collect(),
-            overflow: false,
+            overflow: None,
         }
     }
 
@@ -179,7 +181,7 @@ impl Tally {
                     syms.len() - 1
                 }
                 None => {
-                    self.overflow = true;
+                    self.overflow.get_or_insert(i);
                     continue;
                 }
             };
@@ -220,7 +222,7 @@ impl Tally {
 
     /// Fold another stream in: symbol slots are remapped by value.
     fn merge(mut self, other: Tally) -> Tally {
-        self.overflow |= other.overflow;
+        self.overflow = self.overflow.or(other.overflow);
         for i in 0..self.pairs.len() {
             for idx in 0..self.pairs[i].len() {
                 if !other.pairs[i][idx].seen {
@@ -240,7 +242,7 @@ impl Tally {
                             syms.len() - 1
                         }
                         None => {
-                            self.overflow = true;
+                            self.overflow.get_or_insert(i);
                             usize::MAX
                         }
                     };
@@ -295,11 +297,8 @@ fn depends_on_context(rows: &[&[u32]], symbols: usize, opts: &SampleOptions) -> 
                 if (kk as f64 - mean).abs() <= 3.0 * sd {
                     continue;
                 }
-                let Ok(b) = Binomial::new(q, n) else {
-                    continue;
-                };
-                let upper = if kk == 0 { 1.0 } else { b.sf(kk - 1) };
-                let lower = b.cdf(kk);
+                let upper = binomial_sf(kk, n, q);
+                let lower = binomial_cdf(kk, n, q);
                 if upper.min(lower) < opts.alpha {
                     return true;
                 }
@@ -310,7 +309,7 @@ fn depends_on_context(rows: &[&[u32]], symbols: usize, opts: &SampleOptions) -> 
 }
 
 /// Explore with the sampler, then derive the evidence.
-pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence, String> {
+pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence, Error> {
     discover_sampled_with_models(cm, opts).map(|(ev, _)| ev)
 }
 
@@ -350,21 +349,21 @@ impl VarModels {
 pub fn discover_sampled_with_models(
     cm: &Compiled,
     opts: &SampleOptions,
-) -> Result<(Evidence, VarModels), String> {
+) -> Result<(Evidence, VarModels), Error> {
     let per_stream = opts.steps / STREAMS;
     let extra = opts.steps % STREAMS;
     let mut tally = (0..STREAMS)
         .into_par_iter()
         .map(|k| {
             let mut tally = Tally::new(cm);
-            let mut g = rng(opts.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k + 1)));
+            let mut g = rng(derive_seed(opts.seed, SeedUse::Exploration, k));
             let budget = per_stream + u64::from(k < extra);
             let mut done = 0u64;
             let mut values = vec![0; cm.num_vars()];
             let mut next = vec![0; cm.num_vars()];
             while done < budget {
                 let Some(mut s) = cm.sample_any(&mut g) else {
-                    return Err("no valid non-terminal state to explore from".to_string());
+                    return Err(Error::NothingToExplore);
                 };
                 let mut len = 0;
                 while done < budget && len < opts.episode_steps {
@@ -400,14 +399,15 @@ pub fn discover_sampled_with_models(
             }
             Ok(tally)
         })
-        .collect::<Result<Vec<Tally>, String>>()?
+        .collect::<Result<Vec<Tally>, Error>>()?
         .into_iter()
         .reduce(Tally::merge)
-        .ok_or_else(|| "no exploration streams".to_string())?;
-    if tally.overflow {
-        return Err(format!(
-            "a projected pair showed more than {SYMBOLS} distinct next values; sampled discovery cannot test it"
-        ));
+        .expect("STREAMS > 0");
+    if let Some(i) = tally.overflow {
+        return Err(Error::TooManySymbols {
+            var: cm.model.vars[i].name.clone(),
+            limit: SYMBOLS,
+        });
     }
     let models = VarModels {
         actions: cm.num_actions(),

@@ -7,14 +7,16 @@
 //! [`LearnOptions::episode_cap`] steps (a cut, not a terminal transition:
 //! its target still bootstraps from the next state).
 
-use rand::Rng;
+use rand::Rng as _;
 
-use super::{LearnError, LearnOptions, Recorder, RunResult};
-use crate::model::{rng, Compiled, State};
+use super::{record, LearnOptions, RunResult};
+use crate::episode::{self, Controller, Limits};
+use crate::error::Error;
+use crate::model::{rng, Compiled, Rng, State, Transition};
 
 /// The index of a greedy action of `row`, ties broken at random.
 #[inline]
-pub fn greedy<R: Rng + ?Sized>(row: &[f32], rng: &mut R) -> usize {
+pub fn greedy<R: rand::Rng + ?Sized>(row: &[f32], rng: &mut R) -> usize {
     let mut best = f32::NEG_INFINITY;
     let mut ties = 0u32;
     let mut pick = 0;
@@ -47,15 +49,48 @@ fn max_of(row: &[f32]) -> f32 {
 }
 
 /// The flat Q table of `cm`, all zero, or why it cannot be built.
-pub fn table(cm: &Compiled, max_states: u64) -> Result<Vec<f32>, LearnError> {
+pub fn table(cm: &Compiled, max_states: u64) -> Result<Vec<f32>, Error> {
     let size = cm.space.len();
     if size > max_states as u128 {
-        return Err(LearnError::TooLarge {
+        return Err(Error::StateLimit {
             size,
             limit: max_states,
         });
     }
     Ok(vec![0.0; size as usize * cm.num_actions()])
+}
+
+/// ε-greedy tabular Q-learning as a controller of the episode loop.
+struct QLearner {
+    q: Vec<f32>,
+    actions: usize,
+    alpha: f32,
+    epsilon: f64,
+}
+
+impl Controller for QLearner {
+    #[inline]
+    fn act(&mut self, _cm: &Compiled, s: State, g: &mut Rng) -> Option<usize> {
+        let row = s as usize * self.actions;
+        Some(if g.gen::<f64>() < self.epsilon {
+            g.gen_range(0..self.actions)
+        } else {
+            greedy(&self.q[row..row + self.actions], g)
+        })
+    }
+
+    #[inline]
+    fn observe(&mut self, _cm: &Compiled, s: State, a: usize, t: &Transition) {
+        let na = self.actions;
+        let r = t.reward as f32;
+        // A cut episode is no terminal transition: it still bootstraps.
+        let target = match (t.terminal, t.next) {
+            (false, Some(n)) => r + max_of(&self.q[n as usize * na..n as usize * na + na]),
+            _ => r,
+        };
+        let e = &mut self.q[s as usize * na + a];
+        *e += self.alpha * (target - *e);
+    }
 }
 
 /// One run of Q-learning with learning rate `alpha`.
@@ -66,45 +101,30 @@ pub fn run(
     seed: u64,
     opts: &LearnOptions,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<RunResult, LearnError> {
-    let mut q = table(cm, opts.max_states)?;
+) -> Result<RunResult, Error> {
+    let mut learner = QLearner {
+        q: table(cm, opts.max_states)?,
+        actions: cm.num_actions(),
+        alpha: alpha as f32,
+        epsilon: opts.epsilon,
+    };
     let mut g = rng(seed);
-    let na = cm.num_actions();
-    let alpha = alpha as f32;
-    let eps = opts.epsilon;
-    let mut rec = Recorder::new(run);
-    let start = |g: &mut crate::model::Rng| cm.sample_start(g).ok_or(LearnError::NoStart);
-    let mut s: State = start(&mut g)?;
-    while rec.steps < opts.steps {
-        let row = s as usize * na;
-        let a = if g.gen::<f64>() < eps {
-            g.gen_range(0..na)
-        } else {
-            greedy(&q[row..row + na], &mut g)
-        };
-        let t = cm.step(s, a, &mut g);
-        let r = t.reward as f32;
-        let target = match (t.terminal, t.next) {
-            (false, Some(n)) => r + max_of(&q[n as usize * na..n as usize * na + na]),
-            _ => r,
-        };
-        let e = &mut q[row + a];
-        *e += alpha * (target - *e);
-        rec.step(t.reward, progress);
-        match (t.terminal, t.next) {
-            (false, Some(n)) if rec.length() < opts.episode_cap => s = n,
-            _ => {
-                rec.end_episode();
-                s = start(&mut g)?;
-            }
-        }
-    }
+    let mut episodes = Vec::new();
+    episode::run(
+        cm,
+        &mut learner,
+        &mut g,
+        Limits::steps(opts.steps, opts.episode_cap),
+        |e| episodes.push(record(run, e)),
+        progress,
+    )?;
+    let entries = learner.q.len();
     Ok(RunResult {
-        episodes: rec.finish(progress),
+        episodes,
         notes: vec![format!(
             "flat Q table: {} entries ({} MiB as f32)",
-            q.len(),
-            q.len() * 4 / (1 << 20)
+            entries,
+            entries * 4 / (1 << 20)
         )],
     })
 }

@@ -9,13 +9,15 @@
 
 pub mod curve;
 pub mod flat;
-pub mod plot;
 pub mod pohrl;
 
 use std::fmt;
 use std::str::FromStr;
 
+use crate::episode::EpisodeEnd;
+use crate::error::Error;
 use crate::model::Compiled;
+use crate::numeric::{derive_seed, SeedUse};
 
 /// A learning method.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,22 +104,9 @@ pub struct RunResult {
     pub notes: Vec<String>,
 }
 
-/// Why a method could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum LearnError {
-    #[error("the flat Q table would cover {size} states, over the limit of {limit} (raise --max-states)")]
-    TooLarge { size: u128, limit: u64 },
-    #[error("the start condition holds in no valid, non-terminal state")]
-    NoStart,
-    #[error("sampled discovery failed: {0}")]
-    Discovery(String),
-    #[error("the subtask solver failed: {0}")]
-    Solve(String),
-}
-
 /// Seed of run `run` of a learning session seeded with `seed`.
 pub fn run_seed(seed: u64, run: u32) -> u64 {
-    seed ^ 0xD1B5_4A32_D192_ED03u64.wrapping_mul(u64::from(run) + 1)
+    derive_seed(seed, SeedUse::Run, u64::from(run))
 }
 
 /// Run `method` once. `progress` is told of primitive steps as they are
@@ -129,7 +118,7 @@ pub fn run(
     seed: u64,
     opts: &LearnOptions,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<RunResult, LearnError> {
+) -> Result<RunResult, Error> {
     let seed = run_seed(seed, run);
     match method {
         Method::Flat { alpha } => flat::run(cm, alpha, run, seed, opts, progress),
@@ -137,73 +126,14 @@ pub fn run(
     }
 }
 
-/// Collects episodes as a run goes, with the run's step counter.
-pub(crate) struct Recorder {
-    run: u32,
-    pub steps: u64,
-    ret: f64,
-    length: u64,
-    pub episodes: Vec<Episode>,
-    reported: u64,
-}
-
-/// Steps between two progress reports.
-const PROGRESS_EVERY: u64 = 1 << 16;
-
-impl Recorder {
-    pub fn new(run: u32) -> Recorder {
-        Recorder {
-            run,
-            steps: 0,
-            ret: 0.0,
-            length: 0,
-            episodes: Vec::new(),
-            reported: 0,
-        }
-    }
-
-    /// One primitive step of the current episode.
-    #[inline]
-    pub fn step(&mut self, reward: f64, progress: &(dyn Fn(u64) + Sync)) {
-        self.steps += 1;
-        self.ret += reward;
-        self.length += 1;
-        if self.steps - self.reported >= PROGRESS_EVERY {
-            progress(self.steps - self.reported);
-            self.reported = self.steps;
-        }
-    }
-
-    /// Steps outside any episode (exploration): counted, not recorded.
-    pub fn skip(&mut self, steps: u64, progress: &(dyn Fn(u64) + Sync)) {
-        self.steps += steps;
-        progress(self.steps - self.reported);
-        self.reported = self.steps;
-    }
-
-    /// Primitive steps of the current episode.
-    #[inline]
-    pub fn length(&self) -> u64 {
-        self.length
-    }
-
-    /// The current episode ended (terminal or capped).
-    pub fn end_episode(&mut self) {
-        self.episodes.push(Episode {
-            run: self.run,
-            episode: self.episodes.len() as u64,
-            steps: self.steps,
-            ret: self.ret,
-            length: self.length,
-        });
-        self.ret = 0.0;
-        self.length = 0;
-    }
-
-    /// Report the last steps; the open episode is dropped.
-    pub fn finish(self, progress: &(dyn Fn(u64) + Sync)) -> Vec<Episode> {
-        progress(self.steps - self.reported);
-        self.episodes
+/// The episode of run `run` that the episode loop reported.
+pub(crate) fn record(run: u32, e: EpisodeEnd) -> Episode {
+    Episode {
+        run,
+        episode: e.index,
+        steps: e.steps,
+        ret: e.ret,
+        length: e.length,
     }
 }
 

@@ -13,7 +13,10 @@
 //!    distribution is the pooled next-value frequencies of the pair, over
 //!    every context it was sampled in, and its reward the mean reward of its
 //!    samples that changed nothing else and did not terminate. Reaching
-//!    `target` is the goal. Solved by [`solve_ssp`].
+//!    `target` is the goal. Solved by the one SSP solver
+//!    ([`crate::solve::solve`]). A subtask `(i, r, v)` solved this way
+//!    serves every abstract state whose region of `i` is `r`: the
+//!    estimated model cannot tell abstract states apart.
 //!
 //!    **The approximation.** The spec (§9) allows an action only if it never
 //!    changes another variable, terminates or leaves the region *in any
@@ -31,48 +34,36 @@
 //!    early, with its reward. [`LearnOptions::strict_subtasks`] restores the
 //!    strict rule. An outcome that left the state space (the one-room door)
 //!    has no value in the region, so it always forbids the action.
-//! 4. **Root values** by SMDP Q-learning over the multi-tasking actions:
-//!    one `Q(X, m)` per abstract state `X` and action `m`, from 0. At a
-//!    concrete state `s` in `X`, the available `m` are those whose every
-//!    subtask has a finite value from `s`; `m` is chosen ε-greedily on
-//!    `Σ_i V_i(s^i) + Q(X, m)`. `m` runs its subtasks in declaration order
-//!    (always the first variable not yet at its target, so a disturbed one
-//!    is driven back), then its exit action once; with reward `r` and next
-//!    state `s'`, `Q(X, m) += α (r + max_{m'} [Σ_i V_i(s'^i) + Q(X', m')] −
-//!    Q(X, m))`, the max being 0 when the step terminated. If `m` is cut
-//!    short (its abstract state changes before the exit, a subtask has no
-//!    action, the episode terminates or hits the cap) there is no update.
-//!    Where no multi-tasking action is available (a hierarchy from too
-//!    little exploration), a uniformly random primitive action is taken.
+//! 4. **Root values** by SMDP Q-learning over the multi-tasking actions,
+//!    in the one [`HierarchicalPolicy`]: one `Q(X, m)` per abstract state
+//!    `X` and action `m`, from 0. Availability and execution are those of
+//!    [`crate::solve::policy`] (the same rule and the same [`Runner`] as
+//!    `porl solve`): at a concrete state `s` in `X`, `m` is chosen
+//!    ε-greedily on `Σ_i V_i(s^i) + Q(X, m)` among the available actions;
+//!    it runs its subtasks, then its exit action once; with the exit
+//!    step's reward `r` and next state `s'`, `Q(X, m) += α (r + max_{m'}
+//!    [Σ_i V_i(s'^i) + Q(X', m')] − Q(X, m))`, the max being 0 when the step
+//!    terminated or nothing is available at `s'`. If `m` is cut short (its
+//!    abstract state changes before the exit, a subtask has no action, the
+//!    episode terminates or hits the cap) there is no update. Where no
+//!    multi-tasking action is available (a hierarchy from too little
+//!    exploration), a uniformly random primitive action is taken.
 
-use rand::Rng;
+use rand::Rng as _;
 
-use super::{LearnError, LearnOptions, Recorder, RunResult};
+use super::{record, LearnOptions, RunResult};
 use crate::decompose::{
     build, discover_sampled_with_models, ChangedSet, Evidence, Hierarchy, SampleOptions, VarModels,
     LEFT,
 };
-use crate::model::{rng, Compiled, State, Value};
-use crate::solve::{solve_ssp, Ssp, SspAction};
-
-/// Tolerance and sweep cap of the subtask solves.
-const TOL: f64 = 1e-9;
-const MAX_SWEEPS: usize = 100_000;
-
-/// A solved subtask: value and primitive action per value of its variable.
-#[derive(Clone, Debug)]
-pub struct SubtaskPolicy {
-    pub var: usize,
-    pub region: usize,
-    pub target: Value,
-    /// `value[v]` for every value of the variable (−∞ outside the region or
-    /// where the target cannot be reached with probability 1).
-    pub value: Vec<f64>,
-    /// `action[v]`: the primitive action to take at `v` (none at the target).
-    pub action: Vec<Option<usize>>,
-    /// Actions the subtask may use, summed over its values.
-    pub allowed: usize,
-}
+use crate::episode::{self, Controller, Limits};
+use crate::error::Error;
+use crate::model::{rng, Compiled, Rng, State, Transition, Value};
+use crate::numeric::{derive_seed, SeedUse};
+use crate::solve::policy::Running;
+use crate::solve::{
+    solve, HierarchicalPolicy, Pick, Runner, SolveOptions, SspBuilder, SubtaskPolicy, GOAL,
+};
 
 /// Whether sampled pair `(u, a)` of variable `i` may be used inside region
 /// `region` (see the module documentation).
@@ -97,202 +88,131 @@ fn allowed(
         .all(|&(w, _)| w != LEFT && region_of.get(w as usize).copied().flatten() == Some(region))
 }
 
-/// Solve every subtask of `h` on the estimated models.
+/// Solve every subtask `(i, r, v)` of `h` on the estimated models, then
+/// hand each to every abstract state that uses it.
 pub fn subtask_policies(
     cm: &Compiled,
     ev: &Evidence,
     models: &VarModels,
     h: &Hierarchy,
     strict: bool,
-) -> Result<Vec<SubtaskPolicy>, LearnError> {
+) -> Result<Vec<SubtaskPolicy>, Error> {
     let na = cm.num_actions();
-    h.subtasks
+    let opts = SolveOptions::default();
+    let pooled: Vec<SubtaskPolicy> = h
+        .subtasks
         .iter()
         .map(|st| {
             let (i, r) = (st.var, st.region);
-            let values = &h.projections[i].regions[r].values;
+            let values = h.projections[i].regions[r].values.clone();
             let pos = |w: Value| values.binary_search(&w).ok();
-            let mut used = 0;
-            let actions: Vec<Vec<SspAction>> = values
-                .iter()
-                .map(|&u| {
-                    if u == st.target {
-                        return Vec::new();
-                    }
-                    (0..na)
-                        .filter(|&a| allowed((ev, models, h), (i, r), (u, a), strict))
-                        .map(|a| {
-                            used += 1;
-                            let pm = models.pair(i, u, a);
-                            let n = pm.samples as f64;
-                            SspAction {
-                                action: a,
-                                reward: pm.internal_reward,
-                                outcomes: pm
-                                    .next
-                                    .iter()
-                                    .map(|&(w, c)| {
-                                        let to = if w == st.target { None } else { pos(w) };
-                                        (c as f64 / n, to)
-                                    })
-                                    .collect(),
-                            }
-                        })
-                        .collect()
-                })
-                .collect();
-            let ssp = Ssp { actions };
-            let sol = solve_ssp(&ssp, TOL, MAX_SWEEPS);
-            if !sol.converged {
-                return Err(LearnError::Solve(format!(
-                    "subtask {} -> {} did not converge in {} sweeps (residual {:e})",
-                    cm.model.vars[i].name,
-                    cm.model.label(i, st.target),
-                    sol.sweeps,
-                    sol.residual
-                )));
-            }
-            let radix = cm.space.radix(i) as usize;
-            let mut value = vec![f64::NEG_INFINITY; radix];
-            let mut action = vec![None; radix];
-            for (k, &u) in values.iter().enumerate() {
+            let mut b = SspBuilder::new();
+            for &u in &values {
+                b.state();
                 if u == st.target {
-                    value[u as usize] = 0.0;
-                } else if let Some(p) = sol.policy[k] {
-                    value[u as usize] = sol.value[k];
-                    action[u as usize] = Some(ssp.actions[k][p].action);
+                    continue;
+                }
+                for a in (0..na).filter(|&a| allowed((ev, models, h), (i, r), (u, a), strict)) {
+                    let pm = models.pair(i, u, a);
+                    let n = pm.samples as f64;
+                    let outs = pm.next.iter().map(|&(w, c)| {
+                        let to = if w == st.target {
+                            GOAL
+                        } else {
+                            pos(w).map_or(GOAL, |k| k as u32)
+                        };
+                        (c as f64 / n, to)
+                    });
+                    b.action(a, pm.internal_reward, outs);
                 }
             }
+            let sol = solve(&b.finish(), &opts);
+            if !sol.converged || sol.diverged {
+                return Err(Error::NotConverged {
+                    what: format!(
+                        "the estimated subtask {} -> {}",
+                        cm.model.vars[i].name,
+                        cm.model.label(i, st.target)
+                    ),
+                    sweeps: sol.sweeps,
+                    residual: sol.residual,
+                });
+            }
+            let mut value = sol.value;
+            let mut policy = sol.policy;
+            if let Some(k) = pos(st.target) {
+                value[k] = 0.0;
+                policy[k] = None;
+            }
             Ok(SubtaskPolicy {
+                abstract_state: usize::MAX,
                 var: i,
                 region: r,
                 target: st.target,
+                values,
                 value,
-                action,
-                allowed: used,
+                policy,
             })
         })
-        .collect()
+        .collect::<Result<_, Error>>()?;
+    let mut out = Vec::new();
+    for (a, x) in h.abstract_states.iter().enumerate() {
+        let mut used: Vec<(usize, Value)> = x
+            .actions
+            .iter()
+            .flat_map(|m| m.targets.iter().copied().enumerate())
+            .collect();
+        used.sort_unstable();
+        used.dedup();
+        for (i, t) in used {
+            let k = pooled
+                .binary_search_by(|p| (p.var, p.region, p.target).cmp(&(i, x.regions[i], t)))
+                .expect("every target of a multi-tasking action is a subtask");
+            out.push(SubtaskPolicy {
+                abstract_state: a,
+                ..pooled[k].clone()
+            });
+        }
+    }
+    Ok(out)
 }
 
-/// The hierarchy, its subtask policies and the root table.
-pub struct Agent<'a> {
-    cm: &'a Compiled,
+/// The hierarchy found by exploration and the policy learnt over it.
+pub struct Agent {
     pub hierarchy: Hierarchy,
-    pub subtasks: Vec<SubtaskPolicy>,
-    /// `mta_subtasks[X][m][i]`: index into `subtasks`.
-    mta_subtasks: Vec<Vec<Vec<usize>>>,
-    /// `q[X][m]`.
-    pub q: Vec<Vec<f64>>,
-    /// The abstract state of each tuple of regions, mixed radix over the
-    /// variables' region counts (`None`: the tuple holds no valid state).
-    abs_table: Vec<Option<usize>>,
-    abs_stride: Vec<usize>,
+    pub policy: HierarchicalPolicy,
+    /// Distinct subtasks `(i, r, v)` solved on the estimated models.
+    pub solved_subtasks: usize,
 }
 
-impl<'a> Agent<'a> {
-    /// Build from evidence and models (steps 2 and 3).
+impl Agent {
+    /// Build from evidence and models (steps 2 and 3), with every root
+    /// value at 0.
     pub fn new(
-        cm: &'a Compiled,
+        cm: &Compiled,
         ev: &Evidence,
         models: &VarModels,
         strict: bool,
-    ) -> Result<Agent<'a>, LearnError> {
+    ) -> Result<Agent, Error> {
         let hierarchy = build(cm, ev);
         let subtasks = subtask_policies(cm, ev, models, &hierarchy, strict)?;
-        let find = |var: usize, region: usize, target: Value| {
-            subtasks
-                .binary_search_by(|s| (s.var, s.region, s.target).cmp(&(var, region, target)))
-                .expect("every target of a multi-tasking action is a subtask")
-        };
-        let mta_subtasks = hierarchy
-            .abstract_states
-            .iter()
-            .map(|x| {
-                x.actions
-                    .iter()
-                    .map(|m| {
-                        m.targets
-                            .iter()
-                            .enumerate()
-                            .map(|(i, &v)| find(i, x.regions[i], v))
-                            .collect()
-                    })
-                    .collect()
-            })
-            .collect();
         let q = hierarchy
             .abstract_states
             .iter()
             .map(|x| vec![0.0; x.actions.len()])
             .collect();
-        let counts: Vec<usize> = hierarchy
-            .projections
-            .iter()
-            .map(|p| p.regions.len())
-            .collect();
-        let mut abs_stride = vec![1usize; counts.len()];
-        for i in (0..counts.len().saturating_sub(1)).rev() {
-            abs_stride[i] = abs_stride[i + 1].saturating_mul(counts[i + 1]);
-        }
-        let len = counts.iter().product::<usize>();
-        let mut abs_table = vec![None; len];
-        for (k, x) in hierarchy.abstract_states.iter().enumerate() {
-            let idx: usize = x.regions.iter().zip(&abs_stride).map(|(r, s)| r * s).sum();
-            abs_table[idx] = Some(k);
-        }
+        let policy = HierarchicalPolicy::new(&hierarchy, subtasks, q);
         Ok(Agent {
-            cm,
+            solved_subtasks: hierarchy.subtasks.len(),
             hierarchy,
-            subtasks,
-            mta_subtasks,
-            q,
-            abs_table,
-            abs_stride,
+            policy,
         })
     }
 
-    /// The abstract state of `s` (as [`Hierarchy::abstract_of`], by table).
-    #[inline]
-    pub fn abstract_of(&self, s: State) -> Option<usize> {
-        let mut idx = 0;
-        for (i, p) in self.hierarchy.projections.iter().enumerate() {
-            idx += p.region_of[self.cm.space.get(s, i) as usize]? * self.abs_stride[i];
-        }
-        self.abs_table[idx]
-    }
-
-    /// `Σ_i V_i(s^i)` for action `m` of abstract state `x`, or `None` when a
-    /// subtask cannot reach its target from `s`.
-    fn subtask_sum(&self, x: usize, m: usize, s: State) -> Option<f64> {
-        let mut sum = 0.0;
-        for (i, &k) in self.mta_subtasks[x][m].iter().enumerate() {
-            let v = self.subtasks[k].value[self.cm.space.get(s, i) as usize];
-            if v == f64::NEG_INFINITY {
-                return None;
-            }
-            sum += v;
-        }
-        Some(sum)
-    }
-
-    /// The available actions at `s` (in abstract state `x`) with their
-    /// values `Σ V + Q`.
-    fn choices(&self, x: usize, s: State, out: &mut Vec<(usize, f64)>) {
-        out.clear();
-        for m in 0..self.q[x].len() {
-            if let Some(sum) = self.subtask_sum(x, m, s) {
-                out.push((m, sum + self.q[x][m]));
-            }
-        }
-    }
-
     /// The value of `s`: the best available `Σ V + Q`, if any is available.
-    pub fn value(&self, s: State) -> Option<f64> {
-        let x = self.abstract_of(s)?;
-        let mut c = Vec::new();
-        self.choices(x, s, &mut c);
-        c.iter().map(|&(_, v)| v).reduce(f64::max)
+    pub fn value(&self, cm: &Compiled, s: State) -> Option<f64> {
+        let v = self.policy.value(cm, &self.hierarchy, s);
+        (v > f64::NEG_INFINITY).then_some(v)
     }
 
     /// Table entries: root plus subtasks.
@@ -301,35 +221,76 @@ impl<'a> Agent<'a> {
     }
 }
 
-/// Pick ε-greedily among `choices` (non-empty), ties at random.
-fn pick<R: Rng + ?Sized>(choices: &[(usize, f64)], eps: f64, g: &mut R) -> usize {
-    if g.gen::<f64>() < eps {
-        return choices[g.gen_range(0..choices.len())].0;
+/// po-hrl's learning phase as a controller of the episode loop.
+struct Learner<'a> {
+    agent: &'a mut Agent,
+    runner: Runner,
+    epsilon: f64,
+    alpha: f64,
+    /// The multi-tasking action whose exit action was just taken.
+    exiting: Option<Running>,
+    choices: Vec<(usize, f64)>,
+}
+
+impl Controller for Learner<'_> {
+    fn act(&mut self, cm: &Compiled, s: State, g: &mut Rng) -> Option<usize> {
+        let a = &*self.agent;
+        match self.runner.act(
+            &a.policy,
+            cm,
+            &a.hierarchy,
+            s,
+            Pick::EpsilonGreedy(self.epsilon),
+            g,
+        ) {
+            Some(act) => {
+                self.exiting = act.exit;
+                Some(act.action)
+            }
+            None => {
+                self.exiting = None;
+                Some(g.gen_range(0..cm.num_actions()))
+            }
+        }
     }
-    let best = choices
-        .iter()
-        .map(|&(_, v)| v)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let ties: Vec<usize> = choices
-        .iter()
-        .filter(|&&(_, v)| v == best)
-        .map(|&(m, _)| m)
-        .collect();
-    if ties.len() == 1 {
-        ties[0]
-    } else {
-        ties[g.gen_range(0..ties.len())]
+
+    fn observe(&mut self, cm: &Compiled, _s: State, _a: usize, t: &Transition) {
+        let Some(r) = self.exiting.take() else {
+            return;
+        };
+        let (p, h) = (&self.agent.policy, &self.agent.hierarchy);
+        let after = match (t.terminal, t.next) {
+            (false, Some(n)) => match h.abstract_of(cm, n) {
+                Some(nx) => {
+                    p.choices(cm, h, nx, n, &mut self.choices);
+                    self.choices
+                        .iter()
+                        .map(|&(_, v)| v)
+                        .reduce(f64::max)
+                        .unwrap_or(0.0)
+                }
+                None => 0.0,
+            },
+            _ => 0.0,
+        };
+        let e = &mut self.agent.policy.root_q[r.abstract_state][r.action];
+        *e += self.alpha * (t.reward + after - *e);
+    }
+
+    fn reset(&mut self) {
+        self.runner.reset();
+        self.exiting = None;
     }
 }
 
 /// Explore and build the agent (steps 1–3); returns it with notes.
-pub fn prepare<'a>(
-    cm: &'a Compiled,
+pub fn prepare(
+    cm: &Compiled,
     seed: u64,
     opts: &LearnOptions,
-) -> Result<(Agent<'a>, Vec<String>), LearnError> {
+) -> Result<(Agent, Vec<String>), Error> {
     let sample = SampleOptions::new(opts.explore_steps, seed);
-    let (ev, models) = discover_sampled_with_models(cm, &sample).map_err(LearnError::Discovery)?;
+    let (ev, models) = discover_sampled_with_models(cm, &sample)?;
     let agent = Agent::new(cm, &ev, &models, opts.strict_subtasks)?;
     let st = &agent.hierarchy.stats;
     let notes = vec![format!(
@@ -337,7 +298,7 @@ pub fn prepare<'a>(
         opts.explore_steps,
         st.abstract_states,
         st.root_entries,
-        agent.subtasks.len(),
+        agent.solved_subtasks,
         st.total_entries
     )];
     Ok((agent, notes))
@@ -350,104 +311,39 @@ pub fn run(
     seed: u64,
     opts: &LearnOptions,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<RunResult, LearnError> {
-    let mut rec = Recorder::new(run);
+) -> Result<RunResult, Error> {
     let explore = opts.explore_steps.min(opts.steps);
     let explore_opts = LearnOptions {
         explore_steps: explore,
         ..*opts
     };
-    let (mut agent, notes) = prepare(cm, seed, &explore_opts)?;
-    rec.skip(explore, progress);
-    let mut g = rng(seed ^ 0x5851_F42D_4C95_7F2D);
-    let na = cm.num_actions();
-    let start = |g: &mut crate::model::Rng| cm.sample_start(g).ok_or(LearnError::NoStart);
-    let mut s = start(&mut g)?;
-    let mut choices = Vec::new();
-    let mut next_choices = Vec::new();
-    // One decision (or fallback primitive step) per iteration.
-    'run: while rec.steps < opts.steps {
-        let x = agent.abstract_of(s);
-        if let Some(x) = x {
-            agent.choices(x, s, &mut choices);
-        } else {
-            choices.clear();
-        }
-        if choices.is_empty() {
-            let t = cm.step(s, g.gen_range(0..na), &mut g);
-            rec.step(t.reward, progress);
-            match (t.terminal, t.next) {
-                (false, Some(n)) if rec.length() < opts.episode_cap => s = n,
-                _ => {
-                    rec.end_episode();
-                    s = start(&mut g)?;
-                }
-            }
-            continue;
-        }
-        let x = x.expect("choices come from an abstract state");
-        let m = pick(&choices, opts.epsilon, &mut g);
-        let mta = &agent.hierarchy.abstract_states[x].actions[m];
-        let targets = mta.targets.clone();
-        let exit_action = mta.action;
-        loop {
-            if rec.steps >= opts.steps {
-                break 'run;
-            }
-            let pending = (0..targets.len()).find(|&i| cm.space.get(s, i) != targets[i]);
-            let a = match pending {
-                None => exit_action,
-                Some(i) => {
-                    let k = agent.mta_subtasks[x][m][i];
-                    match agent.subtasks[k].action[cm.space.get(s, i) as usize] {
-                        Some(a) => a,
-                        None => break, // the subtask cannot go on: choose again
-                    }
-                }
-            };
-            let t = cm.step(s, a, &mut g);
-            rec.step(t.reward, progress);
-            let cut = rec.length() >= opts.episode_cap;
-            if pending.is_none() {
-                let after = match (t.terminal, t.next) {
-                    (false, Some(n)) => match agent.abstract_of(n) {
-                        Some(nx) => {
-                            agent.choices(nx, n, &mut next_choices);
-                            next_choices
-                                .iter()
-                                .map(|&(_, v)| v)
-                                .reduce(f64::max)
-                                .unwrap_or(0.0)
-                        }
-                        None => 0.0,
-                    },
-                    _ => 0.0,
-                };
-                let e = &mut agent.q[x][m];
-                *e += opts.root_alpha * (t.reward + after - *e);
-            }
-            match (t.terminal, t.next) {
-                (false, Some(n)) if !cut => {
-                    s = n;
-                    if pending.is_none() || agent.abstract_of(n) != Some(x) {
-                        break;
-                    }
-                }
-                _ => {
-                    rec.end_episode();
-                    s = start(&mut g)?;
-                    break;
-                }
-            }
-        }
-    }
-    let mut notes = notes;
-    let best = agent.value(start(&mut rng(seed))?);
-    if let Some(v) = best {
+    let (mut agent, mut notes) = prepare(cm, seed, &explore_opts)?;
+    progress(explore);
+    let mut g = rng(derive_seed(seed, SeedUse::Learning, 0));
+    let mut episodes = Vec::new();
+    let mut learner = Learner {
+        agent: &mut agent,
+        runner: Runner::new(),
+        epsilon: opts.epsilon,
+        alpha: opts.root_alpha,
+        exiting: None,
+        choices: Vec::new(),
+    };
+    let limits = Limits {
+        offset: explore,
+        ..Limits::steps(opts.steps - explore, opts.episode_cap)
+    };
+    episode::run(
+        cm,
+        &mut learner,
+        &mut g,
+        limits,
+        |e| episodes.push(record(run, e)),
+        progress,
+    )?;
+    let start = cm.sample_start(&mut rng(seed)).ok_or(Error::NoStartState)?;
+    if let Some(v) = agent.value(cm, start) {
         notes.push(format!("po-hrl learnt value at a start state: {v:.3}"));
     }
-    Ok(RunResult {
-        episodes: rec.finish(progress),
-        notes,
-    })
+    Ok(RunResult { episodes, notes })
 }

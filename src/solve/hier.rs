@@ -62,281 +62,15 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use rand::Rng;
 use rayon::prelude::*;
 use smallvec::SmallVec;
 
-use super::ssp::{solve_ssp, Ssp, SspAction};
+use super::policy::{HierarchicalPolicy, SubtaskPolicy};
+use super::ssp::{solve, SolveOptions, SspBuilder, GOAL};
 use crate::decompose::Hierarchy;
-use crate::model::{Compiled, Delta, LimitExceeded, State, Value};
-
-/// Two projected distributions or rewards agree within this.
-const SAME: f64 = 1e-12;
-
-/// The solved policy of one subtask `(A, i, target)`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SubtaskPolicy {
-    pub abstract_state: usize,
-    pub var: usize,
-    pub region: usize,
-    pub target: Value,
-    /// The region's values, ascending: the subtask's states.
-    pub values: Vec<Value>,
-    /// `V_{i,target}(u)` per value (0 at the target, `−∞` where the target
-    /// cannot be reached with probability 1).
-    pub value: Vec<f64>,
-    /// The primitive action to take at each value (`None` at the target and
-    /// where the value is `−∞`).
-    pub policy: Vec<Option<usize>>,
-}
-
-impl SubtaskPolicy {
-    fn pos(&self, v: Value) -> Option<usize> {
-        self.values.binary_search(&v).ok()
-    }
-
-    /// The subtask's value at `v` (`−∞` outside its region).
-    pub fn value_at(&self, v: Value) -> f64 {
-        self.pos(v).map_or(f64::NEG_INFINITY, |k| self.value[k])
-    }
-
-    /// The subtask's action at `v`.
-    pub fn action_at(&self, v: Value) -> Option<usize> {
-        self.pos(v).and_then(|k| self.policy[k])
-    }
-
-    /// `|region| × |A|` entries.
-    pub fn entries(&self, actions: usize) -> u64 {
-        (self.values.len() * actions) as u64
-    }
-}
-
-/// A hierarchical policy: root values per (abstract state, multi-tasking
-/// action) and a policy per subtask. Built by [`solve_hierarchical`] from the
-/// exact model, or by [`HierarchicalPolicy::new`] from any other values (an
-/// estimated model, learnt root values).
-#[derive(Clone, Debug, PartialEq)]
-pub struct HierarchicalPolicy {
-    pub subtasks: Vec<SubtaskPolicy>,
-    /// `root_q[A][m]`, aligned with `h.abstract_states[A].actions`; `−∞` for
-    /// an action that cannot be completed.
-    pub root_q: Vec<Vec<f64>>,
-    lookup: HashMap<(usize, usize, Value), usize>,
-}
-
-/// How one episode of [`HierarchicalPolicy::run_episode_detailed`] ended.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Episode {
-    /// Total reward.
-    pub ret: f64,
-    /// Primitive steps taken.
-    pub steps: u64,
-    /// Whether the episode reached a terminal outcome (otherwise it hit the
-    /// step cap or found no available action).
-    pub finished: bool,
-}
-
-impl HierarchicalPolicy {
-    /// A policy from subtask policies and root values (`root_q[A][m]`).
-    pub fn new(subtasks: Vec<SubtaskPolicy>, root_q: Vec<Vec<f64>>) -> HierarchicalPolicy {
-        let lookup = subtasks
-            .iter()
-            .enumerate()
-            .map(|(k, t)| ((t.abstract_state, t.var, t.target), k))
-            .collect();
-        HierarchicalPolicy {
-            subtasks,
-            root_q,
-            lookup,
-        }
-    }
-
-    /// The subtask `(A, i, target)`, if present.
-    pub fn subtask(&self, a: usize, var: usize, target: Value) -> Option<&SubtaskPolicy> {
-        self.lookup
-            .get(&(a, var, target))
-            .map(|&k| &self.subtasks[k])
-    }
-
-    /// `Σ_i V_{i,v_i}(s^i)` for action `m` of abstract state `a` at `state`:
-    /// the expected reward of its subtasks, `−∞` when `m` is unavailable
-    /// there (a subtask value is `−∞`, or a subtask would run in a context
-    /// where reaching its target ends the episode; see the module docs).
-    pub fn subtask_value(
-        &self,
-        cm: &Compiled,
-        h: &Hierarchy,
-        a: usize,
-        m: usize,
-        state: State,
-    ) -> f64 {
-        let mta = &h.abstract_states[a].actions[m];
-        let mut total = 0.0;
-        let mut s = state;
-        for (i, &t) in mta.targets.iter().enumerate() {
-            let v = match self.subtask(a, i, t) {
-                Some(st) => st.value_at(cm.space.get(s, i)),
-                None => f64::NEG_INFINITY,
-            };
-            if v == f64::NEG_INFINITY {
-                return v;
-            }
-            total += v;
-            // Subtask i leaves s^i = t; the state must not be terminal then.
-            let next = cm.space.set(s, i, t);
-            if next != s && cm.is_terminal(next) {
-                return f64::NEG_INFINITY;
-            }
-            s = next;
-        }
-        total
-    }
-
-    /// `Σ_i V_{i,v_i}(s^i) + Q(m)` for action `m` of abstract state `a` at
-    /// `state` (`−∞` when unavailable).
-    pub fn action_value(
-        &self,
-        cm: &Compiled,
-        h: &Hierarchy,
-        a: usize,
-        m: usize,
-        state: State,
-    ) -> f64 {
-        let q = self
-            .root_q
-            .get(a)
-            .and_then(|r| r.get(m))
-            .copied()
-            .unwrap_or(f64::NEG_INFINITY);
-        if q == f64::NEG_INFINITY {
-            return q;
-        }
-        let v = self.subtask_value(cm, h, a, m, state);
-        if v == f64::NEG_INFINITY {
-            return v;
-        }
-        v + q
-    }
-
-    /// The best available multi-tasking action at `state`, as `(A, m)`, with
-    /// ties to the first. `None` at a terminal state, outside the abstract
-    /// states, or where no action is available.
-    pub fn choose(&self, cm: &Compiled, h: &Hierarchy, state: State) -> Option<(usize, usize)> {
-        self.best(cm, h, state).map(|(a, m, _)| (a, m))
-    }
-
-    fn best(&self, cm: &Compiled, h: &Hierarchy, state: State) -> Option<(usize, usize, f64)> {
-        if cm.is_terminal(state) {
-            return None;
-        }
-        let a = h.abstract_of(cm, state)?;
-        let mut best: Option<(usize, usize, f64)> = None;
-        for m in 0..h.abstract_states[a].actions.len() {
-            let v = self.action_value(cm, h, a, m, state);
-            if v > f64::NEG_INFINITY && best.is_none_or(|b| v > b.2) {
-                best = Some((a, m, v));
-            }
-        }
-        best
-    }
-
-    /// The hierarchical value `V(s)` of a state: 0 when terminal, `−∞` when
-    /// no action is available.
-    pub fn value(&self, cm: &Compiled, h: &Hierarchy, state: State) -> f64 {
-        if cm.is_terminal(state) {
-            return 0.0;
-        }
-        self.best(cm, h, state).map_or(f64::NEG_INFINITY, |b| b.2)
-    }
-
-    /// The mean value over a start distribution.
-    pub fn mean_value(&self, cm: &Compiled, h: &Hierarchy, start: &[(State, f64)]) -> f64 {
-        start.iter().map(|&(s, p)| p * self.value(cm, h, s)).sum()
-    }
-
-    /// Run one episode from `start` with the sampler; returns `(return,
-    /// primitive steps)`. See [`Self::run_episode_detailed`].
-    pub fn run_episode<R: Rng + ?Sized>(
-        &self,
-        cm: &Compiled,
-        h: &Hierarchy,
-        start: State,
-        rng: &mut R,
-        step_cap: u64,
-    ) -> (f64, u64) {
-        let e = self.run_episode_detailed(cm, h, start, rng, step_cap);
-        (e.ret, e.steps)
-    }
-
-    /// Run one episode from `start`, as spec §9 runs a multi-tasking action:
-    /// choose `m` at the current state; run its subtasks in declaration order,
-    /// each with its greedy policy until its variable reaches its target;
-    /// take the exit action once; repeat. Stops at a terminal outcome, after
-    /// `step_cap` primitive steps, or where no action is available.
-    pub fn run_episode_detailed<R: Rng + ?Sized>(
-        &self,
-        cm: &Compiled,
-        h: &Hierarchy,
-        start: State,
-        rng: &mut R,
-        step_cap: u64,
-    ) -> Episode {
-        let mut ep = Episode {
-            ret: 0.0,
-            steps: 0,
-            finished: cm.is_terminal(start),
-        };
-        let mut s = start;
-        while !ep.finished && ep.steps < step_cap {
-            let Some((a, m)) = self.choose(cm, h, s) else {
-                return ep;
-            };
-            let mta = &h.abstract_states[a].actions[m];
-            for (i, &target) in mta.targets.iter().enumerate() {
-                let Some(sub) = self.subtask(a, i, target) else {
-                    return ep;
-                };
-                while cm.space.get(s, i) != target {
-                    if ep.steps >= step_cap {
-                        return ep;
-                    }
-                    let Some(act) = sub.action_at(cm.space.get(s, i)) else {
-                        return ep;
-                    };
-                    let t = cm.step(s, act, rng);
-                    ep.ret += t.reward;
-                    ep.steps += 1;
-                    match (t.terminal, t.next) {
-                        (false, Some(n)) => s = n,
-                        _ => {
-                            ep.finished = true;
-                            return ep;
-                        }
-                    }
-                }
-            }
-            if ep.steps >= step_cap {
-                return ep;
-            }
-            let t = cm.step(s, mta.action, rng);
-            ep.ret += t.reward;
-            ep.steps += 1;
-            match (t.terminal, t.next) {
-                (false, Some(n)) => s = n,
-                _ => ep.finished = true,
-            }
-        }
-        ep
-    }
-
-    /// Entries of the tables: one root value per multi-tasking action, plus
-    /// `|region| × |A|` per subtask.
-    pub fn entries(&self, actions: usize) -> (u64, u64) {
-        let root = self.root_q.iter().map(|r| r.len() as u64).sum();
-        let sub = self.subtasks.iter().map(|t| t.entries(actions)).sum();
-        (root, sub)
-    }
-}
+use crate::error::Error;
+use crate::model::{Compiled, Delta, State, Value};
+use crate::numeric::{same_dist, CHUNK, SAME};
 
 /// What is known of one projected pair `(u, a)` of variable `i` at an
 /// abstract state.
@@ -386,12 +120,7 @@ impl Slot {
 }
 
 fn same(r1: f64, d1: &[(Value, f64)], r2: f64, d2: &[(Value, f64)]) -> bool {
-    (r1 - r2).abs() <= SAME
-        && d1.len() == d2.len()
-        && d1
-            .iter()
-            .zip(d2)
-            .all(|(x, y)| x.0 == y.0 && (x.1 - y.1).abs() <= SAME)
+    (r1 - r2).abs() <= SAME && same_dist(d1, d2)
 }
 
 /// The region MDPs of every needed subtask `(A, i, target)`: which actions
@@ -420,11 +149,7 @@ impl RegionModels {
 
     /// Read every valid, non-terminal (state, action) once, in parallel, for
     /// the subtasks that some multi-tasking action of `h` uses.
-    pub fn analyse(
-        cm: &Compiled,
-        h: &Hierarchy,
-        limit: u64,
-    ) -> Result<RegionModels, LimitExceeded> {
+    pub fn analyse(cm: &Compiled, h: &Hierarchy, limit: u64) -> Result<RegionModels, Error> {
         cm.check_limit(limit)?;
         let n = cm.num_vars();
         let actions = cm.num_actions();
@@ -458,29 +183,11 @@ impl RegionModels {
             let r = h.abstract_states[a].regions[i];
             total += h.projections[i].regions[r].values.len() * actions;
         }
-        // Abstract state of a region tuple, by a mixed-radix code.
-        let radix: Vec<u64> = h
-            .projections
-            .iter()
-            .map(|p| p.regions.len() as u64)
-            .collect();
-        let code = |regions: &[usize]| -> u64 {
-            regions
-                .iter()
-                .zip(&radix)
-                .fold(0u64, |c, (&r, &k)| c.wrapping_mul(k).wrapping_add(r as u64))
-        };
-        let of_code: HashMap<u64, usize> = h
-            .abstract_states
-            .iter()
-            .enumerate()
-            .map(|(k, st)| (code(&st.regions), k))
-            .collect();
         let empty = vec![Slot::Unseen; total];
         let size = cm.space.len() as u64;
         let chunks: Vec<(u64, u64)> = (0..size)
-            .step_by(16384)
-            .map(|lo| (lo, (lo + 16384).min(size)))
+            .step_by(CHUNK as usize)
+            .map(|lo| (lo, (lo + CHUNK).min(size)))
             .collect();
         let slots = chunks
             .par_iter()
@@ -492,20 +199,15 @@ impl RegionModels {
                     let mut deltas: Vec<Delta> = Vec::with_capacity(8);
                     let mut live: Vec<usize> = Vec::new();
                     let mut here: Vec<Option<Slot>> = vec![None; n];
-                    'state: for s in lo..hi {
+                    for s in lo..hi {
                         if !cm.is_valid(s) || cm.is_terminal(s) {
                             continue;
                         }
-                        cm.space.decode(s, &mut values);
-                        for i in 0..n {
-                            match h.projections[i].region_of[values[i] as usize] {
-                                Some(r) => regions[i] = r,
-                                None => continue 'state,
-                            }
-                        }
-                        let Some(&a) = of_code.get(&code(&regions)) else {
+                        let Some(a) = h.abstract_of(cm, s) else {
                             continue;
                         };
+                        cm.space.decode(s, &mut values);
+                        regions.copy_from_slice(&h.abstract_states[a].regions);
                         // The subtasks this state is a context of: those
                         // whose target, put in place, does not end the
                         // episode.
@@ -643,56 +345,49 @@ pub struct HierarchicalSolution {
 pub fn solve_hierarchical(
     cm: &Compiled,
     h: &Hierarchy,
-    tol: f64,
-    max_sweeps: usize,
+    opts: &SolveOptions,
     limit: u64,
-) -> Result<HierarchicalSolution, LimitExceeded> {
+) -> Result<HierarchicalSolution, Error> {
     let t0 = Instant::now();
     let rm = RegionModels::analyse(cm, h, limit)?;
     let analyse_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let actions = cm.num_actions();
-    let keys = rm.keys.clone();
-    let solved: Vec<(SubtaskPolicy, usize, f64, bool)> = keys
+    let opts = SolveOptions {
+        policy: true,
+        ..*opts
+    };
+    let solved: Vec<(SubtaskPolicy, usize, f64, bool)> = rm
+        .keys
         .par_iter()
         .enumerate()
         .map(|(t, &(a, i, target))| {
             let region = h.abstract_states[a].regions[i];
             let values = h.projections[i].regions[region].values.clone();
             let index = |v: Value| values.binary_search(&v).ok();
-            let ssp = Ssp {
-                actions: values
-                    .iter()
-                    .map(|&u| {
-                        if u == target {
-                            return Vec::new();
-                        }
-                        (0..actions)
-                            .filter_map(|act| {
-                                let (reward, dist) = rm.allowed(t, u, act)?;
-                                Some(SspAction {
-                                    action: act,
-                                    reward,
-                                    outcomes: dist
-                                        .iter()
-                                        .map(|&(w, p)| {
-                                            (p, if w == target { None } else { index(w) })
-                                        })
-                                        .collect(),
-                                })
-                            })
-                            .collect()
-                    })
-                    .collect(),
-            };
-            let sol = solve_ssp(&ssp, tol, max_sweeps);
-            let mut value = sol.value.clone();
-            let mut policy: Vec<Option<usize>> = sol
-                .policy
-                .iter()
-                .enumerate()
-                .map(|(k, p)| p.map(|p| ssp.actions[k][p].action))
-                .collect();
+            let mut b = SspBuilder::new();
+            for &u in &values {
+                b.state();
+                if u == target {
+                    continue;
+                }
+                for act in 0..actions {
+                    if let Some((reward, dist)) = rm.allowed(t, u, act) {
+                        let outs = dist.iter().map(|&(w, p)| {
+                            let to = if w == target {
+                                GOAL
+                            } else {
+                                index(w).map_or(GOAL, |k| k as u32)
+                            };
+                            (p, to)
+                        });
+                        b.action(act, reward, outs);
+                    }
+                }
+            }
+            let sol = solve(&b.finish(), &opts);
+            let mut value = sol.value;
+            let mut policy = sol.policy;
             if let Some(k) = index(target) {
                 value[k] = 0.0;
                 policy[k] = None;
@@ -709,7 +404,7 @@ pub fn solve_hierarchical(
                 },
                 sol.sweeps,
                 sol.residual,
-                sol.converged,
+                sol.converged && !sol.diverged,
             )
         })
         .collect();
@@ -724,12 +419,12 @@ pub fn solve_hierarchical(
         subtasks.push(st);
     }
     // The root: outcomes of every exit action from its full state.
-    let mut policy = HierarchicalPolicy::new(subtasks, Vec::new());
+    let mut policy = HierarchicalPolicy::new(h, subtasks, Vec::new());
     struct Exit {
         reward: f64,
-        outcomes: Vec<(f64, Option<usize>)>,
+        outcomes: Vec<(f64, u32)>,
     }
-    let mut points: HashMap<State, usize> = HashMap::new();
+    let mut points: HashMap<State, u32> = HashMap::new();
     let mut order: Vec<State> = Vec::new();
     let mut exits: Vec<Vec<Option<Exit>>> = Vec::with_capacity(h.abstract_states.len());
     for st in &h.abstract_states {
@@ -745,11 +440,11 @@ pub fn solve_hierarchical(
             for o in cm.outcomes(s, m.action) {
                 reward += o.p * o.reward;
                 let t = match (o.terminal, o.next) {
-                    (false, Some(t)) => Some(*points.entry(t).or_insert_with(|| {
+                    (false, Some(t)) => *points.entry(t).or_insert_with(|| {
                         order.push(t);
-                        order.len() - 1
-                    })),
-                    _ => None,
+                        order.len() as u32 - 1
+                    }),
+                    _ => GOAL,
                 };
                 outcomes.push((o.p, t));
             }
@@ -758,34 +453,31 @@ pub fn solve_hierarchical(
         exits.push(row);
     }
     // The root SSP over decision points: an action is an available m.
-    let root = Ssp {
-        actions: order
-            .iter()
-            .map(|&d| {
-                let Some(a) = h.abstract_of(cm, d) else {
-                    return Vec::new();
-                };
-                let mut acts = Vec::new();
-                for (m, e) in exits[a].iter().enumerate() {
-                    let Some(e) = e else { continue };
-                    let cost = policy.subtask_value(cm, h, a, m, d);
-                    if cost == f64::NEG_INFINITY {
-                        continue;
-                    }
-                    acts.push(SspAction {
-                        action: m,
-                        reward: cost + e.reward,
-                        outcomes: e.outcomes.clone(),
-                    });
-                }
-                acts
-            })
-            .collect(),
-    };
-    let sol = solve_ssp(&root, tol, max_sweeps);
+    let mut root = SspBuilder::new();
+    for &d in &order {
+        root.state();
+        let Some(a) = h.abstract_of(cm, d) else {
+            continue;
+        };
+        for (m, e) in exits[a].iter().enumerate() {
+            let Some(e) = e else { continue };
+            let cost = policy.subtask_value(cm, h, a, m, d);
+            if cost == f64::NEG_INFINITY {
+                continue;
+            }
+            root.action(m, cost + e.reward, e.outcomes.iter().copied());
+        }
+    }
+    let sol = solve(&root.finish(), &opts);
+    if sol.diverged {
+        return Err(Error::Diverged {
+            what: "the root of the hierarchy".to_string(),
+            sweeps: sol.sweeps,
+        });
+    }
     residual = residual.max(sol.residual);
     converged &= sol.converged;
-    let root_q: Vec<Vec<f64>> = exits
+    policy.root_q = exits
         .iter()
         .map(|row| {
             row.iter()
@@ -795,14 +487,19 @@ pub fn solve_hierarchical(
                         e.reward
                             + e.outcomes
                                 .iter()
-                                .map(|&(p, t)| t.map_or(0.0, |t| p * sol.value[t]))
+                                .map(|&(p, t)| {
+                                    if t == GOAL {
+                                        0.0
+                                    } else {
+                                        p * sol.value[t as usize]
+                                    }
+                                })
                                 .sum::<f64>()
                     }
                 })
                 .collect()
         })
         .collect();
-    policy.root_q = root_q;
     let (allowed_slots, barred_slots, varying_slots) = rm.counts();
     Ok(HierarchicalSolution {
         policy,

@@ -1,15 +1,16 @@
 //! Solving a domain: the flat optimum by value iteration, the hierarchical
-//! value of the decomposition spec §9, and the policy that executes it.
+//! value of the decomposition spec §9, and the one hierarchical policy that
+//! both `porl solve` and po-hrl fill and execute. Every MDP here (flat,
+//! region, root) is one [`Ssp`] solved by [`ssp::solve`].
 
 pub mod flat;
 pub mod hier;
 pub mod policy;
+pub mod policy_file;
 pub mod ssp;
 
-pub use flat::{solve_flat, FlatModel, FlatOptions, FlatSolution};
-pub use hier::{
-    solve_hierarchical, Episode, HierarchicalPolicy, HierarchicalSolution, RegionModels,
-    SubtaskPolicy,
-};
-pub use policy::{PolicyError, PolicyFile};
-pub use ssp::{almost_sure, solve_ssp, Ssp, SspAction, SspSolution};
+pub use flat::{solve_flat, FlatModel, FlatSolution};
+pub use hier::{solve_hierarchical, HierarchicalSolution, RegionModels};
+pub use policy::{HierarchicalPolicy, Pick, Runner, SubtaskKey, SubtaskPolicy};
+pub use policy_file::PolicyFile;
+pub use ssp::{solve, SolveOptions, Ssp, SspBuilder, SspSolution, GOAL};

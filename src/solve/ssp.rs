@@ -1,55 +1,366 @@
-//! A small, generic stochastic-shortest-path (SSP) solver: the building block
-//! of the subtask policies (exact models here, estimated models in learning)
-//! and of the root of the hierarchy.
+//! The one stochastic-shortest-path (SSP) form and its one solver. The flat
+//! optimum, every subtask's region MDP (exact or estimated) and the root of
+//! the hierarchy are all built as an [`Ssp`] and solved by [`solve`].
 //!
-//! The problem: states `0..n`, each with its available actions; an action
-//! earns an expected `reward` and moves to a next state or to the goal
-//! (`None`, absorbing, value 0). The value of a state is the largest expected
-//! total (undiscounted) reward until the goal.
+//! **The form.** States `0..n`, each with its available actions; an action
+//! has the caller's label, an expected reward, and a distribution over next
+//! states or the goal ([`GOAL`], absorbing, value 0). The value of a state
+//! is the largest expected total (undiscounted) reward until the goal.
 //!
-//! The solve has three steps:
-//! 1. **Almost-sure reachability.** The states from which some policy reaches
-//!    the goal with probability 1, by the standard nested attractor fixpoint:
-//!    start with `U` = every state; repeatedly keep only the states that can
-//!    reach the goal while using actions whose outcomes all stay in `U` or
-//!    reach the goal; stop when `U` no longer shrinks. Every other state gets
-//!    the value `f64::NEG_INFINITY` and no policy.
-//! 2. **Value iteration** on `U`, with Gauss–Seidel sweeps (alternating
-//!    forward and backward), from zero, using only the actions whose outcomes
-//!    stay in `U`, until the largest Bellman residual of a sweep is at most
-//!    `tol`, or `max_sweeps` sweeps. It converges when every policy that does
-//!    not reach the goal almost surely earns `−∞` (every cycle costs, as with
-//!    a negative step reward); `converged` says whether it did.
-//! 3. **A proper greedy policy.** Greedy actions are chosen along an
-//!    attractor order (each state's action leads, with positive probability,
-//!    to a state chosen before it), so the policy reaches the goal with
-//!    probability 1 even where zero-reward cycles tie with progress.
+//! The arrays are compact, because the flat model of a domain has tens of
+//! millions of actions: per state, the start of its actions and of its
+//! successors; per action, a *pattern* (its expected reward and successor
+//! probabilities), interned, because a domain has few distinct ones
+//! (breakfast: a few dozen), so each probability is stored once; per
+//! successor, one `u32`. Labels are stored only when some state does not
+//! offer its actions as `0, 1, 2, …`.
+//!
+//! **The solve.**
+//! 1. *Almost-sure reachability.* The states from which some policy reaches
+//!    the goal with probability 1, by the nested attractor fixpoint: start
+//!    with `U` = every state; keep only the states that can reach the goal
+//!    using actions whose successors all stay in `U` or reach the goal;
+//!    repeat until `U` no longer shrinks. Every other state gets the value
+//!    `−∞` and no policy. Attractors are computed by alternating sweeps, so
+//!    no predecessor lists are built.
+//! 2. *Value iteration* on `U`: Gauss–Seidel sweeps, alternating forward and
+//!    backward, from 0, with only the actions whose successors stay in `U`,
+//!    until the largest Bellman residual of a sweep is at most the tolerance,
+//!    or the sweep cap. It converges when every policy that does not reach
+//!    the goal almost surely earns `−∞`. When some action with a reward
+//!    above 0 can be taken forever (a positive cycle), the values grow
+//!    without bound: the solve watches the residual over windows of
+//!    [`DIVERGENCE_WINDOW`] sweeps and stops with `diverged` when it stays
+//!    flat while the values keep growing.
+//! 3. *A proper greedy policy* (on request). Greedy actions are chosen along
+//!    an attractor order (each state's action leads, with positive
+//!    probability, to a state chosen before it), so the policy reaches the
+//!    goal with probability 1 even where zero-reward cycles tie with
+//!    progress.
 
-/// One action available in a state.
+use std::collections::HashMap;
+
+use crate::numeric::{MAX_SWEEPS, SOLVE_TOLERANCE};
+
+/// The goal, as a successor.
+pub const GOAL: u32 = u32::MAX;
+
+/// Sweeps per window of the divergence watch.
+pub const DIVERGENCE_WINDOW: usize = 256;
+
+/// One interned (expected reward, successor probabilities) pattern.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SspAction {
-    /// The caller's label of the action (a primitive action index, say).
-    pub action: usize,
-    /// Expected reward of taking it.
-    pub reward: f64,
-    /// `(probability, next state)`, `None` for the goal. Probabilities sum to 1.
-    pub outcomes: Vec<(f64, Option<usize>)>,
+struct Pattern {
+    reward: f64,
+    probs: Box<[f64]>,
 }
 
-/// A stochastic shortest-path problem: per state, its available actions.
+/// A stochastic shortest-path problem in compact arrays. Build it with
+/// [`SspBuilder`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Ssp {
-    pub actions: Vec<Vec<SspAction>>,
+    /// `act_start[s]..act_start[s + 1]`: the actions of state `s`.
+    act_start: Vec<u64>,
+    /// `succ_start[s]`: where the successors of `s`'s first action begin.
+    succ_start: Vec<u64>,
+    /// The pattern of every action.
+    pattern: Vec<u32>,
+    /// The caller's label of every action; empty when every state offers
+    /// its actions as `0, 1, 2, …`.
+    label: Vec<u32>,
+    /// Successor states ([`GOAL`] for the goal), action after action.
+    next: Vec<u32>,
+    patterns: Vec<Pattern>,
+}
+
+/// One action of a state, as [`Ssp::actions`] lists it.
+#[derive(Clone, Copy, Debug)]
+pub struct ActionRef<'a> {
+    /// The caller's label.
+    pub label: usize,
+    /// Expected reward.
+    pub reward: f64,
+    /// Successor probabilities, aligned with `next`.
+    pub probs: &'a [f64],
+    /// Successors ([`GOAL`] for the goal).
+    pub next: &'a [u32],
+}
+
+impl ActionRef<'_> {
+    /// The Q-value of this action under `value` (indexed by state; the goal
+    /// is worth 0).
+    #[inline]
+    pub fn q(&self, value: &[f64]) -> f64 {
+        let mut q = self.reward;
+        for (&p, &t) in self.probs.iter().zip(self.next) {
+            if t != GOAL {
+                q += p * value[t as usize];
+            }
+        }
+        q
+    }
+}
+
+impl Ssp {
+    /// Number of states.
+    pub fn len(&self) -> usize {
+        self.act_start.len().saturating_sub(1)
+    }
+
+    /// Whether there are no states.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Number of actions over all states.
+    pub fn num_actions(&self) -> usize {
+        self.pattern.len()
+    }
+
+    /// Stored successors over all actions.
+    pub fn transitions(&self) -> usize {
+        self.next.len()
+    }
+
+    /// Distinct (reward, probabilities) patterns.
+    pub fn patterns(&self) -> usize {
+        self.patterns.len()
+    }
+
+    /// Bytes held by the arrays.
+    pub fn bytes(&self) -> usize {
+        8 * (self.act_start.len() + self.succ_start.len())
+            + 4 * (self.pattern.len() + self.label.len() + self.next.len())
+            + self
+                .patterns
+                .iter()
+                .map(|p| 8 * (p.probs.len() + 1))
+                .sum::<usize>()
+    }
+
+    /// The actions of state `s`, in the order they were added.
+    #[inline]
+    pub fn actions(&self, s: usize) -> impl Iterator<Item = ActionRef<'_>> + '_ {
+        let lo = self.act_start[s] as usize;
+        let hi = self.act_start[s + 1] as usize;
+        let mut off = self.succ_start[s] as usize;
+        (lo..hi).map(move |k| {
+            let p = &self.patterns[self.pattern[k] as usize];
+            let len = p.probs.len();
+            let a = ActionRef {
+                label: if self.label.is_empty() {
+                    k - lo
+                } else {
+                    self.label[k] as usize
+                },
+                reward: p.reward,
+                probs: &p.probs,
+                next: &self.next[off..off + len],
+            };
+            off += len;
+            a
+        })
+    }
+
+    /// The best Q-value at `s` under `value`, `−∞` with no action.
+    #[inline]
+    fn best(&self, s: usize, value: &[f64]) -> f64 {
+        let mut best = f64::NEG_INFINITY;
+        for a in self.actions(s) {
+            let q = a.q(value);
+            if q > best {
+                best = q;
+            }
+        }
+        best
+    }
+}
+
+/// Builds an [`Ssp`] state by state, interning patterns.
+#[derive(Debug, Default)]
+pub struct SspBuilder {
+    ssp: Ssp,
+    seen: HashMap<Box<[u64]>, u32>,
+    /// Whether some state offers its actions other than as `0, 1, 2, …`.
+    labelled: bool,
+    /// Every action's label so far (dropped at the end when not needed).
+    labels: Vec<u32>,
+    succ: Vec<(u32, f64)>,
+    key: Vec<u64>,
+}
+
+impl SspBuilder {
+    /// An empty problem.
+    pub fn new() -> SspBuilder {
+        let mut b = SspBuilder::default();
+        b.ssp.act_start.push(0);
+        b
+    }
+
+    /// An empty problem with room for `states` states and `actions` actions.
+    pub fn with_capacity(states: usize, actions: usize) -> SspBuilder {
+        let mut b = SspBuilder::new();
+        b.ssp.act_start.reserve(states + 1);
+        b.ssp.succ_start.reserve(states);
+        b.ssp.pattern.reserve(actions);
+        b.labels.reserve(actions);
+        b
+    }
+
+    /// Number of states begun so far.
+    pub fn len(&self) -> usize {
+        self.ssp.succ_start.len()
+    }
+
+    /// Whether no state has been begun.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Begin the next state; the actions added until the next call are its.
+    pub fn state(&mut self) -> usize {
+        if !self.ssp.succ_start.is_empty() {
+            self.ssp.act_start.push(self.ssp.pattern.len() as u64);
+        }
+        self.ssp.succ_start.push(self.ssp.next.len() as u64);
+        self.ssp.succ_start.len() - 1
+    }
+
+    /// Add an action to the current state: its label, expected reward, and
+    /// `(probability, successor)` pairs ([`GOAL`] for the goal). Repeated
+    /// successors are merged, in first-seen order; zero probabilities are
+    /// dropped.
+    pub fn action(
+        &mut self,
+        label: usize,
+        reward: f64,
+        outcomes: impl IntoIterator<Item = (f64, u32)>,
+    ) {
+        debug_assert!(!self.ssp.succ_start.is_empty(), "call state() first");
+        self.succ.clear();
+        for (p, t) in outcomes.into_iter().filter(|o| o.0 > 0.0) {
+            match self.succ.iter_mut().find(|x| x.0 == t) {
+                Some(x) => x.1 += p,
+                None => self.succ.push((t, p)),
+            }
+        }
+        self.key.clear();
+        self.key.push(reward.to_bits());
+        self.key.extend(self.succ.iter().map(|x| x.1.to_bits()));
+        let id = match self.seen.get(self.key.as_slice()) {
+            Some(&id) => id,
+            None => {
+                let id = self.ssp.patterns.len() as u32;
+                self.ssp.patterns.push(Pattern {
+                    reward,
+                    probs: self.succ.iter().map(|x| x.1).collect(),
+                });
+                self.seen.insert(self.key.clone().into_boxed_slice(), id);
+                id
+            }
+        };
+        let position = self.ssp.pattern.len() as u64 - *self.ssp.act_start.last().unwrap_or(&0);
+        if label as u64 != position {
+            self.labelled = true;
+        }
+        self.ssp.pattern.push(id);
+        self.labels.push(label as u32);
+        self.ssp.next.extend(self.succ.iter().map(|x| x.0));
+    }
+
+    /// Append every state of `other` (built independently, with successors
+    /// already numbered in this problem's terms) after this one's.
+    pub fn append(&mut self, other: SspBuilder) {
+        let o = other.finish_inner();
+        let remap: Vec<u32> = o
+            .ssp
+            .patterns
+            .iter()
+            .map(|p| {
+                let mut key = Vec::with_capacity(p.probs.len() + 1);
+                key.push(p.reward.to_bits());
+                key.extend(p.probs.iter().map(|x| x.to_bits()));
+                let key = key.into_boxed_slice();
+                match self.seen.get(&key) {
+                    Some(&id) => id,
+                    None => {
+                        let id = self.ssp.patterns.len() as u32;
+                        self.ssp.patterns.push(p.clone());
+                        self.seen.insert(key, id);
+                        id
+                    }
+                }
+            })
+            .collect();
+        let act0 = self.ssp.pattern.len() as u64;
+        let succ0 = self.ssp.next.len() as u64;
+        let states = o.ssp.len();
+        if states == 0 {
+            return;
+        }
+        if !self.ssp.succ_start.is_empty() {
+            self.ssp.act_start.push(act0);
+        }
+        for s in 0..states {
+            if s > 0 {
+                self.ssp.act_start.push(act0 + o.ssp.act_start[s]);
+            }
+            self.ssp.succ_start.push(succ0 + o.ssp.succ_start[s]);
+        }
+        self.ssp
+            .pattern
+            .extend(o.ssp.pattern.iter().map(|&p| remap[p as usize]));
+        self.ssp.next.extend_from_slice(&o.ssp.next);
+        self.labelled |= o.labelled;
+        self.labels.extend_from_slice(&o.labels);
+    }
+
+    fn finish_inner(mut self) -> SspBuilder {
+        if !self.ssp.succ_start.is_empty() {
+            self.ssp.act_start.push(self.ssp.pattern.len() as u64);
+        }
+        self
+    }
+
+    /// The finished problem.
+    pub fn finish(self) -> Ssp {
+        let mut b = self.finish_inner();
+        if b.labelled {
+            b.ssp.label = b.labels;
+        }
+        b.ssp
+    }
+}
+
+/// How to solve an [`Ssp`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveOptions {
+    /// Stop when the largest Bellman residual of a sweep is at most this.
+    pub tolerance: f64,
+    /// Stop after this many sweeps regardless.
+    pub max_sweeps: usize,
+    /// Also extract a proper greedy policy.
+    pub policy: bool,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            tolerance: SOLVE_TOLERANCE,
+            max_sweeps: MAX_SWEEPS,
+            policy: true,
+        }
+    }
 }
 
 /// The solution of an [`Ssp`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SspSolution {
-    /// Optimal value per state; `f64::NEG_INFINITY` where no policy reaches
-    /// the goal with probability 1.
+    /// Optimal value per state; `−∞` where no policy reaches the goal with
+    /// probability 1.
     pub value: Vec<f64>,
-    /// Greedy action per state, as an index into `actions[s]`; `None` where
-    /// the value is `−∞` (or the state has no action).
+    /// The label of a proper greedy action per state; `None` where the value
+    /// is `−∞`, and everywhere when no policy was asked for.
     pub policy: Vec<Option<usize>>,
     /// Gauss–Seidel sweeps run.
     pub sweeps: usize,
@@ -57,31 +368,72 @@ pub struct SspSolution {
     pub residual: f64,
     /// Whether the residual reached the tolerance within the sweep cap.
     pub converged: bool,
+    /// Whether the values grew without bound (a positive cycle).
+    pub diverged: bool,
+    /// States from which no policy reaches the goal with probability 1.
+    pub doomed: usize,
 }
 
-impl Ssp {
-    /// Number of states.
-    pub fn len(&self) -> usize {
-        self.actions.len()
+/// The attractor of the goal through the actions `usable(s, action)`: a
+/// state joins when one of its usable actions reaches the goal or a joined
+/// state with positive probability. Returns membership and, per joined
+/// state, the position (within the state) of the action it joined through;
+/// an action's successors are all joined earlier than the state itself, or
+/// the goal, for at least one of them.
+fn attractor(
+    ssp: &Ssp,
+    usable: impl Fn(usize, usize, &ActionRef) -> bool,
+) -> (Vec<bool>, Vec<Option<u32>>) {
+    let n = ssp.len();
+    let mut joined = vec![false; n];
+    let mut via = vec![None; n];
+    let mut sweep = 0usize;
+    loop {
+        let mut changed = false;
+        for idx in 0..n {
+            let s = if sweep.is_multiple_of(2) {
+                idx
+            } else {
+                n - 1 - idx
+            };
+            if joined[s] {
+                continue;
+            }
+            for (k, a) in ssp.actions(s).enumerate() {
+                if !usable(s, k, &a) {
+                    continue;
+                }
+                let hits = a
+                    .next
+                    .iter()
+                    .zip(a.probs)
+                    .any(|(&t, &p)| p > 0.0 && (t == GOAL || joined[t as usize]));
+                if hits {
+                    joined[s] = true;
+                    via[s] = Some(k as u32);
+                    changed = true;
+                    break;
+                }
+            }
+        }
+        sweep += 1;
+        if !changed {
+            return (joined, via);
+        }
     }
+}
 
-    /// Whether there are no states.
-    pub fn is_empty(&self) -> bool {
-        self.actions.is_empty()
-    }
+/// Whether every successor of `a` is the goal or inside `keep`.
+#[inline]
+fn stays(a: &ActionRef, keep: &[bool]) -> bool {
+    a.next.iter().all(|&t| t == GOAL || keep[t as usize])
 }
 
 /// The states from which some policy reaches the goal with probability 1.
 pub fn almost_sure(ssp: &Ssp) -> Vec<bool> {
-    let n = ssp.len();
-    let mut keep = vec![true; n];
+    let mut keep = vec![true; ssp.len()];
     loop {
-        // Reachable within `keep`, through actions that stay in `keep`.
-        let safe = |a: &SspAction| a.outcomes.iter().all(|&(_, t)| t.is_none_or(|t| keep[t]));
-        let mut reach = attractor(ssp, |s, k| keep[s] && safe(&ssp.actions[s][k]));
-        for (s, r) in reach.iter_mut().enumerate() {
-            *r &= keep[s];
-        }
+        let (reach, _) = attractor(ssp, |s, _, a| keep[s] && stays(a, &keep));
         if reach == keep {
             return keep;
         }
@@ -89,102 +441,34 @@ pub fn almost_sure(ssp: &Ssp) -> Vec<bool> {
     }
 }
 
-/// Backward attractor of the goal using the actions `usable(s, a)`: a state
-/// joins when one of its usable actions reaches the goal or a joined state
-/// with positive probability. Returns membership.
-fn attractor(ssp: &Ssp, usable: impl Fn(usize, usize) -> bool) -> Vec<bool> {
-    attractor_order(ssp, usable).0
+/// Whether some action with a positive reward has a successor other than
+/// the goal: only then can the values grow without bound.
+fn positive_cycle_possible(ssp: &Ssp) -> bool {
+    (0..ssp.len()).any(|s| {
+        ssp.actions(s)
+            .any(|a| a.reward > 0.0 && a.next.iter().any(|&t| t != GOAL))
+    })
 }
 
-/// The attractor, with, for each joined state, the usable action through
-/// which it joined (index into `actions[s]`), in join order.
-fn attractor_order(
-    ssp: &Ssp,
-    usable: impl Fn(usize, usize) -> bool,
-) -> (Vec<bool>, Vec<Option<usize>>) {
-    let n = ssp.len();
-    // Predecessors: for each target state, the (state, action) pairs that
-    // reach it with positive probability.
-    let mut preds: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
-    let mut queue: Vec<usize> = Vec::new();
-    let mut joined = vec![false; n];
-    let mut via = vec![None; n];
-    for (s, acts) in ssp.actions.iter().enumerate() {
-        for (k, a) in acts.iter().enumerate() {
-            if !usable(s, k) {
-                continue;
-            }
-            let mut to_goal = false;
-            for &(p, t) in &a.outcomes {
-                if p <= 0.0 {
-                    continue;
-                }
-                match t {
-                    None => to_goal = true,
-                    Some(t) => preds[t].push((s as u32, k as u32)),
-                }
-            }
-            if to_goal && !joined[s] {
-                joined[s] = true;
-                via[s] = Some(k);
-                queue.push(s);
-            }
-        }
-    }
-    let mut head = 0;
-    while head < queue.len() {
-        let t = queue[head];
-        head += 1;
-        for &(s, k) in &preds[t] {
-            let s = s as usize;
-            if !joined[s] {
-                joined[s] = true;
-                via[s] = Some(k as usize);
-                queue.push(s);
-            }
-        }
-    }
-    (joined, via)
-}
-
-/// The Q-value of `a` under values `v` (−∞ when an outcome is −∞).
-#[inline]
-fn q_of(a: &SspAction, v: &[f64]) -> f64 {
-    let mut q = a.reward;
-    for &(p, t) in &a.outcomes {
-        if let Some(t) = t {
-            q += p * v[t];
-        }
-    }
-    q
-}
-
-/// Solve `ssp`: values, a proper greedy policy, and how the iteration went.
-pub fn solve_ssp(ssp: &Ssp, tol: f64, max_sweeps: usize) -> SspSolution {
+/// Solve `ssp`: values, optionally a proper greedy policy, and how the
+/// iteration went.
+pub fn solve(ssp: &Ssp, opts: &SolveOptions) -> SspSolution {
     let n = ssp.len();
     let ok = almost_sure(ssp);
+    let doomed = ok.iter().filter(|&&k| !k).count();
     let mut value: Vec<f64> = ok
         .iter()
         .map(|&k| if k { 0.0 } else { f64::NEG_INFINITY })
         .collect();
-    // Only actions that stay inside the almost-sure set.
-    let inside = |a: &SspAction| a.outcomes.iter().all(|&(_, t)| t.is_none_or(|t| ok[t]));
-    let usable: Vec<Vec<usize>> = ssp
-        .actions
-        .iter()
-        .enumerate()
-        .map(|(s, acts)| {
-            if !ok[s] {
-                return Vec::new();
-            }
-            (0..acts.len()).filter(|&k| inside(&acts[k])).collect()
-        })
-        .collect();
-    let live: Vec<usize> = (0..n).filter(|&s| ok[s]).collect();
+    let live: Vec<u32> = (0..n as u32).filter(|&s| ok[s as usize]).collect();
+    let watch = positive_cycle_possible(ssp);
     let mut sweeps = 0;
     let mut residual = 0.0f64;
     let mut converged = live.is_empty();
-    while !converged && sweeps < max_sweeps {
+    let mut diverged = false;
+    // The residual and the largest value at the start of the window.
+    let mut window = (f64::INFINITY, f64::NEG_INFINITY);
+    while !converged && sweeps < opts.max_sweeps {
         residual = 0.0;
         let forward = sweeps.is_multiple_of(2);
         for idx in 0..live.len() {
@@ -192,14 +476,10 @@ pub fn solve_ssp(ssp: &Ssp, tol: f64, max_sweeps: usize) -> SspSolution {
                 live[idx]
             } else {
                 live[live.len() - 1 - idx]
-            };
-            let mut best = f64::NEG_INFINITY;
-            for &k in &usable[s] {
-                let q = q_of(&ssp.actions[s][k], &value);
-                if q > best {
-                    best = q;
-                }
-            }
+            } as usize;
+            // An action with a successor outside `ok` is worth −∞ there,
+            // so the plain maximum already leaves it out.
+            let best = ssp.best(s, &value);
             let d = (best - value[s]).abs();
             if d > residual || d.is_nan() {
                 residual = d;
@@ -207,62 +487,26 @@ pub fn solve_ssp(ssp: &Ssp, tol: f64, max_sweeps: usize) -> SspSolution {
             value[s] = best;
         }
         sweeps += 1;
-        converged = residual <= tol;
-    }
-    // Greedy, proper policy: near-greedy actions along an attractor order,
-    // widening the slack until every live state is covered (at infinite
-    // slack this is the almost-sure attractor itself, which covers them).
-    let q: Vec<Vec<f64>> = ssp
-        .actions
-        .iter()
-        .map(|acts| acts.iter().map(|a| q_of(a, &value)).collect())
-        .collect();
-    let scale = value
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold(1.0f64, |m, v| m.max(v.abs()));
-    // The plain greedy policy (first best action) when it is proper.
-    let greedy: Vec<Option<usize>> = (0..n)
-        .map(|s| {
-            usable[s]
+        converged = residual <= opts.tolerance;
+        if watch && !converged && sweeps.is_multiple_of(DIVERGENCE_WINDOW) {
+            let top = live
                 .iter()
-                .copied()
-                .fold(None, |best: Option<usize>, k| match best {
-                    Some(b) if q[s][b] >= q[s][k] => Some(b),
-                    _ => Some(k),
-                })
-        })
-        .collect();
-    let (reached, _) = attractor_order(ssp, |s, k| greedy[s] == Some(k));
-    if live.iter().all(|&s| reached[s]) {
-        return SspSolution {
-            value,
-            policy: greedy,
-            sweeps,
-            residual,
-            converged,
-        };
+                .map(|&s| value[s as usize])
+                .fold(f64::NEG_INFINITY, f64::max);
+            // A contraction shrinks the residual; a positive cycle keeps it
+            // (at least the cycle's gain per sweep) while the values climb.
+            let grew = top - window.1 >= 0.5 * residual * DIVERGENCE_WINDOW as f64;
+            if residual >= (1.0 - 1e-6) * window.0 && grew || !top.is_finite() {
+                diverged = true;
+                break;
+            }
+            window = (residual, top);
+        }
     }
-    let mut slack = (tol.max(0.0) * 10.0).max(scale * 1e-12);
-    let policy = loop {
-        let near =
-            |s: usize, k: usize| ok[s] && inside(&ssp.actions[s][k]) && q[s][k] >= value[s] - slack;
-        let (joined, via) = attractor_order(ssp, near);
-        if live.iter().all(|&s| joined[s]) {
-            // Every near-greedy action is within `slack` of the optimum;
-            // `via` is one that also makes progress towards the goal.
-            break (0..n)
-                .map(|s| if ok[s] { via[s] } else { None })
-                .collect::<Vec<_>>();
-        }
-        if !slack.is_finite() {
-            break (0..n).map(|s| if ok[s] { via[s] } else { None }).collect();
-        }
-        slack = if slack > scale * 1e6 {
-            f64::INFINITY
-        } else {
-            slack * 10.0
-        };
+    let policy = if opts.policy && !diverged {
+        proper_policy(ssp, &ok, &value, opts.tolerance)
+    } else {
+        vec![None; n]
     };
     SspSolution {
         value,
@@ -270,6 +514,71 @@ pub fn solve_ssp(ssp: &Ssp, tol: f64, max_sweeps: usize) -> SspSolution {
         sweeps,
         residual,
         converged,
+        diverged,
+        doomed,
+    }
+}
+
+/// A proper greedy policy under `value`: the plain greedy policy (first
+/// best action) when it reaches the goal surely, otherwise near-greedy
+/// actions along an attractor order, widening the slack until every live
+/// state is covered (at infinite slack this is the almost-sure attractor
+/// itself, which covers them).
+fn proper_policy(ssp: &Ssp, ok: &[bool], value: &[f64], tol: f64) -> Vec<Option<usize>> {
+    let n = ssp.len();
+    let label_at = |s: usize, k: u32| ssp.actions(s).nth(k as usize).map(|a| a.label);
+    let greedy: Vec<Option<u32>> = (0..n)
+        .map(|s| {
+            if !ok[s] {
+                return None;
+            }
+            let mut best: Option<(u32, f64)> = None;
+            for (k, a) in ssp.actions(s).enumerate() {
+                if !stays(&a, ok) {
+                    continue;
+                }
+                let q = a.q(value);
+                if best.is_none_or(|b| q > b.1) {
+                    best = Some((k as u32, q));
+                }
+            }
+            best.map(|b| b.0)
+        })
+        .collect();
+    let (reached, _) = attractor(ssp, |s, k, _| greedy[s] == Some(k as u32));
+    let live = |s: usize| ok[s];
+    if (0..n).all(|s| !live(s) || reached[s]) {
+        return (0..n)
+            .map(|s| greedy[s].and_then(|k| label_at(s, k)))
+            .collect();
+    }
+    let scale = value
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(1.0f64, |m, v| m.max(v.abs()));
+    let mut slack = (tol.max(0.0) * 10.0).max(scale * 1e-12);
+    loop {
+        let (joined, via) = attractor(ssp, |s, _, a| {
+            ok[s] && stays(a, ok) && a.q(value) >= value[s] - slack
+        });
+        if (0..n).all(|s| !live(s) || joined[s]) || !slack.is_finite() {
+            // Every near-greedy action is within `slack` of the optimum;
+            // `via` is one that also makes progress towards the goal.
+            return (0..n)
+                .map(|s| {
+                    if ok[s] {
+                        via[s].and_then(|k| label_at(s, k))
+                    } else {
+                        None
+                    }
+                })
+                .collect();
+        }
+        slack = if slack > scale * 1e6 {
+            f64::INFINITY
+        } else {
+            slack * 10.0
+        };
     }
 }
 
@@ -277,78 +586,154 @@ pub fn solve_ssp(ssp: &Ssp, tol: f64, max_sweeps: usize) -> SspSolution {
 mod tests {
     use super::*;
 
-    fn act(action: usize, reward: f64, outcomes: Vec<(f64, Option<usize>)>) -> SspAction {
-        SspAction {
-            action,
-            reward,
-            outcomes,
+    /// `(label, reward, [(p, next or None)])`.
+    type Act = (usize, f64, Vec<(f64, Option<u32>)>);
+
+    /// A problem from its actions, state by state.
+    fn ssp(states: Vec<Vec<Act>>) -> Ssp {
+        let mut b = SspBuilder::new();
+        for acts in states {
+            b.state();
+            for (label, reward, outs) in acts {
+                b.action(
+                    label,
+                    reward,
+                    outs.into_iter().map(|(p, t)| (p, t.unwrap_or(GOAL))),
+                );
+            }
+        }
+        b.finish()
+    }
+
+    fn exact(tol: f64, max_sweeps: usize) -> SolveOptions {
+        SolveOptions {
+            tolerance: tol,
+            max_sweeps,
+            policy: true,
         }
     }
 
     #[test]
     fn chain_with_slip() {
         // 0 -> 1 -> goal, each step succeeds with 0.8 and stays otherwise.
-        let ssp = Ssp {
-            actions: vec![
-                vec![act(0, -1.0, vec![(0.8, Some(1)), (0.2, Some(0))])],
-                vec![act(0, -1.0, vec![(0.8, None), (0.2, Some(1))])],
-            ],
-        };
-        let sol = solve_ssp(&ssp, 1e-12, 10_000);
-        assert!(sol.converged);
+        let p = ssp(vec![
+            vec![(0, -1.0, vec![(0.8, Some(1)), (0.2, Some(0))])],
+            vec![(0, -1.0, vec![(0.8, None), (0.2, Some(1))])],
+        ]);
+        let sol = solve(&p, &exact(1e-12, 10_000));
+        assert!(sol.converged && !sol.diverged);
         assert!((sol.value[1] + 1.25).abs() < 1e-10);
         assert!((sol.value[0] + 2.5).abs() < 1e-10);
         assert_eq!(sol.policy, vec![Some(0), Some(0)]);
+        // Both states share one pattern: reward -1, probabilities (0.8, 0.2).
+        assert_eq!(p.patterns(), 1);
     }
 
     #[test]
     fn trap_and_risky_states_are_minus_infinity() {
-        // 0: safe action to goal (-5) or a gamble into the trap 2.
-        // 1: only the gamble (half goal, half trap).
-        // 2: a trap that loops forever.
-        let ssp = Ssp {
-            actions: vec![
-                vec![
-                    act(0, -1.0, vec![(0.5, None), (0.5, Some(2))]),
-                    act(1, -5.0, vec![(1.0, None)]),
-                ],
-                vec![act(0, -1.0, vec![(0.5, None), (0.5, Some(2))])],
-                vec![act(0, -1.0, vec![(1.0, Some(2))])],
+        // 0: a gamble into the trap 2, or a safe action to the goal (-5).
+        // 1: only the gamble. 2: a trap that loops forever.
+        let p = ssp(vec![
+            vec![
+                (0, -1.0, vec![(0.5, None), (0.5, Some(2))]),
+                (1, -5.0, vec![(1.0, None)]),
             ],
-        };
-        assert_eq!(almost_sure(&ssp), vec![true, false, false]);
-        let sol = solve_ssp(&ssp, 1e-12, 1000);
+            vec![(0, -1.0, vec![(0.5, None), (0.5, Some(2))])],
+            vec![(0, -1.0, vec![(1.0, Some(2))])],
+        ]);
+        assert_eq!(almost_sure(&p), vec![true, false, false]);
+        let sol = solve(&p, &exact(1e-12, 1000));
         assert_eq!(sol.value[0], -5.0);
         assert_eq!(sol.policy[0], Some(1));
         assert_eq!(sol.value[1], f64::NEG_INFINITY);
         assert_eq!(sol.value[2], f64::NEG_INFINITY);
         assert_eq!(sol.policy[1], None);
+        assert_eq!(sol.doomed, 2);
     }
 
     #[test]
     fn zero_reward_loop_does_not_trap_the_policy() {
         // A free self-loop ties with a free step to the goal.
-        let ssp = Ssp {
-            actions: vec![vec![
-                act(7, 0.0, vec![(1.0, Some(0))]),
-                act(8, 0.0, vec![(1.0, None)]),
-            ]],
-        };
-        let sol = solve_ssp(&ssp, 1e-12, 100);
+        let p = ssp(vec![vec![
+            (7, 0.0, vec![(1.0, Some(0))]),
+            (8, 0.0, vec![(1.0, None)]),
+        ]]);
+        let sol = solve(&p, &exact(1e-12, 100));
         assert_eq!(sol.value[0], 0.0);
-        assert_eq!(sol.policy[0], Some(1));
+        assert_eq!(sol.policy[0], Some(8));
     }
 
     #[test]
-    fn positive_cycle_reports_non_convergence() {
-        let ssp = Ssp {
-            actions: vec![vec![
-                act(0, 1.0, vec![(1.0, Some(0))]),
-                act(1, 0.0, vec![(1.0, None)]),
-            ]],
-        };
-        let sol = solve_ssp(&ssp, 1e-9, 50);
+    fn labels_are_kept_only_when_needed() {
+        let plain = ssp(vec![vec![
+            (0, -1.0, vec![(1.0, None)]),
+            (1, -2.0, vec![(1.0, None)]),
+        ]]);
+        assert!(plain.label.is_empty());
+        let labelled = ssp(vec![vec![(3, -1.0, vec![(1.0, None)])]]);
+        assert_eq!(labelled.actions(0).next().unwrap().label, 3);
+    }
+
+    #[test]
+    fn positive_cycle_is_detected_as_divergence() {
+        // A reward of 1 for staying, or a free step to the goal: the value
+        // is +∞, and the solve says so long before the sweep cap.
+        let p = ssp(vec![
+            vec![(0, 1.0, vec![(1.0, Some(1))]), (1, 0.0, vec![(1.0, None)])],
+            vec![(0, 1.0, vec![(1.0, Some(0))]), (1, 0.0, vec![(1.0, None)])],
+        ]);
+        let sol = solve(&p, &exact(1e-9, 1_000_000));
+        assert!(sol.diverged && !sol.converged);
+        assert!(sol.sweeps <= 4 * DIVERGENCE_WINDOW, "{} sweeps", sol.sweeps);
+    }
+
+    #[test]
+    fn a_positive_reward_into_the_goal_still_converges() {
+        // +10 on success (which ends), -1 on a slip back.
+        let p = ssp(vec![vec![(
+            0,
+            0.9 * 10.0 - 0.1,
+            vec![(0.9, None), (0.1, Some(0))],
+        )]]);
+        let sol = solve(&p, &exact(1e-12, 100_000));
+        assert!(sol.converged && !sol.diverged);
+        // v = 8.9 + 0.1 v.
+        assert!((sol.value[0] - 8.9 / 0.9).abs() < 1e-9);
+    }
+
+    #[test]
+    fn no_sweep_is_not_converged() {
+        let p = ssp(vec![vec![(0, -1.0, vec![(1.0, None)])]]);
+        let sol = solve(&p, &exact(1e-9, 0));
         assert!(!sol.converged);
-        assert_eq!(sol.sweeps, 50);
+        assert_eq!(sol.sweeps, 0);
+    }
+
+    #[test]
+    fn appended_parts_equal_one_build() {
+        let states = || {
+            vec![
+                vec![(0, -1.0, vec![(0.8, Some(1)), (0.2, Some(0))])],
+                vec![(0, -1.0, vec![(0.8, Some(2)), (0.2, Some(1))])],
+                vec![(0, -1.0, vec![(0.8, None), (0.2, Some(2))])],
+            ]
+        };
+        let whole = ssp(states());
+        let mut parts = SspBuilder::new();
+        for (k, acts) in states().into_iter().enumerate() {
+            let mut b = SspBuilder::new();
+            b.state();
+            for (label, reward, outs) in acts {
+                b.action(
+                    label,
+                    reward,
+                    outs.into_iter().map(|(p, t)| (p, t.unwrap_or(GOAL))),
+                );
+            }
+            assert_eq!(parts.len(), k);
+            parts.append(b);
+        }
+        let joined = parts.finish();
+        assert_eq!(joined, whole);
     }
 }

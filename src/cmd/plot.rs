@@ -4,7 +4,7 @@
 
 use plotters::prelude::*;
 
-use super::curve::Point;
+use porl::learn::curve::Point;
 
 /// One curve to draw.
 pub struct Series<'a> {

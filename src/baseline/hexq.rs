@@ -51,16 +51,17 @@
 
 use std::collections::BTreeSet;
 
-use petgraph::algo::tarjan_scc;
-use petgraph::graph::DiGraph;
 use rayon::prelude::*;
 use serde::Serialize;
 use smallvec::SmallVec;
 
-use super::{ChangedSet, Projection};
+use crate::decompose::scc::regions;
+use crate::decompose::{ChangedSet, Projection};
+use crate::error::Error;
 use crate::model::{
     ActionKind, Compiled, Delta, LimitExceeded, Overlay, Placement, State, Value, Values,
 };
+use crate::numeric::{same_dist, CHUNK};
 
 /// HEXQ's decomposition sizes.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -97,12 +98,12 @@ pub struct HexqLevel {
 
 /// HEXQ over the compiled model. `level1` holds the projection analysis of
 /// every variable (indexed by variable); the fastest one is reused as level 1.
-pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, LimitExceeded> {
+pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, Error> {
     cm.check_limit(limit)?;
     let tab = Tables::new(cm);
     let rates = change_rates(&tab);
     let order = order_by_rate(&rates);
-    hexq_ordered(&tab, level1, &order, &rates, limit)
+    Ok(hexq_ordered(&tab, level1, &order, &rates, limit)?)
 }
 
 /// No abstract state: the lookup failed.
@@ -112,8 +113,6 @@ const LEFT_SYM: u32 = u32::MAX;
 /// Projected symbol of a next state outside every level state (a malformed
 /// model); it counts as a change.
 const LOST_SYM: u32 = u32::MAX - 1;
-/// Distributions agree when every probability is within this of the other.
-const TOLERANCE: f64 = 1e-9;
 
 /// An exit of one level, flattened: at `at` (the first `e` variables of the
 /// order assigned, the rest zero) take primitive `action`, which may change
@@ -212,10 +211,10 @@ impl<'a> Tables<'a> {
         let total = cm.space.len() as usize;
         let mut flags = vec![0u8; total];
         flags
-            .par_chunks_mut(1 << 14)
+            .par_chunks_mut(CHUNK as usize)
             .enumerate()
             .for_each(|(k, chunk)| {
-                let lo = (k << 14) as u64;
+                let lo = k as u64 * CHUNK;
                 for (i, f) in chunk.iter_mut().enumerate() {
                     let s = lo + i as u64;
                     if cm.is_valid(s) {
@@ -248,7 +247,7 @@ fn changed_bits(d: &Delta) -> u64 {
 /// Half-open chunks of the state indices, for the parallel scans.
 fn chunks(cm: &Compiled) -> Vec<(u64, u64)> {
     let total = u64::try_from(cm.space.len()).unwrap_or(u64::MAX);
-    let chunk = 1u64 << 14;
+    let chunk = CHUNK;
     (0..total.div_ceil(chunk))
         .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
         .collect()
@@ -717,11 +716,7 @@ fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
                         match &reference {
                             None => reference = Some(dist),
                             Some(r) => {
-                                let same = r.len() == dist.len()
-                                    && r.iter()
-                                        .zip(&dist)
-                                        .all(|(x, y)| x.0 == y.0 && (x.1 - y.1).abs() <= TOLERANCE);
-                                if !same {
+                                if !same_dist(r, &dist) {
                                     res.stationary = false;
                                 }
                             }
@@ -735,30 +730,17 @@ fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
 
     // Regions: strongly connected components of the stationary edges.
     let count = level.states.len();
-    let mut graph = DiGraph::<u32, ()>::with_capacity(count, count * 4);
-    let nodes: Vec<_> = (0..count).map(|s| graph.add_node(s as u32)).collect();
+    let mut edges = Vec::with_capacity(count * 4);
     for (sid, rs) in results.iter().enumerate() {
         for res in rs.iter().filter(|r| r.stationary) {
-            for &(w, _) in &res.next {
-                graph.add_edge(nodes[sid], nodes[w as usize], ());
-            }
+            edges.extend(res.next.iter().map(|&(w, _)| (sid as u32, w)));
         }
     }
-    let mut sccs: Vec<Vec<u32>> = tarjan_scc(&graph)
+    let (sccs, regions) = regions(count, &edges, |_| true);
+    let region_of: Vec<u32> = regions
         .into_iter()
-        .map(|c| {
-            let mut vs: Vec<u32> = c.into_iter().map(|nd| graph[nd]).collect();
-            vs.sort_unstable();
-            vs
-        })
+        .map(|r| r.expect("every level state is kept") as u32)
         .collect();
-    sccs.sort();
-    let mut region_of = vec![0u32; count];
-    for (r, c) in sccs.iter().enumerate() {
-        for &s in c {
-            region_of[s as usize] = r as u32;
-        }
-    }
 
     // Exits, per region.
     let mut exits: Vec<BTreeSet<FlatExit>> = vec![BTreeSet::new(); sccs.len()];
@@ -831,8 +813,8 @@ fn hexq_ordered(
         Some(p) => p.clone(),
         None => {
             // Not given: compute it.
-            let ev = super::discover_exact(cm, limit)?;
-            super::project(&ev, &ev.present[first], first)
+            let ev = crate::decompose::discover_exact(cm, limit)?;
+            crate::decompose::project(&ev, &ev.present[first], first)
         }
     };
     let mut levels = vec![first_level(cm, &projection)];

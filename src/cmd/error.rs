@@ -1,0 +1,95 @@
+//! The errors the command line itself can give: options out of range,
+//! files it cannot read, pictures it cannot draw. Each has a `porl::` code.
+
+use miette::Diagnostic;
+use thiserror::Error;
+
+/// A problem with what the command line was asked.
+#[derive(Debug, Error, Diagnostic)]
+pub enum CliError {
+    /// An option's value is out of its range.
+    #[error("`--{option}` must be {expected}, found {found}")]
+    #[diagnostic(code(porl::invalid_option), help("see `porl help` for the option"))]
+    InvalidOption {
+        option: &'static str,
+        expected: &'static str,
+        found: String,
+    },
+
+    /// An input file that cannot be read.
+    #[error("cannot read {path}: {source}")]
+    #[diagnostic(
+        code(porl::read_file),
+        help("check the path and that the file is readable text")
+    )]
+    ReadFile {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// A plot that cannot be drawn.
+    #[error("cannot draw {what}: {why}")]
+    #[diagnostic(
+        code(porl::draw),
+        help("this is a bug in porl's plotting: please report it with the command")
+    )]
+    Draw { what: String, why: String },
+
+    /// Standard output cannot be written (other than a closed pipe).
+    #[error("cannot write to standard output: {0}")]
+    #[diagnostic(
+        code(porl::stdout),
+        help("check where standard output goes (a full disk, a closed terminal)")
+    )]
+    Stdout(#[source] std::io::Error),
+}
+
+impl CliError {
+    /// `--option` must be `expected`, but is `found`.
+    pub fn option(option: &'static str, expected: &'static str, found: impl ToString) -> Self {
+        CliError::InvalidOption {
+            option,
+            expected,
+            found: found.to_string(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn variant(e: &CliError) -> usize {
+        match e {
+            CliError::InvalidOption { .. } => 0,
+            CliError::ReadFile { .. } => 1,
+            CliError::Draw { .. } => 2,
+            CliError::Stdout(_) => 3,
+        }
+    }
+
+    #[test]
+    fn every_cli_error_has_a_porl_code_and_help() {
+        let all = [
+            CliError::option("runs", "at least 1", 0),
+            CliError::ReadFile {
+                path: "x.dom".into(),
+                source: std::io::Error::other("missing"),
+            },
+            CliError::Draw {
+                what: "x.svg".into(),
+                why: "no font".into(),
+            },
+            CliError::Stdout(std::io::Error::other("full")),
+        ];
+        let mut seen = [false; 4];
+        for e in &all {
+            seen[variant(e)] = true;
+            let code = e.code().map(|c| c.to_string()).unwrap_or_default();
+            assert!(code.starts_with("porl::"), "{e}: `{code}`");
+            assert!(e.help().is_some());
+        }
+        assert!(seen.iter().all(|&s| s));
+    }
+}

@@ -1,0 +1,216 @@
+//! The errors of every stage after the front end, each a diagnostic with a
+//! `porl::` code and help. (Problems in a `.dom` file are
+//! [`crate::diagnostics::Error`]s, with spans into the source.)
+
+use miette::Diagnostic;
+use thiserror::Error as ThisError;
+
+use crate::model::LimitExceeded;
+
+/// Why a stage after the front end could not finish.
+#[derive(Debug, ThisError, Diagnostic)]
+pub enum Error {
+    /// A state space too large for a command that enumerates it.
+    #[error("the state space has {size} states, more than the limit of {limit}")]
+    #[diagnostic(
+        code(porl::state_limit),
+        help("raise the limit with `--max-states N` (memory grows with the number of states)")
+    )]
+    StateLimit { size: u128, limit: u64 },
+
+    /// Automatic discovery on a space too large to enumerate.
+    #[error("the state space has {size} states, more than the limit of {limit}, so exact discovery cannot run")]
+    #[diagnostic(
+        code(porl::too_large_to_enumerate),
+        help("`--discovery sample` explores instead ({steps} steps by default, which can take long); `--max-states N` raises the limit")
+    )]
+    TooLargeToEnumerate { size: u128, limit: u64, steps: u64 },
+
+    /// No start state could be drawn.
+    #[error("no valid, non-terminal state satisfies the start condition")]
+    #[diagnostic(
+        code(porl::no_start_state),
+        help("episodes start in a state that satisfies the start condition and no goal")
+    )]
+    NoStartState,
+
+    /// Sampled discovery found no state to explore from.
+    #[error("no valid, non-terminal state to explore from")]
+    #[diagnostic(
+        code(porl::nothing_to_explore),
+        help("every valid state satisfies a goal, so there is nothing to decide")
+    )]
+    NothingToExplore,
+
+    /// A projected pair showed more next values than sampled discovery can
+    /// tell apart.
+    #[error("a projected pair of `{var}` showed more than {limit} distinct next values")]
+    #[diagnostic(
+        code(porl::too_many_symbols),
+        help("sampled discovery cannot test such a pair; use `--discovery exact`")
+    )]
+    TooManySymbols { var: String, limit: usize },
+
+    /// Value iteration did not reach its tolerance.
+    #[error(
+        "value iteration on {what} did not converge in {sweeps} sweeps (residual {residual:e})"
+    )]
+    #[diagnostic(
+        code(porl::not_converged),
+        help("raise `--max-sweeps`, or loosen `--tolerance`")
+    )]
+    NotConverged {
+        what: String,
+        sweeps: usize,
+        residual: f64,
+    },
+
+    /// The values grow without bound: some policy earns a positive reward
+    /// forever without reaching the goal.
+    #[error("value iteration on {what} diverges: the values keep growing after {sweeps} sweeps")]
+    #[diagnostic(
+        code(porl::diverged),
+        help("some policy can collect a positive reward forever without ending the episode; make every cycle cost something (a negative step reward), or add a goal that ends it")
+    )]
+    Diverged { what: String, sweeps: usize },
+
+    /// A policy file that is not JSON of the right shape.
+    #[error("not a policy file: {0}")]
+    #[diagnostic(
+        code(porl::policy_json),
+        help("policy files are written by `porl solve --policy FILE`")
+    )]
+    PolicyJson(String),
+
+    /// A policy file of another format or version.
+    #[error("expected a policy file of format `{expected}` version {version}, found `{found}` version {found_version}")]
+    #[diagnostic(
+        code(porl::policy_format),
+        help("write the policy again with this version of `porl solve --policy FILE`")
+    )]
+    PolicyFormat {
+        expected: &'static str,
+        version: u32,
+        found: String,
+        found_version: u32,
+    },
+
+    /// A policy written for another domain or hierarchy.
+    #[error("the policy was written for {domain}, which does not match this domain: {why}")]
+    #[diagnostic(
+        code(porl::policy_mismatch),
+        help("a policy fits only the domain (with the same `--set` values) and hierarchy it was solved for")
+    )]
+    PolicyMismatch { domain: String, why: String },
+
+    /// A generated family member that cannot exist.
+    #[error("{what}")]
+    #[diagnostic(code(porl::generate), help("{help}"))]
+    Generate { what: String, help: String },
+
+    /// Writing an output failed.
+    #[error("cannot write {what}: {source}")]
+    #[diagnostic(
+        code(porl::write),
+        help("check that the disk has room and the destination can be written")
+    )]
+    Write {
+        what: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl From<LimitExceeded> for Error {
+    fn from(e: LimitExceeded) -> Error {
+        Error::StateLimit {
+            size: e.size,
+            limit: e.limit,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The position of `e`'s variant. No wildcard: a new variant does not
+    /// compile until it is listed here and in [`examples`].
+    fn variant(e: &Error) -> usize {
+        match e {
+            Error::StateLimit { .. } => 0,
+            Error::NoStartState => 1,
+            Error::NothingToExplore => 2,
+            Error::TooManySymbols { .. } => 3,
+            Error::NotConverged { .. } => 4,
+            Error::Diverged { .. } => 5,
+            Error::PolicyJson(_) => 6,
+            Error::PolicyFormat { .. } => 7,
+            Error::PolicyMismatch { .. } => 8,
+            Error::Generate { .. } => 9,
+            Error::Write { .. } => 10,
+            Error::TooLargeToEnumerate { .. } => 11,
+        }
+    }
+
+    const VARIANTS: usize = 12;
+
+    fn examples() -> Vec<Error> {
+        vec![
+            Error::StateLimit { size: 10, limit: 1 },
+            Error::NoStartState,
+            Error::NothingToExplore,
+            Error::TooManySymbols {
+                var: "x".into(),
+                limit: 8,
+            },
+            Error::NotConverged {
+                what: "the flat model".into(),
+                sweeps: 0,
+                residual: 1.0,
+            },
+            Error::Diverged {
+                what: "the flat model".into(),
+                sweeps: 512,
+            },
+            Error::PolicyJson("expected value".into()),
+            Error::PolicyFormat {
+                expected: "porl-hierarchical-policy",
+                version: 1,
+                found: "x".into(),
+                found_version: 0,
+            },
+            Error::PolicyMismatch {
+                domain: "d".into(),
+                why: "other variables".into(),
+            },
+            Error::Generate {
+                what: "no rooms".into(),
+                help: "n >= 1".into(),
+            },
+            Error::Write {
+                what: "x.json".into(),
+                source: std::io::Error::other("disk full"),
+            },
+            Error::TooLargeToEnumerate {
+                size: 1 << 40,
+                limit: 1,
+                steps: 4_000_000_000,
+            },
+        ]
+    }
+
+    #[test]
+    fn every_error_has_a_porl_code_and_help() {
+        let all = examples();
+        let mut seen = [false; VARIANTS];
+        for e in &all {
+            seen[variant(e)] = true;
+            let code = e.code().map(|c| c.to_string()).unwrap_or_default();
+            assert!(code.starts_with("porl::"), "{e}: code `{code}`");
+            assert!(e.help().is_some(), "{e}: no help");
+            assert!(!e.to_string().is_empty());
+        }
+        assert!(seen.iter().all(|&s| s), "an error variant has no example");
+    }
+}

@@ -1,0 +1,267 @@
+//! The hierarchical policy as JSON: indices, with the variables' and
+//! actions' labels beside them so that a reader needs no other file. `−∞`
+//! (an unreachable target, an unavailable action) is written `null`.
+//!
+//! Loading checks the file against the domain and its hierarchy (same
+//! variables, actions, abstract states and multi-tasking actions), so a
+//! replayed policy means what it meant when it was written.
+
+use serde::{Deserialize, Serialize};
+
+use super::policy::{HierarchicalPolicy, SubtaskPolicy};
+use crate::decompose::Hierarchy;
+use crate::error::Error;
+use crate::model::{Compiled, Value};
+
+/// The `format` field of a policy file.
+pub const FORMAT: &str = "porl-hierarchical-policy";
+/// The `version` field this code writes and reads.
+pub const VERSION: u32 = 1;
+
+/// A policy file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PolicyFile {
+    pub format: String,
+    pub version: u32,
+    pub domain: String,
+    pub variables: Vec<VariableInfo>,
+    pub actions: Vec<String>,
+    pub abstract_states: Vec<RootState>,
+    pub subtasks: Vec<SubtaskEntry>,
+}
+
+/// A variable: its name and value labels.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct VariableInfo {
+    pub name: String,
+    pub labels: Vec<String>,
+}
+
+/// The root values of one abstract state.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RootState {
+    pub index: usize,
+    /// One region index per variable.
+    pub regions: Vec<usize>,
+    pub actions: Vec<RootEntry>,
+}
+
+/// One multi-tasking action and its root value `Q(m)`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RootEntry {
+    pub targets: Vec<Value>,
+    pub target_labels: Vec<String>,
+    pub action: usize,
+    pub action_name: String,
+    /// `null` when the action cannot be completed.
+    pub q: Option<f64>,
+}
+
+/// One subtask's values and greedy actions.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SubtaskEntry {
+    pub abstract_state: usize,
+    pub var: usize,
+    pub var_name: String,
+    pub region: usize,
+    pub target: Value,
+    pub target_label: String,
+    /// The region's values.
+    pub values: Vec<Value>,
+    /// Value per region value; `null` where the target is unreachable.
+    pub value: Vec<Option<f64>>,
+    /// Primitive action per region value.
+    pub policy: Vec<Option<usize>>,
+    pub policy_names: Vec<Option<String>>,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    (x > f64::NEG_INFINITY).then_some(x)
+}
+
+fn unfinite(x: Option<f64>) -> f64 {
+    x.unwrap_or(f64::NEG_INFINITY)
+}
+
+impl HierarchicalPolicy {
+    /// The policy as a file, labelled from `cm` and `h`.
+    pub fn to_file(&self, cm: &Compiled, h: &Hierarchy) -> PolicyFile {
+        let m = &cm.model;
+        PolicyFile {
+            format: FORMAT.to_string(),
+            version: VERSION,
+            domain: m.name.clone(),
+            variables: m
+                .vars
+                .iter()
+                .map(|v| VariableInfo {
+                    name: v.name.clone(),
+                    labels: v.labels.clone(),
+                })
+                .collect(),
+            actions: m.actions.iter().map(|a| a.name.clone()).collect(),
+            abstract_states: h
+                .abstract_states
+                .iter()
+                .enumerate()
+                .map(|(k, st)| RootState {
+                    index: k,
+                    regions: st.regions.clone(),
+                    actions: st
+                        .actions
+                        .iter()
+                        .enumerate()
+                        .map(|(j, mta)| RootEntry {
+                            targets: mta.targets.clone(),
+                            target_labels: mta
+                                .targets
+                                .iter()
+                                .enumerate()
+                                .map(|(i, &v)| m.label(i, v).to_string())
+                                .collect(),
+                            action: mta.action,
+                            action_name: m.actions[mta.action].name.clone(),
+                            q: self
+                                .root_q
+                                .get(k)
+                                .and_then(|r| r.get(j))
+                                .copied()
+                                .and_then(finite),
+                        })
+                        .collect(),
+                })
+                .collect(),
+            subtasks: self
+                .subtasks
+                .iter()
+                .map(|t| SubtaskEntry {
+                    abstract_state: t.abstract_state,
+                    var: t.var,
+                    var_name: m.vars[t.var].name.clone(),
+                    region: t.region,
+                    target: t.target,
+                    target_label: m.label(t.var, t.target).to_string(),
+                    values: t.values.clone(),
+                    value: t.value.iter().copied().map(finite).collect(),
+                    policy: t.policy.clone(),
+                    policy_names: t
+                        .policy
+                        .iter()
+                        .map(|p| p.map(|a| m.actions[a].name.clone()))
+                        .collect(),
+                })
+                .collect(),
+        }
+    }
+
+    /// The policy as pretty JSON, with a final newline.
+    pub fn to_json(&self, cm: &Compiled, h: &Hierarchy) -> String {
+        let mut s = serde_json::to_string_pretty(&self.to_file(cm, h))
+            .expect("a policy file always serializes");
+        s.push('\n');
+        s
+    }
+
+    /// Read a policy written by [`Self::to_json`], checking it against the
+    /// domain and its hierarchy.
+    pub fn from_json(
+        text: &str,
+        cm: &Compiled,
+        h: &Hierarchy,
+    ) -> Result<HierarchicalPolicy, Error> {
+        let f: PolicyFile =
+            serde_json::from_str(text).map_err(|e| Error::PolicyJson(e.to_string()))?;
+        HierarchicalPolicy::from_file(f, cm, h)
+    }
+
+    /// A policy from a parsed file, checked against the domain and hierarchy.
+    pub fn from_file(
+        f: PolicyFile,
+        cm: &Compiled,
+        h: &Hierarchy,
+    ) -> Result<HierarchicalPolicy, Error> {
+        if f.format != FORMAT || f.version != VERSION {
+            return Err(Error::PolicyFormat {
+                expected: FORMAT,
+                version: VERSION,
+                found: f.format,
+                found_version: f.version,
+            });
+        }
+        let bad = |why: String| Error::PolicyMismatch {
+            domain: f.domain.clone(),
+            why,
+        };
+        let m = &cm.model;
+        let names: Vec<&str> = m.vars.iter().map(|v| v.name.as_str()).collect();
+        let file_names: Vec<&str> = f.variables.iter().map(|v| v.name.as_str()).collect();
+        if names != file_names {
+            return Err(bad(format!(
+                "variables {file_names:?}, the domain has {names:?}"
+            )));
+        }
+        for (v, fv) in m.vars.iter().zip(&f.variables) {
+            if v.labels != fv.labels {
+                return Err(bad(format!("the values of `{}` differ", v.name)));
+            }
+        }
+        let acts: Vec<&str> = m.actions.iter().map(|a| a.name.as_str()).collect();
+        if acts != f.actions.iter().map(String::as_str).collect::<Vec<_>>() {
+            return Err(bad(format!(
+                "actions {:?}, the domain has {acts:?}",
+                f.actions
+            )));
+        }
+        if f.abstract_states.len() != h.abstract_states.len() {
+            return Err(bad(format!(
+                "{} abstract states, the hierarchy has {}",
+                f.abstract_states.len(),
+                h.abstract_states.len()
+            )));
+        }
+        let mut root_q = Vec::with_capacity(h.abstract_states.len());
+        for (k, (fs, st)) in f.abstract_states.iter().zip(&h.abstract_states).enumerate() {
+            let same = fs.index == k
+                && fs.regions == st.regions
+                && fs.actions.len() == st.actions.len()
+                && fs
+                    .actions
+                    .iter()
+                    .zip(&st.actions)
+                    .all(|(e, mta)| e.targets == mta.targets && e.action == mta.action);
+            if !same {
+                return Err(bad(format!(
+                    "abstract state {k} has other regions or multi-tasking actions"
+                )));
+            }
+            root_q.push(fs.actions.iter().map(|e| unfinite(e.q)).collect());
+        }
+        let actions = cm.num_actions();
+        let mut subtasks = Vec::with_capacity(f.subtasks.len());
+        for t in f.subtasks {
+            let ok = t.abstract_state < h.abstract_states.len()
+                && t.var < m.vars.len()
+                && h.abstract_states[t.abstract_state].regions[t.var] == t.region
+                && h.projections[t.var].regions[t.region].values == t.values
+                && t.value.len() == t.values.len()
+                && t.policy.len() == t.values.len()
+                && t.policy.iter().flatten().all(|&a| a < actions);
+            if !ok {
+                return Err(bad(format!(
+                    "subtask ({}, {}, {}) does not fit the hierarchy",
+                    t.abstract_state, t.var_name, t.target_label
+                )));
+            }
+            subtasks.push(SubtaskPolicy {
+                abstract_state: t.abstract_state,
+                var: t.var,
+                region: t.region,
+                target: t.target,
+                values: t.values,
+                value: t.value.into_iter().map(unfinite).collect(),
+                policy: t.policy,
+            });
+        }
+        Ok(HierarchicalPolicy::new(h, subtasks, root_q))
+    }
+}
