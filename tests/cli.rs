@@ -230,14 +230,39 @@ fn simulate_reports_rates_and_returns() {
         "--seed",
         "5",
     ]);
-    for key in [
-        "steps per second",
-        "episodes completed",
-        "mean return",
-        "mean length",
-    ] {
-        assert!(out.contains(key), "{key} missing from\n{out}");
-    }
+    let field = |out: &str, key: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("{key} missing from\n{out}"));
+        line[key.len()..].trim().parse().expect("a number")
+    };
+    let episodes = field(&out, "episodes completed");
+    let ret = field(&out, "mean return");
+    let len = field(&out, "mean length");
+    assert!(field(&out, "steps per second") > 0.0);
+    // A random walk leaves the room now and then; every step costs 1, so
+    // the mean return is minus the mean length, and the episodes and their
+    // lengths fit in the 200,000 steps.
+    assert!(episodes >= 10.0, "{out}");
+    assert!((ret + len).abs() < 1e-3, "{out}");
+    assert!(episodes * len <= 200_000.0 + 1e-6, "{out}");
+    // The seed fixes everything but the speed.
+    let again = stdout_of(&[
+        "simulate",
+        "domains/one_room.dom",
+        "--steps",
+        "200000",
+        "--seed",
+        "5",
+    ]);
+    let strip = |s: &str| {
+        s.lines()
+            .filter(|l| !l.starts_with("steps per second"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(strip(&out), strip(&again));
     // The same seed gives the same episodes.
     let again = stdout_of(&[
         "simulate",

@@ -282,7 +282,11 @@ fn breakfast_policy_earns_at_least_its_hierarchical_value() {
     assert!(hs.converged);
     let start = cm.pinned_start().expect("breakfast starts in one state");
     let value = hs.policy.value(&cm, &h, start);
-    assert!(value > 900.0, "hierarchical value {value}");
+    // docs/results.md: 936.446478401, 0.150 below the flat optimum.
+    assert!(
+        (value - 936.446_478_401).abs() < 1e-6,
+        "hierarchical value {value}"
+    );
     let mut rng = porl::model::rng(11);
     let returns: Vec<f64> = (0..3000)
         .map(|_| {

@@ -1390,7 +1390,11 @@ mod tests {
         assert_eq!(h.levels.len(), 3);
         assert_eq!(h.levels[1].states, 16);
         assert_eq!(h.levels[2].states, 17 * h.levels[1].regions.unwrap());
-        assert_eq!(h.total_entries, h.level_entries.iter().sum::<u64>());
+        // Level 1: every bowl cell is an exit state (the other objects'
+        // moves change other variables from every cell), so 16 subtasks of
+        // 16 cells × 13 actions. The upper levels are pinned as computed.
+        assert_eq!(h.level_entries, vec![16 * 16 * 13, 68_864, 37_281]);
+        assert_eq!(h.total_entries, 3328 + 68_864 + 37_281);
         // Forcing the order through the same entry agrees.
         let tab = Tables::new(&cm);
         let rates = change_rates(&tab);
