@@ -13,8 +13,7 @@ const STEPS: u64 = 2_000_000;
 fn breakfast() -> porl::model::Compiled {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/breakfast.dom");
     let src = std::fs::read_to_string(path).expect("domains/breakfast.dom");
-    let model = porl::diagnostics::compile_source(path, &src, &[]).expect("breakfast compiles");
-    porl::model::Compiled::new(model)
+    porl::compile(path, &src, &[]).expect("breakfast compiles")
 }
 
 fn bench(c: &mut Criterion) {

@@ -1,13 +1,15 @@
-//! Diagnostics: one error enum with codes `porl::…`, rendered at the edge.
+//! Diagnostics: one enum of problems with codes `porl::…`, rendered at the
+//! edge.
 //!
 //! Every stage returns all the problems it finds as a `Vec<Error>`, each with
 //! its own span; [`Report`] holds the source once and renders them together,
-//! under the file name. The library never prints.
+//! under the file name. Most problems are errors; the variants marked
+//! `severity(Warning)` are warnings, which do not stop a load. The library
+//! never prints, and this module calls no stage: it is a leaf that every
+//! stage uses.
 
-use miette::{Diagnostic, NamedSource, SourceSpan};
+use miette::{Diagnostic, NamedSource, Severity, SourceSpan};
 use thiserror::Error;
-
-use crate::model::Model;
 
 /// One problem found in a `.dom` file (or in a request about it).
 #[derive(Clone, Debug, Error, Diagnostic)]
@@ -198,6 +200,7 @@ pub enum Error {
     #[error("no state satisfies this goal")]
     #[diagnostic(
         code(porl::unsatisfiable_goal),
+        severity(Warning),
         help("the goal can never be reached; check the condition against the variables' domains")
     )]
     UnsatisfiableGoal {
@@ -437,6 +440,112 @@ pub enum Error {
         span: SourceSpan,
     },
 
+    /// The state checks were not run: the product is too large to enumerate.
+    #[error("the state checks were skipped: the product of the domains has {size} states, more than {limit}")]
+    #[diagnostic(
+        code(porl::checks_skipped),
+        severity(Warning),
+        help("not checked: {checks}; they run when the product has at most {limit} states")
+    )]
+    ChecksSkipped {
+        size: String,
+        limit: String,
+        checks: String,
+        #[label("{size} states")]
+        span: SourceSpan,
+    },
+
+    /// Expressions or conditions nested deeper than the parser allows.
+    #[error("{what} nested more than {limit} deep")]
+    #[diagnostic(
+        code(porl::nesting_too_deep),
+        help("brackets, `if` expressions, unary `-` and `!` count one level each; name parts of the expression with `const`, or simplify it")
+    )]
+    NestingTooDeep {
+        what: String,
+        limit: usize,
+        #[label("level {limit} is exceeded here")]
+        span: SourceSpan,
+    },
+
+    /// A domain without state variables.
+    #[error("domain `{domain}` declares no variables")]
+    #[diagnostic(
+        code(porl::no_variables),
+        help("declare the state with `var NAME : DOMAIN` (e.g. `var x : 0..9`)")
+    )]
+    NoVariables {
+        domain: String,
+        #[label("no `var` in this domain")]
+        span: SourceSpan,
+    },
+
+    /// A domain without actions.
+    #[error("domain `{domain}` declares no actions")]
+    #[diagnostic(
+        code(porl::no_actions),
+        help("declare actions with `move OBJECT : DIRECTIONS` or `action NAME -> OUTCOME`")
+    )]
+    NoActions {
+        domain: String,
+        #[label("no `move` or `action` in this domain")]
+        span: SourceSpan,
+    },
+
+    /// More variables than a state can hold.
+    #[error("{count} variables, more than the limit of {limit}")]
+    #[diagnostic(
+        code(porl::too_many_variables),
+        help("the decomposition records which variables an action changes in one 64-bit set, so a domain has at most {limit} variables")
+    )]
+    TooManyVariables {
+        count: usize,
+        limit: usize,
+        #[label("variable {} of {count}", limit + 1)]
+        span: SourceSpan,
+    },
+
+    /// A product of domains whose states do not fit a 64-bit index.
+    #[error("the state space has {size} states, more than a 64-bit state index can hold")]
+    #[diagnostic(
+        code(porl::state_space_too_large),
+        help("states are numbered 0 to 2^64 - 1 (18,446,744,073,709,551,615); make the domains smaller or use fewer variables")
+    )]
+    StateSpaceTooLarge {
+        size: String,
+        #[label("the product passes 2^64 here")]
+        span: SourceSpan,
+    },
+
+    /// An encoded object whose lookup table would be too large.
+    #[error(
+        "object `{object}` needs a lookup table of {size} entries, more than the limit of {limit}"
+    )]
+    #[diagnostic(
+        code(porl::encoding_too_large),
+        help("the table has one entry per combination of the encoded variables' values: narrow their ranges to the values the cells use")
+    )]
+    EncodingTooLarge {
+        object: String,
+        size: String,
+        limit: String,
+        #[label("{size} combinations")]
+        span: SourceSpan,
+    },
+
+    /// A number that is infinite or not a number.
+    #[error("{what} is {value}, not a finite number")]
+    #[diagnostic(
+        code(porl::non_finite),
+        help("rewards, probabilities and consts must be finite, and so must a step reward plus any other reward")
+    )]
+    NonFinite {
+        what: String,
+        value: f64,
+        #[label("not finite")]
+        span: Option<SourceSpan>,
+    },
+
     /// A state space too large for a command that enumerates it.
     #[error("the state space has {size} states, more than the limit of {limit}")]
     #[diagnostic(
@@ -447,25 +556,51 @@ pub enum Error {
 }
 
 /// All the problems of one file, rendered together under the file's name.
-#[derive(Debug, Error, Diagnostic)]
-#[error("{} in `{}`", count(.errors.len()), .src.name())]
+#[derive(Clone, Debug, Error)]
+#[error("{} in `{}`", count(.errors), .src.name())]
 pub struct Report {
-    #[source_code]
     src: NamedSource<String>,
-    #[related]
     errors: Vec<Error>,
 }
 
-/// "1 error", "3 errors".
-fn count(n: usize) -> String {
-    match n {
-        1 => "1 error".to_string(),
-        n => format!("{n} errors"),
+/// "1 error", "3 errors", "1 warning", "2 errors and 1 warning".
+fn count(errors: &[Error]) -> String {
+    let warnings = errors.iter().filter(|e| e.is_warning()).count();
+    let plural = |n: usize, word: &str| match n {
+        1 => format!("1 {word}"),
+        n => format!("{n} {word}s"),
+    };
+    match (errors.len() - warnings, warnings) {
+        (e, 0) => plural(e, "error"),
+        (0, w) => plural(w, "warning"),
+        (e, w) => format!("{} and {}", plural(e, "error"), plural(w, "warning")),
+    }
+}
+
+impl Diagnostic for Report {
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        Some(&self.src)
+    }
+
+    fn related<'a>(&'a self) -> Option<Box<dyn Iterator<Item = &'a dyn Diagnostic> + 'a>> {
+        Some(Box::new(self.errors.iter().map(|e| e as &dyn Diagnostic)))
+    }
+
+    /// A report of warnings only is a warning.
+    fn severity(&self) -> Option<Severity> {
+        self.is_warning().then_some(Severity::Warning)
+    }
+}
+
+impl Error {
+    /// Whether this problem is a warning rather than an error.
+    pub fn is_warning(&self) -> bool {
+        self.severity() == Some(Severity::Warning)
     }
 }
 
 impl Report {
-    /// Bundles the errors of one source file.
+    /// Bundles the problems of one source file.
     pub fn new(file_name: &str, src: &str, errors: Vec<Error>) -> Report {
         Report {
             src: NamedSource::new(file_name, src.to_string()),
@@ -473,19 +608,13 @@ impl Report {
         }
     }
 
-    /// The individual errors.
+    /// The individual problems, errors and warnings.
     pub fn errors(&self) -> &[Error] {
         &self.errors
     }
-}
 
-/// Parses and lowers one source file: the front end in one call.
-pub fn compile_source(
-    file_name: &str,
-    src: &str,
-    overrides: &[(String, f64)],
-) -> Result<Model, Report> {
-    crate::syntax::parse(src)
-        .and_then(|file| crate::check::lower(&file, overrides))
-        .map_err(|errors| Report::new(file_name, src, errors))
+    /// Whether every problem in the report is a warning.
+    pub fn is_warning(&self) -> bool {
+        self.errors.iter().all(Error::is_warning)
+    }
 }

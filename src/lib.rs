@@ -13,3 +13,28 @@ pub mod model;
 pub mod render;
 pub mod solve;
 pub mod syntax;
+
+use diagnostics::Report;
+use model::Compiled;
+
+/// The front end in one call: parses `src` (named `name` in messages),
+/// checks and lowers it with the `--set` `overrides`, compiles the model
+/// once and runs the state checks on it.
+///
+/// Errors come back as one [`Report`] (with any warnings beside them);
+/// warnings alone do not stop the load, and the compiled model keeps them
+/// in [`Compiled::warnings`] for the caller to show.
+pub fn compile(name: &str, src: &str, overrides: &[(String, f64)]) -> Result<Compiled, Report> {
+    let report = |errors| Report::new(name, src, errors);
+    let file = syntax::parse(src).map_err(report)?;
+    let (model, pending) = check::lower(&file, overrides).map_err(report)?;
+    let mut cm = Compiled::new(model);
+    let problems = check::check_states(&cm, &pending);
+    if problems.iter().any(|e| !e.is_warning()) {
+        return Err(report(problems));
+    }
+    if !problems.is_empty() {
+        cm.warnings = Some(report(problems));
+    }
+    Ok(cm)
+}

@@ -1,6 +1,7 @@
 //! The front end on fixtures: every invalid file fails with rendered
-//! diagnostics (snapshotted in `snapshots/`), every valid file and every
-//! bundled domain lowers.
+//! diagnostics (snapshotted in `snapshots/`), every file in
+//! `fixtures/warning/` loads with rendered warnings (snapshotted too), every
+//! valid file and every bundled domain lowers without warnings.
 //!
 //! A fixture may pass `--set` overrides in a comment line
 //! `# --set NAME=VALUE`.
@@ -8,7 +9,8 @@
 use std::path::Path;
 
 use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme};
-use porl::diagnostics::{compile_source, Report};
+use porl::compile;
+use porl::diagnostics::Report;
 use porl::model::{ActionKind, Dir, Model, Placement, Slip, Space, Step, VariableKind};
 
 /// Runs `f` with snapshots stored in the top-level `snapshots/` folder.
@@ -68,7 +70,7 @@ fn invalid_fixtures_report_errors() {
             let name = path
                 .file_name()
                 .map_or("fixture".into(), |n| n.to_string_lossy());
-            let result = std::panic::catch_unwind(|| compile_source(&name, &src, &overrides(&src)));
+            let result = std::panic::catch_unwind(|| compile(&name, &src, &overrides(&src)));
             let Ok(result) = result else {
                 panic!("{}: the front end panicked", path.display());
             };
@@ -86,11 +88,34 @@ fn invalid_fixtures_report_errors() {
 }
 
 #[test]
+fn warning_fixtures_load_with_warnings() {
+    with_snapshot_settings(|| {
+        insta::glob!("fixtures/warning/*.dom", |path| {
+            let src = std::fs::read_to_string(path).expect("fixture is readable");
+            let name = path
+                .file_name()
+                .map_or("fixture".into(), |n| n.to_string_lossy());
+            let cm = match compile(&name, &src, &overrides(&src)) {
+                Ok(cm) => cm,
+                Err(report) => panic!("{}: does not load:\n{}", path.display(), render(&report)),
+            };
+            let Some(report) = cm.warnings else {
+                panic!("{}: no warnings", path.display());
+            };
+            assert!(report.is_warning(), "{}: not only warnings", path.display());
+            assert_spans_inside(&report, &src, path);
+            insta::assert_snapshot!(render(&report));
+        });
+    });
+}
+
+#[test]
 fn valid_fixtures_lower() {
     insta::glob!("fixtures/valid/*.dom", |path| {
         let src = std::fs::read_to_string(path).expect("fixture is readable");
-        if let Err(report) = compile_source("valid.dom", &src, &overrides(&src)) {
-            panic!("{}:\n{}", path.display(), render(&report));
+        match compile("valid.dom", &src, &overrides(&src)) {
+            Err(report) => panic!("{}:\n{}", path.display(), render(&report)),
+            Ok(cm) => assert!(cm.warnings.is_none(), "{}: warnings", path.display()),
         }
     });
 }
@@ -100,8 +125,8 @@ fn compile_domain(name: &str) -> Model {
         .join("domains")
         .join(name);
     let src = std::fs::read_to_string(&path).expect("domain is readable");
-    match compile_source(name, &src, &[]) {
-        Ok(model) => model,
+    match compile(name, &src, &[]) {
+        Ok(cm) => cm.model,
         Err(report) => panic!("{name}:\n{}", render(&report)),
     }
 }
@@ -182,7 +207,9 @@ fn breakfast_lowers_as_in_the_paper() {
 fn overrides_replace_consts() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/one_room.dom");
     let src = std::fs::read_to_string(path).expect("domain is readable");
-    let m = compile_source("one_room.dom", &src, &[("slip".into(), 0.3)]).expect("compiles");
+    let m = compile("one_room.dom", &src, &[("slip".into(), 0.3)])
+        .expect("compiles")
+        .model;
     assert!(
         matches!(m.actions[0].kind, ActionKind::Move { slip: Slip::Stay(p), .. } if (p - 0.3).abs() < 1e-12)
     );
@@ -192,7 +219,7 @@ fn overrides_replace_consts() {
 fn doc_map_walls_and_doors() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid/doc_map.dom");
     let src = std::fs::read_to_string(path).expect("fixture is readable");
-    let m = compile_source("doc_map.dom", &src, &[]).expect("compiles");
+    let m = compile("doc_map.dom", &src, &[]).expect("compiles").model;
     let g = &m.grids[0];
     let at = |x: u32, y: u32, d: Dir| g.steps[(y * g.width + x) as usize][d.index()];
     assert_eq!(at(2, 2, Dir::North), Step::Door);
@@ -232,7 +259,7 @@ fn truncated_sources_never_panic() {
                     .map(|_| ())
                     .map_err(|e| Report::new("p.dom", prefix, e))
             } else {
-                compile_source("p.dom", prefix, &[]).map(|_| ())
+                compile("p.dom", prefix, &[]).map(|_| ())
             };
             if let Err(report) = result {
                 assert!(!report.errors().is_empty());
@@ -249,12 +276,12 @@ fn deep_nesting_is_an_error_not_a_crash() {
         "(".repeat(5000),
         ")".repeat(5000)
     );
-    let report = compile_source("deep.dom", &src, &[]).expect_err("too deep");
+    let report = compile("deep.dom", &src, &[]).expect_err("too deep");
     assert_eq!(report.errors().len(), 1);
     let ok = format!(
-        "domain d\nconst c = {}1{}\n",
+        "domain d\nconst c = {}1{}\nvar x : 0..c\naction a -> x := 0\n",
         "(".repeat(50),
         ")".repeat(50)
     );
-    assert!(compile_source("ok.dom", &ok, &[]).is_ok());
+    assert!(compile("ok.dom", &ok, &[]).is_ok());
 }

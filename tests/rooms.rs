@@ -11,9 +11,8 @@ use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
 
 fn compile(n: u32) -> (Compiled, Hierarchy) {
     let src = porl::generate::rooms_domain(n).expect("generate");
-    let model = porl::diagnostics::compile_source(&format!("rooms_{n}.dom"), &src, &[])
+    let cm = porl::compile(&format!("rooms_{n}.dom"), &src, &[])
         .unwrap_or_else(|r| panic!("rooms_{n} does not compile: {r:?}"));
-    let cm = Compiled::new(model);
     let h = decompose(&cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition");
     (cm, h)
 }

@@ -9,8 +9,7 @@ use std::collections::HashMap;
 use miette::SourceSpan;
 
 use crate::diagnostics::Error;
-use crate::model::CmpOp;
-use crate::syntax::ast::{BinOp, BoolExpr, Expr, ExprKind};
+use crate::syntax::ast::{BinOp, BoolExpr, CmpOp, Expr, ExprKind};
 
 /// Errors of an evaluation; empty when the cause was reported before (a use
 /// of a const whose own definition failed).

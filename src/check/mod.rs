@@ -4,9 +4,11 @@
 //! overrides), grids and their maps, landmark cells, variables, encoded
 //! objects, then actions, rewards, goals and the start. Each pass records
 //! every problem it finds and goes on. When the declarations are sound, the
-//! checks that need the states (overlapping guards, goals no state satisfies,
-//! an empty start, outcomes that break an encoding) run over the valid states
-//! of the product, if it has at most [`ENUMERATION_LIMIT`] states.
+//! model is compiled once (by `porl::compile`) and [`check_states`] runs
+//! the checks that need the states (overlapping guards, goals no state
+//! satisfies, an empty start, outcomes that break an encoding) over the
+//! valid states of the product, if it has at most [`ENUMERATION_LIMIT`]
+//! states.
 
 mod expr;
 mod map;
@@ -18,12 +20,13 @@ use miette::SourceSpan;
 
 use crate::diagnostics::Error;
 use crate::model::{
-    Action, ActionKind, Clause, CmpOp, Cond, Effect, Goal, Grid, Model, Object, Placement, Slip,
-    Start, Value, Variable, VariableKind,
+    self as model, Action, ActionKind, Clause, Cond, Effect, Goal, Grid, Model, Object, Placement,
+    Slip, Start, Value, Variable, VariableKind,
 };
-use crate::syntax::ast;
+use crate::syntax::ast::{self, CmpOp};
 
 use expr::{Env, Errs};
+pub use states::{check_states, Pending};
 
 /// The enumeration checks are skipped above this many product states.
 pub const ENUMERATION_LIMIT: u128 = 2_000_000;
@@ -32,8 +35,12 @@ pub const ENUMERATION_LIMIT: u128 = 2_000_000;
 const MAX_DOMAIN: i64 = 1_000_000;
 
 /// Lowers a parsed file into a model, replacing `const` values by `overrides`
-/// (`--set NAME=VALUE`). Returns every problem found.
-pub fn lower(file: &ast::File, overrides: &[(String, f64)]) -> Result<Model, Vec<Error>> {
+/// (`--set NAME=VALUE`). Returns every problem found, or the model and what
+/// [`check_states`] needs once it is compiled.
+pub fn lower(
+    file: &ast::File,
+    overrides: &[(String, f64)],
+) -> Result<(Model, Pending), Vec<Error>> {
     let mut l = Lowerer::new(file);
     l.consts(overrides);
     l.grids();
@@ -47,16 +54,25 @@ pub fn lower(file: &ast::File, overrides: &[(String, f64)]) -> Result<Model, Vec
         states::report_sums(&l.sums, &mut errors);
         return Err(errors);
     }
-    let sums = std::mem::take(&mut l.sums);
-    let guard_spans = std::mem::take(&mut l.guard_spans);
-    let model = l.finish();
-    let mut errors = Vec::new();
-    states::check(&model, &sums, &guard_spans, &mut errors);
-    if errors.is_empty() {
-        Ok(model)
-    } else {
-        Err(errors)
+    let pending = Pending {
+        sums: std::mem::take(&mut l.sums),
+        guard_spans: std::mem::take(&mut l.guard_spans),
+        domain_span: file.domain.span,
+    };
+    Ok((l.finish(), pending))
+}
+
+/// `13130000` as `13,130,000`.
+pub fn group(n: u128) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (k, c) in s.chars().enumerate() {
+        if k > 0 && (s.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
     }
+    out
 }
 
 /// What a name in the shared namespace denotes.
@@ -844,7 +860,7 @@ impl<'a> Lowerer<'a> {
                 }
             }
         }
-        let mut seen: Vec<(crate::model::Dir, SourceSpan)> = Vec::new();
+        let mut seen: Vec<(ast::Dir, SourceSpan)> = Vec::new();
         let mut dirs = Vec::new();
         for d in &m.dirs {
             if let Some(&(_, first)) = seen.iter().find(|(dir, _)| *dir == d.dir) {
@@ -873,7 +889,7 @@ impl<'a> Lowerer<'a> {
                     d.span,
                     ActionKind::Move {
                         object,
-                        dir: d.dir,
+                        dir: lower_dir(d.dir),
                         slip,
                     },
                 );
@@ -1054,7 +1070,7 @@ impl<'a> Lowerer<'a> {
                 let value = self.value(v, value)?;
                 Some(Cond::Cmp {
                     var: v,
-                    op: *op,
+                    op: lower_op(*op),
                     value,
                 })
             }
@@ -1328,6 +1344,28 @@ impl<'a> Lowerer<'a> {
 
 fn first_name(names: &[ast::Ident]) -> &str {
     names.first().map_or("", |n| n.name.as_str())
+}
+
+/// The model's comparison for the one written.
+fn lower_op(op: CmpOp) -> model::CmpOp {
+    match op {
+        CmpOp::Eq => model::CmpOp::Eq,
+        CmpOp::Ne => model::CmpOp::Ne,
+        CmpOp::Lt => model::CmpOp::Lt,
+        CmpOp::Le => model::CmpOp::Le,
+        CmpOp::Gt => model::CmpOp::Gt,
+        CmpOp::Ge => model::CmpOp::Ge,
+    }
+}
+
+/// The model's direction for the one written.
+fn lower_dir(d: ast::Dir) -> model::Dir {
+    match d {
+        ast::Dir::North => model::Dir::North,
+        ast::Dir::East => model::Dir::East,
+        ast::Dir::South => model::Dir::South,
+        ast::Dir::West => model::Dir::West,
+    }
 }
 
 fn op_text(op: CmpOp) -> &'static str {

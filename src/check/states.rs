@@ -1,5 +1,7 @@
-//! The checks that look at states: they run over every valid state of the
-//! product, when it has at most [`super::ENUMERATION_LIMIT`] states.
+//! The checks that look at states: they run on the compiled model over every
+//! valid state of the product, when it has at most
+//! [`super::ENUMERATION_LIMIT`] states; above that they are skipped with the
+//! warning `porl::checks_skipped`.
 //!
 //! Overlapping guards and outcomes that break an encoding only matter where
 //! an action can be taken, so terminal (goal) states are not checked for
@@ -11,7 +13,18 @@ use miette::SourceSpan;
 
 use super::ENUMERATION_LIMIT;
 use crate::diagnostics::Error;
-use crate::model::{ActionKind, Cond, Model, Placement, Space, Value};
+use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value};
+
+/// What lowering leaves for the state checks: the facts they need that the
+/// model does not keep.
+pub struct Pending {
+    /// Clauses whose outcome probabilities do not sum to 1.
+    pub(super) sums: Vec<SumProblem>,
+    /// Per rule action: the span of each clause's guard.
+    pub(super) guard_spans: HashMap<String, Vec<SourceSpan>>,
+    /// The domain's name, where a warning about the whole file points.
+    pub(super) domain_span: SourceSpan,
+}
 
 /// Clause outcomes whose probabilities do not sum to 1, found while lowering.
 pub struct SumProblem {
@@ -39,17 +52,23 @@ pub fn report_sums(sums: &[SumProblem], errors: &mut Vec<Error>) {
     }
 }
 
-/// Runs the state checks on a lowered model.
-pub fn check(
-    model: &Model,
-    sums: &[SumProblem],
-    guard_spans: &HashMap<String, Vec<SourceSpan>>,
-    errors: &mut Vec<Error>,
-) {
-    let space = Space::new(model);
+/// Runs the state checks on the compiled model; returns their errors and
+/// warnings.
+pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
+    let mut errors = Vec::new();
+    let (model, space) = (&cm.model, &cm.space);
+    let (sums, guard_spans) = (&pending.sums, &pending.guard_spans);
     if space.len() > ENUMERATION_LIMIT {
-        report_sums(sums, errors);
-        return;
+        report_sums(sums, &mut errors);
+        errors.push(Error::ChecksSkipped {
+            size: super::group(space.len()),
+            limit: super::group(ENUMERATION_LIMIT),
+            checks: "overlapping guards, goals that no state satisfies, an empty start, \
+                     outcomes that break an encoding"
+                .to_string(),
+            span: pending.domain_span,
+        });
+        return errors;
     }
     let mut sum_examples: Vec<Option<String>> = vec![None; sums.len()];
     let mut goal_hit = vec![false; model.goals.len()];
@@ -67,12 +86,10 @@ pub fn check(
         })
         .collect();
 
-    // The compiled lookup tables find an encoded object's cell directly
-    // (the model's own lookup scans every cell's code).
-    let cm = crate::model::Compiled::new(model.clone());
     let mut values: Vec<Value> = vec![0; model.vars.len()];
     let mut next: Vec<Value> = vec![0; model.vars.len()];
     let mut holds: Vec<usize> = Vec::new();
+    // At most ENUMERATION_LIMIT, checked above.
     let len = space.len() as u64;
     for state in 0..len {
         space.decode(state, &mut values);
@@ -182,6 +199,7 @@ pub fn check(
             span: model.start.span,
         });
     }
+    errors
 }
 
 /// A state for messages: `{x=3, y=4}`.

@@ -20,14 +20,18 @@ use porl::model::Compiled;
 
 use crate::args::{DiscoveryArg, DiscoveryArgs, DomainArgs};
 
-/// Read, parse, check and compile a domain file.
+/// Read, parse, check and compile a domain file. Warnings go to standard
+/// error, and the load goes on.
 pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
     let src = std::fs::read_to_string(file)
         .into_diagnostic()
         .wrap_err_with(|| format!("cannot read {}", file.display()))?;
     let name = file.display().to_string();
-    let model = porl::diagnostics::compile_source(&name, &src, set).map_err(miette::Report::new)?;
-    Ok(Compiled::new(model))
+    let mut cm = porl::compile(&name, &src, set).map_err(miette::Report::new)?;
+    if let Some(warnings) = cm.warnings.take() {
+        eprintln!("{:?}", miette::Report::new(warnings));
+    }
+    Ok(cm)
 }
 
 /// Load from the shared domain options.

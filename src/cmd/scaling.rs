@@ -8,7 +8,6 @@ use std::time::Instant;
 use miette::{miette, Result};
 use plotters::prelude::*;
 use porl::decompose::{decompose, Choice};
-use porl::model::Compiled;
 use serde::Serialize;
 
 use crate::args::{ScalingArgs, StatsFormat};
@@ -42,8 +41,7 @@ fn measure(n: u32, max_states: u64, timings: bool) -> Result<Row> {
     let src = porl::generate::rooms_domain(n).map_err(|e| miette!("{e}"))?;
     let name = format!("rooms_{n}.dom");
     let t0 = Instant::now();
-    let model = porl::diagnostics::compile_source(&name, &src, &[]).map_err(miette::Report::new)?;
-    let cm = Compiled::new(model);
+    let cm = porl::compile(&name, &src, &[]).map_err(miette::Report::new)?;
     let t1 = Instant::now();
     let h = decompose(&cm, Choice::Exact, max_states).map_err(super::compile::decompose_error)?;
     let t2 = Instant::now();

@@ -18,6 +18,8 @@
 use rand::Rng;
 use smallvec::SmallVec;
 
+use crate::diagnostics::Report;
+
 use super::space::{Packed, Space, State, Values};
 use super::types::{ActionKind, Dir, Effect, Model, Placement, Slip, Step, Value, VariableKind};
 
@@ -119,6 +121,9 @@ pub struct Compiled {
     terminal_bits: Option<Vec<u64>>,
     /// The start state, when the start condition pins every variable.
     pinned: Option<State>,
+    /// The front end's warnings about the source (`porl::compile` fills
+    /// them in), for the caller to show.
+    pub warnings: Option<Report>,
 }
 
 /// The largest product for which terminal states are tabulated (32 MiB).
@@ -220,6 +225,7 @@ impl Compiled {
             moves,
             terminal_bits: None,
             pinned: None,
+            warnings: None,
         };
         if cm.space.len() <= TERMINAL_BITS_LIMIT && !cm.model.goals.is_empty() {
             let n = cm.space.len() as u64;

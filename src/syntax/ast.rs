@@ -4,8 +4,6 @@
 
 use miette::SourceSpan;
 
-use crate::model::{CmpOp, Dir};
-
 /// A whole `.dom` file.
 #[derive(Clone, Debug)]
 pub struct File {
@@ -318,4 +316,25 @@ pub enum BoolExpr {
     And(Vec<BoolExpr>),
     Or(Vec<BoolExpr>),
     Not(Box<BoolExpr>),
+}
+
+/// A comparison operator as written (`==` is `=`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+/// A compass direction as written; `up`, `right`, `down` and `left` are
+/// `North`, `East`, `South` and `West`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dir {
+    North,
+    East,
+    South,
+    West,
 }

@@ -11,7 +11,6 @@ use pest::Parser;
 
 use super::ast::*;
 use crate::diagnostics::Error;
-use crate::model::{CmpOp, Dir};
 
 /// The pest parser generated from `grammar/porl.pest`.
 #[derive(pest_derive::Parser)]

@@ -44,9 +44,8 @@ pub fn load_with(name: &str, set: &[(&str, f64)]) -> Compiled {
     let path = domain_path(name);
     let src = std::fs::read_to_string(&path).expect("domain file reads");
     let set: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.to_string(), *v)).collect();
-    let model = porl::diagnostics::compile_source(&path.display().to_string(), &src, &set)
-        .unwrap_or_else(|e| panic!("{name} compiles: {e:?}"));
-    Compiled::new(model)
+    porl::compile(&path.display().to_string(), &src, &set)
+        .unwrap_or_else(|e| panic!("{name} compiles: {e:?}"))
 }
 
 /// Compile a bundled domain.
