@@ -464,7 +464,7 @@ pub enum Error {
     NestingTooDeep {
         what: String,
         limit: usize,
-        #[label("level {limit} is exceeded here")]
+        #[label("more than {limit} levels deep")]
         span: SourceSpan,
     },
 
@@ -546,6 +546,19 @@ pub enum Error {
         span: Option<SourceSpan>,
     },
 
+    /// Grids with more cells together than the front end builds.
+    #[error("the grids have {total} cells together, more than the limit of {limit}")]
+    #[diagnostic(
+        code(porl::too_many_cells),
+        help("each cell gets its moves and labels in memory; use fewer or smaller grids")
+    )]
+    TooManyCells {
+        total: String,
+        limit: String,
+        #[label("this grid passes the limit")]
+        span: SourceSpan,
+    },
+
     /// A state space too large for a command that enumerates it.
     #[error("the state space has {size} states, more than the limit of {limit}")]
     #[diagnostic(
@@ -561,6 +574,30 @@ pub enum Error {
 pub struct Report {
     src: NamedSource<String>,
     errors: Vec<Error>,
+    /// Where a label lies too far right to draw: `(line, column)`, 1-based.
+    too_wide: Option<(usize, usize)>,
+}
+
+/// Labels past this byte column of their line are not drawn: the renderer
+/// cannot pad past column 65,535 (and a tab counts four), so the source is
+/// left out and the report says where the problem is instead.
+const MAX_LABEL_COLUMN: usize = 10_000;
+
+/// The first label of `errors` that ends past [`MAX_LABEL_COLUMN`], as a
+/// 1-based `(line, column)` of its start.
+fn too_wide(src: &str, errors: &[Error]) -> Option<(usize, usize)> {
+    errors
+        .iter()
+        .flat_map(|e| e.labels().into_iter().flatten())
+        .find_map(|label| {
+            let start = label.offset().min(src.len());
+            let end = (label.offset() + label.len()).min(src.len());
+            let line_start = src.get(..start)?.rfind('\n').map_or(0, |i| i + 1);
+            (end - line_start > MAX_LABEL_COLUMN).then(|| {
+                let line = src.get(..start).map_or(0, |b| b.matches('\n').count()) + 1;
+                (line, start - line_start + 1)
+            })
+        })
 }
 
 /// "1 error", "3 errors", "1 warning", "2 errors and 1 warning".
@@ -579,7 +616,18 @@ fn count(errors: &[Error]) -> String {
 
 impl Diagnostic for Report {
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        Some(&self.src)
+        match self.too_wide {
+            None => Some(&self.src),
+            Some(_) => None,
+        }
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        let (line, column) = self.too_wide?;
+        Some(Box::new(format!(
+            "the source is not shown: a problem lies at line {line}, column {column}, \
+             too far right to draw"
+        )))
     }
 
     fn related<'a>(&'a self) -> Option<Box<dyn Iterator<Item = &'a dyn Diagnostic> + 'a>> {
@@ -604,6 +652,7 @@ impl Report {
     pub fn new(file_name: &str, src: &str, errors: Vec<Error>) -> Report {
         Report {
             src: NamedSource::new(file_name, src.to_string()),
+            too_wide: too_wide(src, &errors),
             errors,
         }
     }

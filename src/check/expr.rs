@@ -46,8 +46,17 @@ impl Env {
     }
 
     /// A real-valued expression (probabilities, rewards, consts).
+    /// It must be finite (`porl::non_finite`).
     pub fn num(&self, e: &Expr) -> Result<f64, Errs> {
-        self.eval(e, false, None)
+        let v = self.eval(e, false, None)?;
+        if !v.is_finite() {
+            return Err(vec![Error::NonFinite {
+                what: "this expression".to_string(),
+                value: v,
+                span: Some(e.span),
+            }]);
+        }
+        Ok(v)
     }
 
     /// An integer expression with no cell.
@@ -116,27 +125,22 @@ impl Env {
                 }]),
             },
             ExprKind::Neg(inner) => Ok(-self.eval(inner, int, cell)?),
-            ExprKind::Bin(op, a, b) => {
-                let (x, y) = match (self.eval(a, int, cell), self.eval(b, int, cell)) {
-                    (Ok(x), Ok(y)) => (x, y),
-                    (x, y) => {
-                        let mut errs = x.err().unwrap_or_default();
-                        errs.extend(y.err().unwrap_or_default());
-                        return Err(errs);
-                    }
-                };
-                if matches!(op, BinOp::Div | BinOp::Rem) && y == 0.0 {
-                    return Err(vec![Error::DivisionByZero { span: b.span }]);
+            ExprKind::Chain(first, rest) => {
+                // Left to right, as `((first op e) op e) …` would be: every
+                // operand's errors are kept, and a division by zero is
+                // reported where both of its sides evaluated.
+                let mut acc = self.eval(first, int, cell);
+                for (op, b) in rest {
+                    acc = match (acc, self.eval(b, int, cell)) {
+                        (Ok(x), Ok(y)) => apply(*op, x, y, int, b.span),
+                        (x, y) => {
+                            let mut errs = x.err().unwrap_or_default();
+                            errs.extend(y.err().unwrap_or_default());
+                            Err(errs)
+                        }
+                    };
                 }
-                Ok(match op {
-                    BinOp::Add => x + y,
-                    BinOp::Sub => x - y,
-                    BinOp::Mul => x * y,
-                    BinOp::Div if int => (x / y).floor(),
-                    BinOp::Div => x / y,
-                    BinOp::Rem if int => x.rem_euclid(y),
-                    BinOp::Rem => x % y,
-                })
+                acc
             }
             ExprKind::If(test, then, other) => {
                 if self.test(test, int, cell)? {
@@ -180,4 +184,20 @@ impl Env {
             BoolExpr::Not(inner) => !self.test(inner, int, cell)?,
         })
     }
+}
+
+/// `x op y`; `y_span` is where a zero divisor is written.
+fn apply(op: BinOp, x: f64, y: f64, int: bool, y_span: SourceSpan) -> Result<f64, Errs> {
+    if matches!(op, BinOp::Div | BinOp::Rem) && y == 0.0 {
+        return Err(vec![Error::DivisionByZero { span: y_span }]);
+    }
+    Ok(match op {
+        BinOp::Add => x + y,
+        BinOp::Sub => x - y,
+        BinOp::Mul => x * y,
+        BinOp::Div if int => (x / y).floor(),
+        BinOp::Div => x / y,
+        BinOp::Rem if int => x.rem_euclid(y),
+        BinOp::Rem => x % y,
+    })
 }

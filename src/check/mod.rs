@@ -34,6 +34,19 @@ pub const ENUMERATION_LIMIT: u128 = 2_000_000;
 /// The largest number of values one variable may have.
 const MAX_DOMAIN: i64 = 1_000_000;
 
+/// The most variables a domain may have: the decomposition keeps the set of
+/// variables an action changes in one `u64`, whose all-ones value means
+/// "every variable" (`ChangedSet::ALL`).
+pub const MAX_VARIABLES: usize = 63;
+
+/// The most entries of an encoded object's lookup table (the product of its
+/// encoded variables' domains): 16,777,216, 64 MiB.
+pub const MAX_ENCODING: u128 = 1 << 24;
+
+/// The most cells of all grids together: each costs about 60 bytes (its
+/// moves and landmark), and a cell variable's labels one string per cell.
+pub const MAX_CELLS: u64 = 2_000_000;
+
 /// Lowers a parsed file into a model, replacing `const` values by `overrides`
 /// (`--set NAME=VALUE`). Returns every problem found, or the model and what
 /// [`check_states`] needs once it is compiled.
@@ -49,6 +62,11 @@ pub fn lower(
     l.objects();
     l.actions();
     l.rewards_goals_start();
+    l.sizes();
+    l.rewards_finite();
+    if l.errors.is_empty() {
+        l.not_empty();
+    }
     if !l.errors.is_empty() {
         let mut errors = std::mem::take(&mut l.errors);
         states::report_sums(&l.sums, &mut errors);
@@ -131,6 +149,29 @@ struct Lowerer<'a> {
     sums: Vec<states::SumProblem>,
     /// Per rule action: the span of each clause's guard.
     guard_spans: HashMap<String, Vec<SourceSpan>>,
+    /// The sizes of the variables admitted so far, and where the product
+    /// first passed `u64::MAX` (then no more variables are built).
+    sizes: Sizes,
+    /// Cells of all grids so far.
+    cells: u64,
+}
+
+/// The variables' domain sizes, counted as they are declared so that
+/// nothing grows past what a state can hold.
+#[derive(Default)]
+struct Sizes {
+    /// Variable declarations seen (admitted or not).
+    count: usize,
+    /// Where the `MAX_VARIABLES + 1`-th variable is declared.
+    too_many: Option<SourceSpan>,
+    /// The product of the admitted sizes (at most `u64::MAX`).
+    product: u128,
+    /// The full product, every size included, while it fits a `u128`.
+    exact: Option<u128>,
+    /// log10 of the full product, every size included.
+    log10: f64,
+    /// Where the product passed `u64::MAX`.
+    overflow: Option<SourceSpan>,
 }
 
 impl<'a> Lowerer<'a> {
@@ -157,6 +198,92 @@ impl<'a> Lowerer<'a> {
             start: None,
             sums: Vec::new(),
             guard_spans: HashMap::new(),
+            sizes: Sizes {
+                product: 1,
+                exact: Some(1),
+                ..Sizes::default()
+            },
+            cells: 0,
+        }
+    }
+
+    /// Counts a variable of `size` values declared at `span`; false when it
+    /// is refused (too many variables, or a product past `u64::MAX`), so
+    /// that its labels are never built.
+    fn admit(&mut self, size: u64, span: SourceSpan) -> bool {
+        let s = &mut self.sizes;
+        s.count += 1;
+        s.log10 += (size.max(1) as f64).log10();
+        s.exact = s.exact.and_then(|p| p.checked_mul(u128::from(size)));
+        if s.count > MAX_VARIABLES {
+            s.too_many.get_or_insert(span);
+        }
+        if s.overflow.is_none() {
+            match s.product.checked_mul(u128::from(size)) {
+                Some(p) if p <= u128::from(u64::MAX) => s.product = p,
+                _ => s.overflow = Some(span),
+            }
+        }
+        s.too_many.is_none() && s.overflow.is_none()
+    }
+
+    /// The limits of the representation, reported once each.
+    fn sizes(&mut self) {
+        let s = &self.sizes;
+        if let Some(span) = s.too_many {
+            self.errors.push(Error::TooManyVariables {
+                count: s.count,
+                limit: MAX_VARIABLES,
+                span,
+            });
+        }
+        if let Some(span) = s.overflow {
+            self.errors.push(Error::StateSpaceTooLarge {
+                size: s
+                    .exact
+                    .map_or_else(|| format!("about 10^{:.1}", s.log10), group),
+                span,
+            });
+        }
+    }
+
+    /// Every sum of rewards one step can earn is finite: the step reward,
+    /// an outcome's, the exit reward and a goal's, at their largest.
+    fn rewards_finite(&mut self) {
+        let effects = self.actions.iter().flat_map(|a| match &a.kind {
+            ActionKind::Rule { clauses } => clauses.iter().flat_map(|c| &c.effects).collect(),
+            ActionKind::Move { .. } => Vec::new(),
+        });
+        let largest = |it: &mut dyn Iterator<Item = f64>| it.map(f64::abs).fold(0.0, f64::max);
+        let total = self.step_reward.map_or(0.0, |r| r.0.abs())
+            + largest(&mut effects.map(|e| e.reward))
+            + self.exit_reward.map_or(0.0, |r| r.0.abs())
+            + largest(&mut self.goals.iter().map(|g| g.reward));
+        if !total.is_finite() {
+            self.errors.push(Error::NonFinite {
+                what: "the largest reward of one step (step, outcome, exit and goal rewards added)"
+                    .to_string(),
+                value: total,
+                span: self.step_reward.map(|r| r.1),
+            });
+        }
+    }
+
+    /// A domain needs a state and something to do in it; checked once the
+    /// rest is sound.
+    fn not_empty(&mut self) {
+        let domain = &self.file.domain;
+        if self.vars.is_empty() {
+            self.errors.push(Error::NoVariables {
+                domain: domain.name.clone(),
+                span: domain.span,
+            });
+        }
+        if self.actions.is_empty() {
+            self.errors.push(Error::NoActions {
+                domain: domain.name.clone(),
+                span: domain.span,
+            });
         }
     }
 
@@ -212,6 +339,14 @@ impl<'a> Lowerer<'a> {
                 continue;
             }
             let value = match overrides.iter().rev().find(|(n, _)| *n == c.name.name) {
+                Some(&(_, v)) if !v.is_finite() => {
+                    self.errors.push(Error::NonFinite {
+                        what: format!("`--set {}=…`", c.name.name),
+                        value: v,
+                        span: Some(c.name.span),
+                    });
+                    None
+                }
                 Some(&(_, v)) => Some(v),
                 None => match self.env.num(&c.value) {
                     Ok(v) => Some(v),
@@ -272,6 +407,23 @@ impl<'a> Lowerer<'a> {
             if !self.declare(&g.name, NameKind::Grid) {
                 continue;
             }
+            let cells = (width * height) as u64;
+            if self.cells + cells > MAX_CELLS {
+                // Reported once, at the grid that passes the limit.
+                if self.cells > MAX_CELLS {
+                    continue;
+                }
+                self.cells += cells;
+                let start = g.width.span.offset();
+                let end = g.height.span.offset() + g.height.span.len();
+                self.errors.push(Error::TooManyCells {
+                    total: group(u128::from(self.cells)),
+                    limit: group(u128::from(MAX_CELLS)),
+                    span: SourceSpan::from((start, end - start)),
+                });
+                continue;
+            }
+            self.cells += cells;
             let (width, height) = (width as u32, height as u32);
             let (steps, marks) = match &g.map {
                 None => (map::open_grid(width, height), Vec::new()),
@@ -538,6 +690,9 @@ impl<'a> Lowerer<'a> {
                     });
                     return None;
                 }
+                if !self.admit((hi - lo + 1) as u64, v.name.span) {
+                    return None;
+                }
                 let labels = (lo..=hi).map(|i| i.to_string()).collect();
                 Some((labels, VariableKind::Range { lo }, HashMap::new()))
             }
@@ -565,6 +720,12 @@ impl<'a> Lowerer<'a> {
                 let mut labels = Vec::new();
                 let mut table = HashMap::new();
                 let mut spans: HashMap<&str, SourceSpan> = HashMap::new();
+                let size = grid.map_or(0, |g| u64::from(self.grids[g].grid.cells()))
+                    + names.len() as u64
+                    - u64::from(grid.is_some());
+                if !self.admit(size, v.name.span) {
+                    return None;
+                }
                 let extras_from = if let Some(g) = grid {
                     let grid = &self.grids[g].grid;
                     for cell in 0..grid.cells() {
@@ -676,6 +837,18 @@ impl<'a> Lowerer<'a> {
             }
             let declared = self.declare(&o.name, NameKind::Object);
             if vars.len() != o.fields.len() || !declared {
+                continue;
+            }
+            let table = vars.iter().try_fold(1u128, |acc, &v| {
+                acc.checked_mul(self.vars[v].labels.len() as u128)
+            });
+            if table.is_none_or(|t| t > MAX_ENCODING) {
+                self.errors.push(Error::EncodingTooLarge {
+                    object: o.name.name.clone(),
+                    size: table.map_or_else(|| "more than 2^128".to_string(), group),
+                    limit: group(MAX_ENCODING),
+                    span: o.span,
+                });
                 continue;
             }
             if let Some(codes) = self.encode(o, grid, &vars, &exprs) {
@@ -840,6 +1013,8 @@ impl<'a> Lowerer<'a> {
                             },
                             None => "a variable".to_string(),
                         },
+                        // An object whose declaration failed was reported.
+                        Some((NameKind::Object, _)) => continue,
                         Some((kind, _)) => kind.describe().to_string(),
                         None => {
                             let names: Vec<String> = self.object_index.keys().cloned().collect();

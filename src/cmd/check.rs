@@ -34,8 +34,20 @@ pub fn run(a: CheckArgs) -> Result<()> {
     let actions = m.actions.len() as u128;
     let _ = writeln!(out);
     let _ = writeln!(out, "valid states |S|   {}", group(states));
+    if cm.space.len() > porl::check::ENUMERATION_LIMIT {
+        let _ = writeln!(
+            out,
+            "                   (counted, not enumerated: the product has {} states, \
+             more than the {} the state checks enumerate)",
+            group(cm.space.len()),
+            group(porl::check::ENUMERATION_LIMIT)
+        );
+    }
     let _ = writeln!(out, "actions |A|        {}", actions);
-    let _ = writeln!(out, "flat |S|×|A|       {}", group(states * actions));
+    let flat = states
+        .checked_mul(actions)
+        .map_or_else(|| "more than 2^128".to_string(), group);
+    let _ = writeln!(out, "flat |S|×|A|       {flat}");
     super::emit(None, &out)
 }
 

@@ -126,8 +126,11 @@ pub struct Compiled {
     pub warnings: Option<Report>,
 }
 
-/// The largest product for which terminal states are tabulated (32 MiB).
-const TERMINAL_BITS_LIMIT: u128 = 1 << 28;
+/// The largest product for which terminal states are tabulated: the
+/// default state limit (20,000,000 states, 2.5 MB, well under a second), so
+/// that loading a domain no command can enumerate costs nothing. Above it
+/// `is_terminal` evaluates the goals.
+const TERMINAL_BITS_LIMIT: u128 = DEFAULT_STATE_LIMIT as u128;
 
 const NO_CELL: u32 = u32::MAX;
 

@@ -26,7 +26,10 @@ impl Space {
         Space::from_radix(radix)
     }
 
-    /// A product space with these domain sizes.
+    /// A product space with these domain sizes. The front end refuses a
+    /// product above `u64::MAX` (`porl::state_space_too_large`), so for a
+    /// lowered model no stride saturates; for any other input the length
+    /// saturates at `u128::MAX` rather than wrap.
     pub fn from_radix(radix: Vec<u64>) -> Space {
         let mut stride = vec![0u64; radix.len()];
         let mut len: u128 = 1;

@@ -295,7 +295,9 @@ pub enum ExprKind {
     /// The row of the cell being encoded.
     Row,
     Neg(Box<Expr>),
-    Bin(BinOp, Box<Expr>, Box<Expr>),
+    /// `first op e op e …`, left-associative: a flat list, so that a long
+    /// sum is a wide node rather than a deep chain of boxes.
+    Chain(Box<Expr>, Vec<(BinOp, Expr)>),
     If(Box<BoolExpr>, Box<Expr>, Box<Expr>),
 }
 

@@ -53,7 +53,7 @@ const RESERVED: [&str; 22] = [
 
 /// Parses a whole `.dom` source into its AST, or returns every syntax error.
 pub fn parse(src: &str) -> Result<File, Vec<Error>> {
-    if let Some(e) = too_deep(src) {
+    if let Some(e) = nesting(src) {
         return Err(vec![e]);
     }
     match PorlParser::parse(Rule::file, src) {
@@ -65,30 +65,131 @@ pub fn parse(src: &str) -> Result<File, Vec<Error>> {
     }
 }
 
-/// Brackets nested deeper than this are refused before parsing, so that
-/// the recursive descent cannot exhaust the stack.
-const MAX_NESTING: usize = 100;
+/// The deepest nesting the parser accepts: brackets, `if` expressions and
+/// unary `-` and `!` count one level each. The parser, the AST, the
+/// evaluator and the lowering all recurse over nesting (never over the
+/// length of a sum or a list), so this bounds their stack use.
+pub const MAX_NESTING: usize = 100;
 
-/// An error at the first bracket nested deeper than [`MAX_NESTING`].
-fn too_deep(src: &str) -> Option<Error> {
-    let mut depth = 0usize;
-    for (i, c) in src.char_indices() {
-        match c {
-            '(' | '{' => {
-                depth += 1;
-                if depth > MAX_NESTING {
-                    return Some(Error::Syntax {
-                        message: format!("brackets nested more than {MAX_NESTING} deep"),
-                        span: span_at(i, 1),
-                        label: "too deep".to_string(),
-                    });
+/// A nesting error at `span`.
+fn too_deep(what: &str, span: SourceSpan) -> Error {
+    Error::NestingTooDeep {
+        what: what.to_string(),
+        limit: MAX_NESTING,
+        span,
+    }
+}
+
+/// The state of an `if` the scan is inside.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum IfPart {
+    Cond,
+    Then,
+    Else,
+}
+
+/// Refuses, before pest runs, text whose brackets and `if` expressions nest
+/// deeper than [`MAX_NESTING`]: pest recurses once per level of either.
+/// Comments are skipped, and so is the raw text of a map (`{ … }` after
+/// anything but `in`). The AST builder then counts the exact nesting,
+/// unary operators included.
+fn nesting(src: &str) -> Option<Error> {
+    let bytes = src.as_bytes();
+    // Per open bracket (and the top level): the `if`s open at that level.
+    let mut levels: Vec<Vec<IfPart>> = vec![Vec::new()];
+    let mut open = 0usize;
+    let mut prev_in = false;
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        let start = i;
+        if c == b'#' {
+            while i < bytes.len() && bytes[i] != b'\n' {
+                i += 1;
+            }
+            continue;
+        }
+        if c.is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        if c.is_ascii_alphanumeric() || c == b'_' || c == b'.' && !src[i..].starts_with("..") {
+            while i < bytes.len()
+                && (bytes[i].is_ascii_alphanumeric()
+                    || bytes[i] == b'_'
+                    || bytes[i] == b'.' && !src[i..].starts_with(".."))
+            {
+                i += 1;
+            }
+        } else {
+            i += src[i..].chars().next().map_or(1, char::len_utf8);
+        }
+        let word = &src[start..i];
+        let was_in = std::mem::replace(&mut prev_in, word == "in");
+        let level = levels.last_mut()?;
+        // Whether the `if`s in their `else` part at this level continue.
+        let continues_else = word
+            .bytes()
+            .next()
+            .is_some_and(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'.')
+            && !is_keyword(word)
+            || [
+                "+", "-", "*", "/", "%", "(", "col", "row", "if", "then", "else",
+            ]
+            .contains(&word);
+        if !continues_else {
+            while level.last() == Some(&IfPart::Else) {
+                level.pop();
+            }
+        }
+        match word {
+            "(" | "{" => {
+                if word == "{" && !was_in {
+                    // A map: raw text up to the closing brace.
+                    match src[i..].find('}') {
+                        Some(k) => i += k + 1,
+                        None => return None,
+                    }
+                    continue;
+                }
+                open += 1;
+                levels.push(Vec::new());
+            }
+            ")" | "}" if open > 0 => {
+                levels.pop();
+                open -= 1;
+            }
+            "if" => level.push(IfPart::Cond),
+            "then" | "else" => {
+                let (from, to) = if word == "then" {
+                    (IfPart::Cond, IfPart::Then)
+                } else {
+                    (IfPart::Then, IfPart::Else)
+                };
+                // `if`s finished inside this one's part end here.
+                while level.last() == Some(&IfPart::Else) && from != IfPart::Else {
+                    level.pop();
+                }
+                if let Some(last) = level.last_mut().filter(|p| **p == from) {
+                    *last = to;
                 }
             }
-            ')' | '}' => depth = depth.saturating_sub(1),
             _ => {}
+        }
+        let ifs: usize = levels.iter().map(Vec::len).sum();
+        if open + ifs > MAX_NESTING {
+            return Some(too_deep(
+                "brackets and `if` expressions",
+                span_at(start, i - start),
+            ));
         }
     }
     None
+}
+
+/// Whether `word` is a keyword that cannot continue an expression.
+fn is_keyword(word: &str) -> bool {
+    RESERVED.contains(&word) || ["per", "step", "in", "exit", "slip", "on"].contains(&word)
 }
 
 /// Converts the first error, then resumes at later statements for more.
@@ -305,10 +406,11 @@ fn span_of(p: &Pair<'_, Rule>) -> SourceSpan {
 }
 
 fn end_of(p: &Pair<'_, Rule>) -> usize {
-    match p.clone().into_inner().last() {
-        Some(last) => end_of(&last),
-        None => p.as_span().end(),
+    let mut p = p.clone();
+    while let Some(last) = p.clone().into_inner().last() {
+        p = last;
     }
+    p.as_span().end()
 }
 
 /// An error for a parse tree that does not have the shape the grammar
@@ -422,13 +524,13 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
     Ok(match p.as_rule() {
         Rule::const_decl => Item::Const(ConstDecl {
             name: ident(ch.next()?),
-            value: expr(ch.next()?)?,
+            value: top_expr(ch.next()?)?,
             span,
         }),
         Rule::grid_decl => {
             let name = ident(ch.next()?);
-            let width = expr(ch.next()?)?;
-            let height = expr(ch.next()?)?;
+            let width = top_expr(ch.next()?)?;
+            let height = top_expr(ch.next()?)?;
             let map = match ch.next() {
                 Ok(block) => {
                     let text = Children::of(&block).next()?;
@@ -451,11 +553,11 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
             let name = ident(ch.next()?);
             let first = ch.next()?;
             let (grid, at) = if first.as_rule() == Rule::coord {
-                (None, CellRef::Coord(coord(first)?))
+                (None, CellRef::Coord(coord(first, 0)?))
             } else {
                 match ch.next() {
                     Ok(second) if second.as_rule() == Rule::coord => {
-                        (Some(ident(first)), CellRef::Coord(coord(second)?))
+                        (Some(ident(first)), CellRef::Coord(coord(second, 0)?))
                     }
                     Ok(second) => (Some(ident(first)), CellRef::Mark(ident(second))),
                     Err(_) => (None, CellRef::Mark(ident(first))),
@@ -475,8 +577,8 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
             let mut parts = Children::of(&ty);
             let ty = if ty.as_rule() == Rule::range {
                 VarType::Range {
-                    lo: expr(parts.next()?)?,
-                    hi: expr(parts.next()?)?,
+                    lo: top_expr(parts.next()?)?,
+                    hi: top_expr(parts.next()?)?,
                     span: ty_span,
                 }
             } else {
@@ -493,7 +595,7 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
                 let mut fc = Children::of(&f);
                 fields.push(Field {
                     var: ident(fc.next()?),
-                    expr: expr(fc.next()?)?,
+                    expr: top_expr(fc.next()?)?,
                     span: fspan,
                 });
             }
@@ -536,7 +638,7 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
             })
         }
         Rule::reward_decl => Item::Reward(RewardDecl {
-            value: expr(ch.next()?)?,
+            value: top_expr(ch.next()?)?,
             span,
         }),
         Rule::goal_decl => {
@@ -544,13 +646,13 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
             let mut gc = Children::of(&g);
             Item::Goal(if g.as_rule() == Rule::goal_exit {
                 GoalDecl::Exit {
-                    reward: expr(gc.next()?)?,
+                    reward: top_expr(gc.next()?)?,
                     span,
                 }
             } else {
-                let cond = cond(gc.next()?)?;
+                let cond = cond(gc.next()?, 0)?;
                 let reward = match gc.next() {
-                    Ok(r) => Some(expr(Children::of(&r).next()?)?),
+                    Ok(r) => Some(top_expr(Children::of(&r).next()?)?),
                     Err(_) => None,
                 };
                 GoalDecl::When { cond, reward, span }
@@ -562,11 +664,11 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
                 let mut sc = Children::of(&s);
                 sc.next()?; // `uniform`
                 match sc.next() {
-                    Ok(c) => Some(cond(c)?),
+                    Ok(c) => Some(cond(c, 0)?),
                     Err(_) => None,
                 }
             } else {
-                Some(cond(s)?)
+                Some(cond(s, 0)?)
             };
             Item::Start(StartDecl { cond, span })
         }
@@ -594,8 +696,8 @@ fn slip_decl(p: Pair<'_, Rule>) -> Res<SlipDecl> {
     let kind = ch.next()?;
     Ok(match kind.as_rule() {
         Rule::kw_none => SlipDecl::None(span_of(&kind)),
-        Rule::kw_stay => SlipDecl::Stay(expr(ch.next()?)?),
-        _ => SlipDecl::Others(expr(ch.next()?)?),
+        Rule::kw_stay => SlipDecl::Stay(top_expr(ch.next()?)?),
+        _ => SlipDecl::Others(top_expr(ch.next()?)?),
     })
 }
 
@@ -605,7 +707,7 @@ fn clause(p: Pair<'_, Rule>) -> Res<ClauseDecl> {
     let mut outcomes = Vec::new();
     for c in Children::of(&p).rest() {
         match c.as_rule() {
-            Rule::cond => guard = Some(cond(c)?),
+            Rule::cond => guard = Some(cond(c, 0)?),
             Rule::outcome => outcomes.push(outcome(c)?),
             _ => return Err(internal(span_of(&c))),
         }
@@ -625,8 +727,8 @@ fn outcome(p: Pair<'_, Rule>) -> Res<Outcome> {
     let mut reward = None;
     for c in Children::of(&p).rest() {
         match c.as_rule() {
-            Rule::expr => prob = Some(expr(c)?),
-            Rule::outcome_reward => reward = Some(expr(Children::of(&c).next()?)?),
+            Rule::expr => prob = Some(top_expr(c)?),
+            Rule::outcome_reward => reward = Some(top_expr(Children::of(&c).next()?)?),
             Rule::effects => {
                 for e in Children::of(&c).rest() {
                     match e.as_rule() {
@@ -637,7 +739,7 @@ fn outcome(p: Pair<'_, Rule>) -> Res<Outcome> {
                             let mut ac = Children::of(&e);
                             assigns.push(Assign {
                                 var: ident(ac.next()?),
-                                value: value(ac.next()?)?,
+                                value: value(ac.next()?, 0)?,
                                 span: aspan,
                             });
                         }
@@ -657,21 +759,36 @@ fn outcome(p: Pair<'_, Rule>) -> Res<Outcome> {
     })
 }
 
-fn value(p: Pair<'_, Rule>) -> Res<ValueExpr> {
+/// An expression at the top of a statement: nesting level 0.
+fn top_expr(p: Pair<'_, Rule>) -> Res<Expr> {
+    expr(p, 0)
+}
+
+/// `depth` levels plus `more`, or an error at `p` past [`MAX_NESTING`].
+fn deeper(p: &Pair<'_, Rule>, depth: usize, more: usize) -> Res<usize> {
+    let d = depth.saturating_add(more);
+    if d > MAX_NESTING {
+        return Err(too_deep("expressions and conditions", span_of(p)));
+    }
+    Ok(d)
+}
+
+fn value(p: Pair<'_, Rule>, depth: usize) -> Res<ValueExpr> {
     let inner = Children::of(&p).next()?;
     Ok(if inner.as_rule() == Rule::coord {
-        ValueExpr::Coord(coord(inner)?)
+        ValueExpr::Coord(coord(inner, depth)?)
     } else {
-        ValueExpr::Expr(expr(inner)?)
+        ValueExpr::Expr(expr(inner, depth)?)
     })
 }
 
-fn coord(p: Pair<'_, Rule>) -> Res<Coord> {
+fn coord(p: Pair<'_, Rule>, depth: usize) -> Res<Coord> {
     let span = span_of(&p);
+    let depth = deeper(&p, depth, 1)?;
     let mut ch = Children::of(&p);
     Ok(Coord {
-        x: expr(ch.next()?)?,
-        y: expr(ch.next()?)?,
+        x: expr(ch.next()?, depth)?,
+        y: expr(ch.next()?, depth)?,
         span,
     })
 }
@@ -687,14 +804,24 @@ fn cmp_op(p: &Pair<'_, Rule>) -> CmpOp {
     }
 }
 
-fn cond(p: Pair<'_, Rule>) -> Res<Cond> {
+/// The number of leading `rule` children (`-` or `!`), taken from `ch`.
+fn count_prefix(ch: &mut Children<'_>, rule: Rule) -> Res<usize> {
+    let mut n = 0;
+    while ch.peek() == Some(rule) {
+        ch.next()?;
+        n += 1;
+    }
+    Ok(n)
+}
+
+fn cond(p: Pair<'_, Rule>, depth: usize) -> Res<Cond> {
     let span = span_of(&p);
     match p.as_rule() {
         Rule::cond | Rule::cond_and => {
             let is_or = p.as_rule() == Rule::cond;
             let mut parts = Vec::new();
             for c in Children::of(&p).rest() {
-                parts.push(cond(c)?);
+                parts.push(cond(c, depth)?);
             }
             if parts.len() == 1 {
                 return parts.pop().ok_or_else(|| internal(span));
@@ -707,12 +834,11 @@ fn cond(p: Pair<'_, Rule>) -> Res<Cond> {
         }
         Rule::cond_not => {
             let mut ch = Children::of(&p);
-            let mut nots = 0;
-            while ch.peek() == Some(Rule::bang) {
-                ch.next()?;
-                nots += 1;
-            }
-            let mut c = cond(ch.next()?)?;
+            let nots = count_prefix(&mut ch, Rule::bang)?;
+            let atom = ch.next()?;
+            let bracket = usize::from(atom.as_rule() == Rule::cond);
+            let inner = deeper(&p, depth, nots + bracket)?;
+            let mut c = cond(atom, inner)?;
             for _ in 0..nots {
                 c = Cond::Not(Box::new(c), span);
             }
@@ -721,11 +847,12 @@ fn cond(p: Pair<'_, Rule>) -> Res<Cond> {
         Rule::kw_true => Ok(Cond::True(span)),
         Rule::kw_false => Ok(Cond::False(span)),
         Rule::in_test => {
+            let inner = deeper(&p, depth, 1)?;
             let mut ch = Children::of(&p);
             let var = ident(ch.next()?);
             let mut values = Vec::new();
             for v in ch.rest() {
-                values.push(value(v)?);
+                values.push(value(v, inner)?);
             }
             Ok(Cond::In { var, values, span })
         }
@@ -733,7 +860,7 @@ fn cond(p: Pair<'_, Rule>) -> Res<Cond> {
             let mut ch = Children::of(&p);
             let var = ident(ch.next()?);
             let op = cmp_op(&ch.next()?);
-            let value = value(ch.next()?)?;
+            let value = value(ch.next()?, depth)?;
             Ok(Cond::Cmp {
                 var,
                 op,
@@ -745,15 +872,16 @@ fn cond(p: Pair<'_, Rule>) -> Res<Cond> {
     }
 }
 
-fn expr(p: Pair<'_, Rule>) -> Res<Expr> {
+fn expr(p: Pair<'_, Rule>, depth: usize) -> Res<Expr> {
     let span = span_of(&p);
     match p.as_rule() {
-        Rule::expr => expr(Children::of(&p).next()?),
+        Rule::expr => expr(Children::of(&p).next()?, depth),
         Rule::if_expr => {
+            let inner = deeper(&p, depth, 1)?;
             let mut ch = Children::of(&p);
-            let test = bexpr(ch.next()?)?;
-            let then = expr(ch.next()?)?;
-            let other = expr(ch.next()?)?;
+            let test = bexpr(ch.next()?, inner)?;
+            let then = expr(ch.next()?, inner)?;
+            let other = expr(ch.next()?, inner)?;
             Ok(Expr {
                 kind: ExprKind::If(Box::new(test), Box::new(then), Box::new(other)),
                 span,
@@ -761,9 +889,10 @@ fn expr(p: Pair<'_, Rule>) -> Res<Expr> {
         }
         Rule::arith | Rule::term => {
             let mut ch = Children::of(&p);
-            let mut acc = expr(ch.next()?)?;
+            let first = expr(ch.next()?, depth)?;
+            let mut rest = Vec::new();
             while let Ok(op) = ch.next() {
-                let rhs = expr(ch.next()?)?;
+                let rhs = expr(ch.next()?, depth)?;
                 let op = match op.as_str() {
                     "+" => BinOp::Add,
                     "-" => BinOp::Sub,
@@ -771,23 +900,23 @@ fn expr(p: Pair<'_, Rule>) -> Res<Expr> {
                     "/" => BinOp::Div,
                     _ => BinOp::Rem,
                 };
-                let start = acc.span.offset();
-                let end = rhs.span.offset() + rhs.span.len();
-                acc = Expr {
-                    kind: ExprKind::Bin(op, Box::new(acc), Box::new(rhs)),
-                    span: span_at(start, end - start),
-                };
+                rest.push((op, rhs));
             }
-            Ok(acc)
+            if rest.is_empty() {
+                return Ok(first);
+            }
+            Ok(Expr {
+                kind: ExprKind::Chain(Box::new(first), rest),
+                span,
+            })
         }
         Rule::factor => {
             let mut ch = Children::of(&p);
-            let mut negs = 0;
-            while ch.peek() == Some(Rule::neg) {
-                ch.next()?;
-                negs += 1;
-            }
-            let mut e = expr(ch.next()?)?;
+            let negs = count_prefix(&mut ch, Rule::neg)?;
+            let atom = ch.next()?;
+            let bracket = usize::from(atom.as_rule() == Rule::expr);
+            let inner = deeper(&p, depth, negs + bracket)?;
+            let mut e = expr(atom, inner)?;
             for _ in 0..negs {
                 e = Expr {
                     kind: ExprKind::Neg(Box::new(e)),
@@ -823,14 +952,14 @@ fn expr(p: Pair<'_, Rule>) -> Res<Expr> {
     }
 }
 
-fn bexpr(p: Pair<'_, Rule>) -> Res<BoolExpr> {
+fn bexpr(p: Pair<'_, Rule>, depth: usize) -> Res<BoolExpr> {
     let span = span_of(&p);
     match p.as_rule() {
         Rule::bexpr | Rule::band => {
             let is_or = p.as_rule() == Rule::bexpr;
             let mut parts = Vec::new();
             for c in Children::of(&p).rest() {
-                parts.push(bexpr(c)?);
+                parts.push(bexpr(c, depth)?);
             }
             if parts.len() == 1 {
                 return parts.pop().ok_or_else(|| internal(span));
@@ -843,12 +972,11 @@ fn bexpr(p: Pair<'_, Rule>) -> Res<BoolExpr> {
         }
         Rule::bnot => {
             let mut ch = Children::of(&p);
-            let mut nots = 0;
-            while ch.peek() == Some(Rule::bang) {
-                ch.next()?;
-                nots += 1;
-            }
-            let mut b = bexpr(ch.next()?)?;
+            let nots = count_prefix(&mut ch, Rule::bang)?;
+            let atom = ch.next()?;
+            let bracket = usize::from(atom.as_rule() == Rule::bexpr);
+            let inner = deeper(&p, depth, nots + bracket)?;
+            let mut b = bexpr(atom, inner)?;
             for _ in 0..nots {
                 b = BoolExpr::Not(Box::new(b));
             }
@@ -856,9 +984,9 @@ fn bexpr(p: Pair<'_, Rule>) -> Res<BoolExpr> {
         }
         Rule::compare => {
             let mut ch = Children::of(&p);
-            let lhs = expr(ch.next()?)?;
+            let lhs = expr(ch.next()?, depth)?;
             let op = cmp_op(&ch.next()?);
-            let rhs = expr(ch.next()?)?;
+            let rhs = expr(ch.next()?, depth)?;
             Ok(BoolExpr::Cmp(op, lhs, rhs))
         }
         _ => Err(internal(span)),
