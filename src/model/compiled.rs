@@ -18,6 +18,8 @@
 use rand::Rng;
 use smallvec::SmallVec;
 
+use crate::diagnostics::Report;
+
 use super::space::{Packed, Space, State, Values};
 use super::types::{ActionKind, Dir, Effect, Model, Placement, Slip, Step, Value, VariableKind};
 
@@ -119,10 +121,16 @@ pub struct Compiled {
     terminal_bits: Option<Vec<u64>>,
     /// The start state, when the start condition pins every variable.
     pinned: Option<State>,
+    /// The front end's warnings about the source (`porl::compile` fills
+    /// them in), for the caller to show.
+    pub warnings: Option<Report>,
 }
 
-/// The largest product for which terminal states are tabulated (32 MiB).
-const TERMINAL_BITS_LIMIT: u128 = 1 << 28;
+/// The largest product for which terminal states are tabulated: the
+/// default state limit (20,000,000 states, 2.5 MB, well under a second), so
+/// that loading a domain no command can enumerate costs nothing. Above it
+/// `is_terminal` evaluates the goals.
+const TERMINAL_BITS_LIMIT: u128 = DEFAULT_STATE_LIMIT as u128;
 
 const NO_CELL: u32 = u32::MAX;
 
@@ -220,6 +228,7 @@ impl Compiled {
             moves,
             terminal_bits: None,
             pinned: None,
+            warnings: None,
         };
         if cm.space.len() <= TERMINAL_BITS_LIMIT && !cm.model.goals.is_empty() {
             let n = cm.space.len() as u64;

@@ -4,8 +4,6 @@
 
 use miette::SourceSpan;
 
-use crate::model::{CmpOp, Dir};
-
 /// A whole `.dom` file.
 #[derive(Clone, Debug)]
 pub struct File {
@@ -297,7 +295,9 @@ pub enum ExprKind {
     /// The row of the cell being encoded.
     Row,
     Neg(Box<Expr>),
-    Bin(BinOp, Box<Expr>, Box<Expr>),
+    /// `first op e op e …`, left-associative: a flat list, so that a long
+    /// sum is a wide node rather than a deep chain of boxes.
+    Chain(Box<Expr>, Vec<(BinOp, Expr)>),
     If(Box<BoolExpr>, Box<Expr>, Box<Expr>),
 }
 
@@ -318,4 +318,25 @@ pub enum BoolExpr {
     And(Vec<BoolExpr>),
     Or(Vec<BoolExpr>),
     Not(Box<BoolExpr>),
+}
+
+/// A comparison operator as written (`==` is `=`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+/// A compass direction as written; `up`, `right`, `down` and `left` are
+/// `North`, `East`, `South` and `West`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dir {
+    North,
+    East,
+    South,
+    West,
 }
