@@ -23,7 +23,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(report) => {
-            eprintln!("{report:?}");
+            cmd::output::eprint(&format!("{report:?}\n"));
             ExitCode::from(1)
         }
     }

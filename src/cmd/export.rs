@@ -1,6 +1,6 @@
 //! `porl export`: the flat model as JSON.
 
-use miette::{miette, IntoDiagnostic, Result};
+use miette::Result;
 use porl::export::{write_flat_json, ExportError};
 
 use crate::args::ExportArgs;
@@ -17,14 +17,8 @@ pub fn run(a: ExportArgs) -> Result<()> {
         })
     };
     match &a.output {
-        Some(p) => super::write_atomic(p, fill),
-        None => {
-            let stdout = std::io::stdout();
-            let mut lock = std::io::BufWriter::new(stdout.lock());
-            fill(&mut lock).into_diagnostic()?;
-            std::io::Write::flush(&mut lock)
-                .into_diagnostic()
-                .map_err(|e| miette!("{e}"))
-        }
+        Some(p) => super::write_atomic(p, fill)?,
+        None => super::output::stream_stdout(fill)?,
     }
+    Ok(())
 }

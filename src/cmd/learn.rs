@@ -1,6 +1,7 @@
 //! `porl learn`: run learning methods, write the episodes as CSV, draw the
 //! curves, and summarise how fast each method approached the optimum.
 
+use std::fmt::Write;
 use std::io::IsTerminal;
 use std::time::Instant;
 
@@ -84,10 +85,10 @@ pub fn run(a: LearnArgs) -> Result<()> {
         let t0 = Instant::now();
         let o = optimum(&cm, a.domain.max_states);
         if let Ok(v) = &o {
-            eprintln!(
-                "optimum (flat value iteration, mean over the start distribution): {v:.4} in {:.1}s",
+            super::output::eprint(&format!(
+                "optimum (flat value iteration, mean over the start distribution): {v:.4} in {:.1}s\n",
                 t0.elapsed().as_secs_f64()
-            );
+            ));
         }
         o
     };
@@ -145,21 +146,31 @@ pub fn run(a: LearnArgs) -> Result<()> {
         .map(|(_, e)| curve::curve(e, a.runs, &edges))
         .collect();
 
-    println!("domain     {}", cm.model.name);
-    println!(
+    let mut out = String::new();
+    macro_rules! say {
+        ($($t:tt)*) => {{
+            let _ = writeln!(out, $($t)*);
+        }};
+    }
+    say!("domain     {}", cm.model.name);
+    say!(
         "runs       {}   steps per run {}   seed {}   epsilon {}   episode cap {}",
-        a.runs, a.steps, a.seed, a.epsilon, a.episode_cap
+        a.runs,
+        a.steps,
+        a.seed,
+        a.epsilon,
+        a.episode_cap
     );
     match &opt {
-        Ok(v) => println!(
+        Ok(v) => say!(
             "optimum    {v:.4} (flat value iteration at the start distribution); {:.0}% target {:.4}",
             FRACTION * 100.0,
             curve::threshold(*v, FRACTION)
         ),
-        Err(why) => println!("{why}"),
+        Err(why) => say!("{why}"),
     }
     for n in &notes {
-        println!("note       {n}");
+        say!("note       {n}");
     }
     let mut reach: Vec<Option<f64>> = Vec::new();
     for (k, (m, e)) in results.iter().enumerate() {
@@ -169,7 +180,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
             curve::steps_to_reach(&curves[k], a.runs, curve::threshold(o, FRACTION))
         });
         reach.push(r);
-        println!(
+        say!(
             "{:<10} episodes {finished:>9}   mean return (per run, then over runs) in the last 10% of steps {}   {}   {:.1}s",
             m.to_string(),
             fin.map_or("n/a".to_string(), |f| format!("{f:.3}")),
@@ -196,13 +207,14 @@ pub fn run(a: LearnArgs) -> Result<()> {
                     ),
                     (None, _) => "n/a (po-hrl did not reach the target)".to_string(),
                 };
-                println!(
+                say!(
                     "ratio      steps to {:.0}% of the optimum, {f} : po-hrl = {line}",
                     FRACTION * 100.0
                 );
             }
         }
     }
+    super::emit(None, &out)?;
 
     if let Some(path) = &a.plot {
         let fig = plot::Figure {

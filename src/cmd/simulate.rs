@@ -1,5 +1,6 @@
 //! `porl simulate`: random-policy runs with the seeded sampler.
 
+use std::fmt::Write;
 use std::time::Instant;
 
 use miette::{miette, Result};
@@ -48,23 +49,29 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         }
     }
     let secs = t0.elapsed().as_secs_f64();
-    println!("domain              {}", cm.model.name);
-    println!("steps               {}", a.steps);
-    println!("seed                {}", a.seed);
-    println!("steps per second    {:.0}", a.steps as f64 / secs.max(1e-9));
-    println!("episodes completed  {episodes}");
+    let mut out = String::new();
+    macro_rules! say {
+        ($($t:tt)*) => {{
+            let _ = writeln!(out, $($t)*);
+        }};
+    }
+    say!("domain              {}", cm.model.name);
+    say!("steps               {}", a.steps);
+    say!("seed                {}", a.seed);
+    say!("steps per second    {:.0}", a.steps as f64 / secs.max(1e-9));
+    say!("episodes completed  {episodes}");
     if a.episode_cap.is_some() {
-        println!("episodes truncated  {truncated}");
+        say!("episodes truncated  {truncated}");
     }
     if episodes > 0 {
-        println!("mean return         {:.3}", sum_ret / episodes as f64);
-        println!(
+        say!("mean return         {:.3}", sum_ret / episodes as f64);
+        say!(
             "mean length         {:.3}",
             sum_len as f64 / episodes as f64
         );
     } else {
-        println!("mean return         n/a (no episode completed)");
-        println!("mean length         n/a (no episode completed; {len} steps in the open one)");
+        say!("mean return         n/a (no episode completed)");
+        say!("mean length         n/a (no episode completed; {len} steps in the open one)");
     }
-    Ok(())
+    super::emit(None, &out)
 }
