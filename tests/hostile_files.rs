@@ -292,6 +292,39 @@ fn a_new_file_gets_0644_minus_the_umask() {
     assert_eq!(mode(&new), 0o640);
 }
 
+/// A temporary file that a SIGKILLed porl left beside the target is removed
+/// by the next write once its process is gone; a live one is kept.
+#[test]
+fn a_stale_temporary_file_of_a_dead_porl_is_removed() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out.dom");
+    // Above the largest pid Linux hands out (2^22): no such process.
+    let dead = dir.path().join(".out.dom.porl-tmp-4194999-AbCdEf");
+    let live = dir
+        .path()
+        .join(format!(".out.dom.porl-tmp-{}-AbCdEf", std::process::id()));
+    let young = dir.path().join(".out.dom.porl-tmp-4194998-AbCdEf");
+    for p in [&dead, &live, &young] {
+        fs::write(p, "partial").expect("write");
+    }
+    for p in [&dead, &live] {
+        let touched = std::process::Command::new("touch")
+            .args(["-d", "2 hours ago"])
+            .arg(p)
+            .status()
+            .expect("touch runs");
+        assert!(touched.success());
+    }
+    let o = generate_to(&out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!dead.exists(), "the dead process's file is removed");
+    assert!(live.exists(), "a live process's file is kept");
+    assert!(
+        young.exists(),
+        "a file written to within the minute is kept"
+    );
+}
+
 /// A child that is killed and reaped when the test ends, passed or failed:
 /// a failed assertion must not leave a multi-GB export running.
 struct Reaped(Child);

@@ -16,7 +16,8 @@
 //!   (and, as root, its owner);
 //! - the temporary file is removed on any error and on SIGINT, SIGTERM and
 //!   SIGHUP (the process then exits with 128 + the signal). SIGKILL cannot be
-//!   caught: a temporary file it leaves is recognisable by its name.
+//!   caught: a temporary file it leaves is recognisable by its name, and the
+//!   next write to the same target removes it once its process is gone.
 //!
 //! A reader that closes its end early (`porl … | head -1`, a FIFO) is not an
 //! error: what is left of the output is dropped and the command exits 0.
@@ -29,6 +30,7 @@ use std::os::unix::fs::{FileTypeExt, MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard, Once};
+use std::time::{Duration, SystemTime};
 
 use miette::Diagnostic;
 use thiserror::Error;
@@ -288,6 +290,7 @@ fn replace(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let prefix = format!(".{name}{TMP_MARK}");
+    clean_stale(dir, &prefix);
     let pid_prefix = format!("{prefix}{}-", std::process::id());
     let mut tmp = {
         // Created and registered under the lock: a signal between the two
@@ -364,6 +367,9 @@ fn replace(
 /// What every temporary file's name has after `.NAME`.
 const TMP_MARK: &str = ".porl-tmp-";
 
+/// A stale temporary file is removed only when this old as well.
+const STALE_AGE: Duration = Duration::from_secs(60);
+
 /// The temporary files that exist now, removed by the signal handler.
 static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
@@ -409,4 +415,46 @@ fn ignored(sig: i32) -> bool {
         let mut old: libc::sigaction = std::mem::zeroed();
         libc::sigaction(sig, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
     }
+}
+
+/// Remove the temporary files of this target that a killed porl left behind:
+/// named `PREFIX PID-XXXXXX`, owned by us, their process gone, and untouched
+/// for a minute. Anything else is left alone; failures are ignored.
+fn clean_stale(dir: &Path, prefix: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    // SAFETY: geteuid has no preconditions.
+    let euid = unsafe { libc::geteuid() };
+    let now = SystemTime::now();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(prefix)) else {
+            continue;
+        };
+        let Some(pid) = rest
+            .split_once('-')
+            .and_then(|(p, _)| p.parse::<libc::pid_t>().ok())
+            .filter(|&p| p > 0)
+        else {
+            continue;
+        };
+        let Ok(m) = entry.metadata() else { continue };
+        let old = m
+            .modified()
+            .ok()
+            .and_then(|t| now.duration_since(t).ok())
+            .is_some_and(|age| age >= STALE_AGE);
+        if !m.is_file() || m.uid() != euid || !old || alive(pid) {
+            continue;
+        }
+        let _ = std::fs::remove_file(entry.path());
+    }
+}
+
+/// Whether a process `pid` exists (as far as this pid namespace can tell).
+fn alive(pid: libc::pid_t) -> bool {
+    // SAFETY: signal 0 only checks that the process exists.
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
 }
