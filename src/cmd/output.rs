@@ -60,10 +60,10 @@ pub enum OutputError {
     )]
     MissingDirectory { path: PathBuf, dir: PathBuf },
 
-    #[error("cannot write {}: {what}: {source}", path.display())]
+    #[error("cannot write {}: {what}", path.display())]
     #[diagnostic(
         code(porl::output_file),
-        help("check the path, the permissions of its directory and the free space; the target was not replaced")
+        help("check the path, the permissions of its folder and the free space; a regular file is left as it was")
     )]
     Io {
         path: PathBuf,
@@ -72,7 +72,7 @@ pub enum OutputError {
         source: io::Error,
     },
 
-    #[error("cannot write to standard output: {source}")]
+    #[error("cannot write to standard output")]
     #[diagnostic(
         code(porl::stdout),
         help("check where standard output goes (a full disk, a closed file); `-o FILE` writes a file instead")
