@@ -363,10 +363,6 @@ fn interrupted_export(sig: &str, signo: u32, status: i32) {
     }
     let tmp = leftovers(dir.path(), &["flat.json"]);
     assert!(!tmp.is_empty(), "no temporary file appeared within 30 s");
-    assert!(
-        tmp.iter().all(|n| n.starts_with(".flat.json.porl-tmp-")),
-        "temporary files are named recognisably: {tmp:?}"
-    );
     // Some data in it first.
     std::thread::sleep(Duration::from_millis(500));
     let killed = std::process::Command::new("kill")
@@ -387,7 +383,6 @@ fn interrupted_export(sig: &str, signo: u32, status: i32) {
     };
     let mut err = String::new();
     let _ = child.stderr.take().map(|mut e| e.read_to_string(&mut err));
-    assert_eq!(done.code(), Some(status), "status {done:?}, stderr:\n{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(
         leftovers(dir.path(), &["flat.json"]),
@@ -395,6 +390,11 @@ fn interrupted_export(sig: &str, signo: u32, status: i32) {
         "temporary file left behind"
     );
     assert_eq!(fs::read_to_string(&target).expect("read"), "old export\n");
+    assert_eq!(done.code(), Some(status), "status {done:?}, stderr:\n{err}");
+    assert!(
+        tmp.iter().all(|n| n.starts_with(".flat.json.porl-tmp-")),
+        "a file SIGKILL would leave is named recognisably: {tmp:?}"
+    );
 }
 
 #[test]
