@@ -293,9 +293,10 @@ fn replace(
     clean_stale(dir, &prefix);
     let pid_prefix = format!("{prefix}{}-", std::process::id());
     let mut tmp = {
-        // Created and registered under the lock: a signal between the two
-        // would otherwise leave the file behind.
+        // The handler first, then the file created and registered under the
+        // lock: a signal in between would otherwise leave the file behind.
         let mut reg = registry();
+        install_handler();
         let tmp = tempfile::Builder::new()
             .prefix(&pid_prefix)
             .rand_bytes(6)
@@ -308,7 +309,6 @@ fn replace(
             .tempfile_in(dir)
             .map_err(|e| io_err(shown, "cannot create a temporary file beside it", e))?;
         reg.push(tmp.path().to_path_buf());
-        install_handler();
         tmp
     };
     // From here on the temporary file is removed on any error: dropping a
