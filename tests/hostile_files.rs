@@ -257,6 +257,46 @@ fn a_read_only_file_is_an_error_and_left_untouched() {
     assert_eq!(leftovers(dir.path(), &["ro.txt"]), Vec::<String>::new());
 }
 
+/// A user other than root, in a folder they may write, and a file they may
+/// not (root's, 0644): the rename would succeed, so porl must check.
+#[test]
+fn another_users_file_is_read_only_to_a_non_root_user() {
+    if !euid_is_root() {
+        eprintln!("skipped: switching to user nobody (setpriv) needs root");
+        return;
+    }
+    let as_nobody = || {
+        let mut c = std::process::Command::new("setpriv");
+        c.args(["--reuid=65534", "--regid=65534", "--clear-groups"]);
+        c.arg(assert_cmd::cargo::cargo_bin("porl"));
+        c.current_dir(env!("CARGO_MANIFEST_DIR"));
+        c
+    };
+    match as_nobody().arg("--version").output() {
+        Ok(o) if o.status.success() => {}
+        _ => {
+            eprintln!(
+                "skipped: user nobody cannot run porl here (no setpriv, or the binary is private)"
+            );
+            return;
+        }
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    fs::set_permissions(dir.path(), fs::Permissions::from_mode(0o777)).expect("chmod");
+    let theirs = dir.path().join("root.txt");
+    fs::write(&theirs, "root's\n").expect("write");
+    fs::set_permissions(&theirs, fs::Permissions::from_mode(0o644)).expect("chmod");
+    let out = as_nobody()
+        .args(["generate", "rooms", "1", "-o"])
+        .arg(&theirs)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("porl runs");
+    assert_refused(&out, "porl::output_read_only");
+    assert_eq!(fs::read_to_string(&theirs).expect("read"), "root's\n");
+    assert_eq!(leftovers(dir.path(), &["root.txt"]), Vec::<String>::new());
+}
+
 #[test]
 fn a_directory_is_an_error() {
     let dir = tempfile::tempdir().expect("temp dir");
