@@ -157,6 +157,22 @@ fn a_character_device_is_written_through_not_replaced() {
     assert_eq!(leftovers(dir.path(), &["null"]), Vec::<String>::new());
 }
 
+/// A socket file cannot be opened for writing: an error, and the socket
+/// stays (the old code renamed a file onto it).
+#[test]
+fn a_socket_is_an_error_not_replaced() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let sock = dir.path().join("sock");
+    let _listener = std::os::unix::net::UnixListener::bind(&sock).expect("bind");
+    let out = generate_to(&sock);
+    assert_refused(&out, "porl::output_file");
+    let ft = fs::symlink_metadata(&sock)
+        .expect("still there")
+        .file_type();
+    assert!(ft.is_socket(), "the socket was replaced by {ft:?}");
+    assert_eq!(leftovers(dir.path(), &["sock"]), Vec::<String>::new());
+}
+
 /// A symlink to this process's standard output (what `/dev/stdout` is): the
 /// text arrives on the pipe and the link stays.
 #[test]

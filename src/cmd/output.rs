@@ -8,8 +8,8 @@
 //!   `.NAME.porl-tmp-PID-XXXXXX` beside it, fsynced, renamed onto it;
 //! - a symlink is followed, and its final target is replaced (a dangling one
 //!   gets its target created); the link itself is left alone;
-//! - a character or block device, a FIFO or a socket is opened and written
-//!   straight through, never replaced;
+//! - a character or block device or a FIFO is opened and written straight
+//!   through, never replaced; a socket cannot be opened, so it is an error;
 //! - a directory, a read-only target or a missing directory is an error, and
 //!   the target is left untouched;
 //! - a new file gets 0644 minus the umask, an existing one keeps its mode
@@ -251,8 +251,9 @@ fn refuse_read_only(path: &Path, m: &Metadata) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// A device, FIFO or socket: opened for writing (a FIFO waits for its
-/// reader) and written in place. A reader that leaves early ends it quietly.
+/// A device or FIFO: opened for writing (a FIFO waits for its reader) and
+/// written in place; a reader that leaves early ends it quietly. A socket
+/// is never replaced either, but open(2) refuses it (ENXIO): an error.
 fn straight_through(
     path: &Path,
     m: &Metadata,
