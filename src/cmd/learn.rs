@@ -128,10 +128,6 @@ pub fn run(a: LearnArgs) -> Result<()> {
     }
     bar.finish_and_clear();
 
-    if let Some(path) = &a.csv {
-        super::write_atomic(path, |w| porl::learn::write_csv(w, &results))?;
-    }
-
     let all: Vec<&[Episode]> = results.iter().map(|(_, e)| e.as_slice()).collect();
     let log = curve::wants_log(&all);
     let lo = all
@@ -145,6 +141,35 @@ pub fn run(a: LearnArgs) -> Result<()> {
         .iter()
         .map(|(_, e)| curve::curve(e, a.runs, &edges))
         .collect();
+
+    // The drawing is the last step that can fail: every file is written
+    // after it, so a failure leaves no file behind.
+    let svg = match &a.plot {
+        None => None,
+        Some(_) => {
+            let fig = plot::Figure {
+                title: format!(
+                    "{}: {} runs each, epsilon {}",
+                    cm.model.name, a.runs, a.epsilon
+                ),
+                series: results
+                    .iter()
+                    .zip(&curves)
+                    .map(|((m, _), c)| plot::Series {
+                        label: m.to_string(),
+                        points: c,
+                    })
+                    .collect(),
+                optimum: opt.as_ref().ok().copied(),
+                log_x: log,
+                note: opt.as_ref().err().cloned(),
+            };
+            Some(plot::svg(&fig).map_err(|e| miette!("{e}"))?)
+        }
+    };
+    if let Some(path) = &a.csv {
+        super::write_atomic(path, |w| porl::learn::write_csv(w, &results))?;
+    }
 
     let mut out = String::new();
     macro_rules! say {
@@ -216,25 +241,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
     }
     super::emit(None, &out)?;
 
-    if let Some(path) = &a.plot {
-        let fig = plot::Figure {
-            title: format!(
-                "{}: {} runs each, epsilon {}",
-                cm.model.name, a.runs, a.epsilon
-            ),
-            series: results
-                .iter()
-                .zip(&curves)
-                .map(|((m, _), c)| plot::Series {
-                    label: m.to_string(),
-                    points: c,
-                })
-                .collect(),
-            optimum: opt.as_ref().ok().copied(),
-            log_x: log,
-            note: opt.as_ref().err().cloned(),
-        };
-        let svg = plot::svg(&fig).map_err(|e| miette!("{e}"))?;
+    if let (Some(path), Some(svg)) = (&a.plot, &svg) {
         super::write_atomic(path, |w| w.write_all(svg.as_bytes()))?;
     }
     Ok(())
