@@ -334,6 +334,42 @@ fn a_path_in_a_missing_folder_is_an_error() {
     assert_eq!(leftovers(dir.path(), &[]), Vec::<String>::new());
 }
 
+/// A target that would be refused is refused before the computation, and
+/// then no other file is written: learn's CSV is not left without its plot.
+#[test]
+fn a_bad_target_is_refused_before_any_work_or_file() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let csv = dir.path().join("episodes.csv");
+    let t0 = Instant::now();
+    let out = porl()
+        .args([
+            "learn",
+            "domains/one_room.dom",
+            "--method",
+            "flat:0.1",
+            "--runs",
+            "1",
+            "--steps",
+            "5000",
+            "--csv",
+        ])
+        .arg(&csv)
+        .arg("--plot")
+        .arg(dir.path().join("missing/curve.svg"))
+        .output()
+        .expect("porl runs");
+    assert_refused(&out, "porl::output_missing_directory");
+    assert!(
+        !csv.exists(),
+        "the CSV was written although the plot cannot be"
+    );
+    assert!(
+        !String::from_utf8_lossy(&out.stderr).contains("optimum"),
+        "the optimum was computed before the refusal"
+    );
+    assert!(t0.elapsed() < Duration::from_secs(60));
+}
+
 /// A new file gets 0644 minus the umask.
 #[test]
 fn a_new_file_gets_0644_minus_the_umask() {

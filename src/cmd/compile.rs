@@ -7,6 +7,7 @@ use porl::render::{render_dot, render_json, render_text};
 use crate::args::{CompileArgs, HierarchyFormat};
 
 pub fn run(a: CompileArgs) -> Result<()> {
+    super::output::preflight(a.output.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     let choice = super::choice(&cm, &a.discovery);
     let h = decompose(&cm, choice, a.domain.max_states).map_err(decompose_error)?;

@@ -6,6 +6,7 @@ use porl::export::{write_flat_json, ExportError};
 use crate::args::ExportArgs;
 
 pub fn run(a: ExportArgs) -> Result<()> {
+    super::output::preflight(a.output.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     cm.check_limit(a.domain.max_states)
         .map_err(super::limit_error)?;

@@ -66,6 +66,8 @@ fn optimum(cm: &porl::model::Compiled, limit: u64) -> std::result::Result<f64, S
 
 pub fn run(a: LearnArgs) -> Result<()> {
     validate(&a)?;
+    super::output::preflight(a.csv.as_deref())?;
+    super::output::preflight(a.plot.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     cm.sample_start(&mut porl::model::rng(0))
         .ok_or_else(|| miette!("the start condition holds in no valid, non-terminal state"))?;

@@ -150,6 +150,43 @@ pub fn emit(path: Option<&Path>, text: &str) -> miette::Result<()> {
     Ok(())
 }
 
+/// Refuse now a target that [`write_atomic`] would refuse later (a directory,
+/// a read-only file, a missing folder), so that a long computation does not
+/// end in an error it could have given at the start. Nothing is written;
+/// `write_atomic` checks again when it writes.
+pub fn preflight(path: Option<&Path>) -> Result<(), OutputError> {
+    let Some(path) = path else { return Ok(()) };
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Err(OutputError::IsDirectory {
+            path: path.to_path_buf(),
+        }),
+        Ok(m) => refuse_read_only(path, &m),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            new_file_folder(path, &dangling_target(path)?).map(drop)
+        }
+        Err(e) => Err(io_err(path, "cannot inspect it", e)),
+    }
+}
+
+/// The folder a new file `target` (for the path `path`) goes in, which must
+/// exist.
+fn new_file_folder<'a>(path: &Path, target: &'a Path) -> Result<&'a Path, OutputError> {
+    let dir = parent(target);
+    match std::fs::metadata(dir) {
+        Ok(d) if d.is_dir() => Ok(dir),
+        Ok(_) => Err(io_err(
+            path,
+            "its parent is not a directory",
+            io::Error::from_raw_os_error(libc::ENOTDIR),
+        )),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Err(OutputError::MissingDirectory {
+            path: path.to_path_buf(),
+            dir: dir.to_path_buf(),
+        }),
+        Err(e) => Err(io_err(path, "cannot inspect its directory", e)),
+    }
+}
+
 /// Write through `fill` to `path` by the rules of this module: a regular
 /// file (or a new one) whole or not at all, a special file straight through.
 pub fn write_atomic(
@@ -172,22 +209,8 @@ pub fn write_atomic(
         }
         Err(e) if e.kind() == io::ErrorKind::NotFound => {
             let target = dangling_target(path)?;
-            let dir = parent(&target);
-            match std::fs::metadata(dir) {
-                Ok(d) if d.is_dir() => replace(path, &target, None, fill),
-                Ok(_) => Err(io_err(
-                    path,
-                    "its parent is not a directory",
-                    io::Error::from_raw_os_error(libc::ENOTDIR),
-                )),
-                Err(e) if e.kind() == io::ErrorKind::NotFound => {
-                    Err(OutputError::MissingDirectory {
-                        path: path.to_path_buf(),
-                        dir: dir.to_path_buf(),
-                    })
-                }
-                Err(e) => Err(io_err(path, "cannot inspect its directory", e)),
-            }
+            new_file_folder(path, &target)?;
+            replace(path, &target, None, fill)
         }
         Err(e) => Err(io_err(path, "cannot inspect it", e)),
     }

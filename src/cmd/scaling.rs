@@ -66,6 +66,7 @@ fn measure(n: u32, max_states: u64, timings: bool) -> Result<Row> {
 }
 
 pub fn run(a: ScalingArgs) -> Result<()> {
+    super::output::preflight(a.svg.as_deref())?;
     let mut rows = Vec::new();
     let mut n = 1u32;
     while n <= a.max_n {

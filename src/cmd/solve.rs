@@ -21,6 +21,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
             a.tolerance
         ));
     }
+    super::output::preflight(a.policy.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     let limit = a.domain.max_states;
     let start = cm.start_states(limit).map_err(super::limit_error)?;
