@@ -193,6 +193,36 @@ fn a_link_to_standard_output_writes_to_the_pipe() {
     );
 }
 
+/// `-o /dev/stdout` with standard output appended to a log (`>> log`): the
+/// output goes after what the log held, and the log is not replaced.
+#[test]
+fn a_link_to_an_appended_log_appends_to_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let log = dir.path().join("log");
+    fs::write(&log, "previous\n").expect("write");
+    let link = dir.path().join("stdout");
+    std::os::unix::fs::symlink("/proc/self/fd/1", &link).expect("symlink");
+    let appended = fs::OpenOptions::new()
+        .append(true)
+        .open(&log)
+        .expect("open the log");
+    let status = spawn_porl()
+        .args(["generate", "rooms", "1", "-o"])
+        .arg(&link)
+        .stdout(appended)
+        .status()
+        .expect("porl runs");
+    assert!(status.success());
+    assert_eq!(
+        fs::read_to_string(&log).expect("read"),
+        format!("previous\n{}", rooms_1())
+    );
+    assert_eq!(
+        fs::read_link(&link).expect("still a link"),
+        Path::new("/proc/self/fd/1")
+    );
+}
+
 #[test]
 fn a_symlink_is_followed_and_its_target_replaced_keeping_its_mode() {
     let dir = tempfile::tempdir().expect("temp dir");

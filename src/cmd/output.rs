@@ -10,6 +10,8 @@
 //!   gets its target created); the link itself is left alone;
 //! - a character or block device or a FIFO is opened and written straight
 //!   through, never replaced; a socket cannot be opened, so it is an error;
+//!   so is a file reached through /proc (`/dev/stdout` into `>> log`),
+//!   appended to;
 //! - a directory, a read-only target or a missing directory is an error, and
 //!   the target is left untouched;
 //! - a new file gets 0644 minus the umask, an existing one keeps its mode
@@ -199,7 +201,7 @@ pub fn write_atomic(
         }),
         Ok(m) => {
             refuse_read_only(path, &m)?;
-            if m.is_file() {
+            if m.is_file() && !through_proc(path) {
                 let real = std::fs::canonicalize(path)
                     .map_err(|e| io_err(path, "cannot resolve the path", e))?;
                 replace(path, &real, Some(&m), fill)
@@ -249,6 +251,25 @@ fn dangling_target(path: &Path) -> Result<PathBuf, OutputError> {
     ))
 }
 
+/// Whether following `path` goes through /proc: `/dev/stdout`, `/dev/fd/N`
+/// and `/proc/self/fd/N` name a file some process has open (say, a shell's
+/// `>> log`), and that open file, not its name, is the target. Renaming a
+/// new file onto the name would throw away what the log held.
+fn through_proc(path: &Path) -> bool {
+    let mut at = path.to_path_buf();
+    for _ in 0..40 {
+        if std::fs::canonicalize(parent(&at)).is_ok_and(|d| d.starts_with("/proc")) {
+            return true;
+        }
+        match std::fs::read_link(&at) {
+            Ok(to) if to.is_absolute() => at = to,
+            Ok(to) => at = parent(&at).join(to),
+            Err(_) => return false,
+        }
+    }
+    false
+}
+
 /// An existing target the user may not write is refused. Root may write
 /// anything, so for root the owner's write bit decides.
 fn refuse_read_only(path: &Path, m: &Metadata) -> Result<(), OutputError> {
@@ -274,8 +295,9 @@ fn refuse_read_only(path: &Path, m: &Metadata) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// A device or FIFO: opened for writing (a FIFO waits for its reader) and
-/// written in place; a reader that leaves early ends it quietly. A socket
+/// A device, FIFO or a file reached through /proc: opened for writing (a
+/// FIFO waits for its reader) and written in place; a reader that leaves
+/// early ends it quietly. A socket
 /// is never replaced either, but open(2) refuses it (ENXIO): an error.
 fn straight_through(
     path: &Path,
@@ -288,8 +310,11 @@ fn straight_through(
     } else {
         "cannot open it for writing"
     };
+    // A regular file reached through /proc is appended to, as writes to
+    // the open file would be (a `>` redirection truncated it already).
     let f = OpenOptions::new()
         .write(true)
+        .append(m.is_file())
         .open(path)
         .map_err(|e| io_err(path, what, e))?;
     let mut w = io::BufWriter::new(f);
