@@ -9,9 +9,9 @@
 //! - a symlink is followed, and its final target is replaced (a dangling one
 //!   gets its target created); the link itself is left alone;
 //! - a character or block device or a FIFO is opened and written straight
-//!   through, never replaced; a socket cannot be opened, so it is an error;
-//!   so is a file reached through /proc (`/dev/stdout` into `>> log`),
-//!   appended to;
+//!   through, never replaced, and so is a regular file reached through
+//!   /proc (`/dev/stdout` into `>> log`), appended to; a socket cannot be
+//!   opened, so it is an error;
 //! - a directory, a read-only target or a missing directory is an error, and
 //!   the target is left untouched;
 //! - a new file gets 0644 minus the umask, an existing one keeps its mode
