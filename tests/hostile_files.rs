@@ -417,6 +417,33 @@ fn a_new_file_gets_0644_minus_the_umask() {
     assert_eq!(mode(&new), 0o640);
 }
 
+/// A write that fails half-way (here the file size limit, `ulimit -f`, with
+/// SIGXFSZ ignored so that write(2) returns EFBIG) removes the temporary
+/// file, leaves the target as it was and says `porl::output_file`.
+#[test]
+fn a_failed_write_removes_the_temporary_file_and_keeps_the_target() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let target = dir.path().join("flat.json");
+    fs::write(&target, "old export\n").expect("write");
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 100 && exec \"$0\" export domains/breakfast.dom -o \"$1\"")
+        .arg(assert_cmd::cargo::cargo_bin("porl"))
+        .arg(&target)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("sh runs");
+    assert_refused(&out, "porl::output_file");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("File too large"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(fs::read_to_string(&target).expect("read"), "old export\n");
+    assert_eq!(leftovers(dir.path(), &["flat.json"]), Vec::<String>::new());
+}
+
 /// A temporary file that a SIGKILLed porl left beside the target is removed
 /// by the next write once its process is gone; a live one is kept.
 #[test]
