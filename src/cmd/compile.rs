@@ -8,6 +8,7 @@ use porl::render::{render_dot, render_json, render_text};
 use crate::args::{CompileArgs, HierarchyFormat};
 
 pub fn run(a: CompileArgs) -> Result<()> {
+    super::output::preflight(a.output.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     let choice = super::choice(&cm, &a.discovery);
     let limit = a.domain.max_states;

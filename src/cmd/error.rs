@@ -35,14 +35,6 @@ pub enum CliError {
         help("this is a bug in porl's plotting: please report it with the command")
     )]
     Draw { what: String, why: String },
-
-    /// Standard output cannot be written (other than a closed pipe).
-    #[error("cannot write to standard output: {0}")]
-    #[diagnostic(
-        code(porl::stdout),
-        help("check where standard output goes (a full disk, a closed terminal)")
-    )]
-    Stdout(#[source] std::io::Error),
 }
 
 impl CliError {
@@ -59,14 +51,60 @@ impl CliError {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cmd::output::OutputError;
 
     fn variant(e: &CliError) -> usize {
         match e {
             CliError::InvalidOption { .. } => 0,
             CliError::ReadFile { .. } => 1,
             CliError::Draw { .. } => 2,
-            CliError::Stdout(_) => 3,
         }
+    }
+
+    fn output_variant(e: &OutputError) -> usize {
+        match e {
+            OutputError::IsDirectory { .. } => 0,
+            OutputError::ReadOnly { .. } => 1,
+            OutputError::MissingDirectory { .. } => 2,
+            OutputError::Io { .. } => 3,
+            OutputError::Stdout { .. } => 4,
+        }
+    }
+
+    fn assert_coded(e: &dyn Diagnostic) {
+        let code = e.code().map(|c| c.to_string()).unwrap_or_default();
+        assert!(code.starts_with("porl::"), "{e}: `{code}`");
+        assert!(e.help().is_some(), "{e}: no help");
+    }
+
+    #[test]
+    fn every_output_error_has_a_porl_code_and_help() {
+        let p = || std::path::PathBuf::from("out.json");
+        let all = [
+            OutputError::IsDirectory { path: p() },
+            OutputError::ReadOnly {
+                path: p(),
+                mode: 0o444,
+            },
+            OutputError::MissingDirectory {
+                path: p(),
+                dir: "nowhere".into(),
+            },
+            OutputError::Io {
+                path: p(),
+                what: "write",
+                source: std::io::Error::other("full"),
+            },
+            OutputError::Stdout {
+                source: std::io::Error::other("full"),
+            },
+        ];
+        let mut seen = [false; 5];
+        for e in &all {
+            seen[output_variant(e)] = true;
+            assert_coded(e);
+        }
+        assert!(seen.iter().all(|&s| s));
     }
 
     #[test]
@@ -81,14 +119,11 @@ mod tests {
                 what: "x.svg".into(),
                 why: "no font".into(),
             },
-            CliError::Stdout(std::io::Error::other("full")),
         ];
-        let mut seen = [false; 4];
+        let mut seen = [false; 3];
         for e in &all {
             seen[variant(e)] = true;
-            let code = e.code().map(|c| c.to_string()).unwrap_or_default();
-            assert!(code.starts_with("porl::"), "{e}: `{code}`");
-            assert!(e.help().is_some());
+            assert_coded(e);
         }
         assert!(seen.iter().all(|&s| s));
     }

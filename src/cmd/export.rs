@@ -6,6 +6,7 @@ use porl::export::write_flat_json;
 use crate::args::ExportArgs;
 
 pub fn run(a: ExportArgs) -> Result<()> {
+    super::output::preflight(a.output.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     let limit = a.domain.max_states;
     cm.check_limit(limit).map_err(porl::Error::from)?;
@@ -16,13 +17,8 @@ pub fn run(a: ExportArgs) -> Result<()> {
         })
     };
     match &a.output {
-        Some(p) => super::write_atomic(p, fill),
-        None => {
-            let stdout = std::io::stdout();
-            let mut lock = std::io::BufWriter::new(stdout.lock());
-            fill(&mut lock)
-                .and_then(|_| std::io::Write::flush(&mut lock))
-                .map_err(|e| super::error::CliError::Stdout(e).into())
-        }
+        Some(p) => super::write_atomic(p, fill)?,
+        None => super::output::stream_stdout(fill)?,
     }
+    Ok(())
 }

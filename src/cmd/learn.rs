@@ -1,6 +1,7 @@
 //! `porl learn`: run learning methods, write the episodes as CSV, draw the
 //! curves, and summarise how fast each method approached the optimum.
 
+use std::fmt::Write;
 use std::io::IsTerminal;
 use std::time::Instant;
 
@@ -56,6 +57,8 @@ fn optimum(cm: &porl::model::Compiled, limit: u64) -> std::result::Result<f64, S
 
 pub fn run(a: LearnArgs) -> Result<()> {
     validate(&a)?;
+    super::output::preflight(a.csv.as_deref())?;
+    super::output::preflight(a.plot.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     cm.sample_start(&mut porl::model::rng(0))
         .ok_or(porl::Error::NoStartState)?;
@@ -75,10 +78,10 @@ pub fn run(a: LearnArgs) -> Result<()> {
         let t0 = Instant::now();
         let o = optimum(&cm, a.domain.max_states);
         if let Ok(v) = &o {
-            eprintln!(
-                "optimum (flat value iteration, mean over the start distribution): {v:.4} in {:.1}s",
+            super::output::eprint(&format!(
+                "optimum (flat value iteration, mean over the start distribution): {v:.4} in {:.1}s\n",
                 t0.elapsed().as_secs_f64()
-            );
+            ));
         }
         o
     };
@@ -117,10 +120,6 @@ pub fn run(a: LearnArgs) -> Result<()> {
     }
     bar.finish_and_clear();
 
-    if let Some(path) = &a.csv {
-        super::write_atomic(path, |w| porl::learn::write_csv(w, &results))?;
-    }
-
     let all: Vec<&[Episode]> = results.iter().map(|(_, e)| e.as_slice()).collect();
     let log = curve::wants_log(&all);
     let lo = all
@@ -135,21 +134,63 @@ pub fn run(a: LearnArgs) -> Result<()> {
         .map(|(_, e)| curve::curve(e, a.runs, &edges))
         .collect();
 
-    println!("domain     {}", cm.model.name);
-    println!(
+    // The drawing is the last step that can fail: every file is written
+    // after it, so a failure leaves no file behind.
+    let svg = match &a.plot {
+        None => None,
+        Some(path) => {
+            let fig = plot::Figure {
+                title: format!(
+                    "{}: {} runs each, epsilon {}",
+                    cm.model.name, a.runs, a.epsilon
+                ),
+                series: results
+                    .iter()
+                    .zip(&curves)
+                    .map(|((m, _), c)| plot::Series {
+                        label: m.to_string(),
+                        points: c,
+                    })
+                    .collect(),
+                optimum: opt.as_ref().ok().copied(),
+                log_x: log,
+                note: opt.as_ref().err().cloned(),
+            };
+            Some(plot::svg(&fig).map_err(|e| CliError::Draw {
+                what: path.display().to_string(),
+                why: e.to_string(),
+            })?)
+        }
+    };
+    if let Some(path) = &a.csv {
+        super::write_atomic(path, |w| porl::learn::write_csv(w, &results))?;
+    }
+
+    let mut out = String::new();
+    macro_rules! say {
+        ($($t:tt)*) => {{
+            let _ = writeln!(out, $($t)*);
+        }};
+    }
+    say!("domain     {}", cm.model.name);
+    say!(
         "runs       {}   steps per run {}   seed {}   epsilon {}   episode cap {}",
-        a.runs, a.steps, a.seed, a.epsilon, a.episode_cap
+        a.runs,
+        a.steps,
+        a.seed,
+        a.epsilon,
+        a.episode_cap
     );
     match &opt {
-        Ok(v) => println!(
+        Ok(v) => say!(
             "optimum    {v:.4} (flat value iteration at the start distribution); {:.0}% target {:.4}",
             FRACTION * 100.0,
             curve::threshold(*v, FRACTION)
         ),
-        Err(why) => println!("{why}"),
+        Err(why) => say!("{why}"),
     }
     for n in &notes {
-        println!("note       {n}");
+        say!("note       {n}");
     }
     let mut reach: Vec<Option<f64>> = Vec::new();
     for (k, (m, e)) in results.iter().enumerate() {
@@ -159,7 +200,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
             curve::steps_to_reach(&curves[k], a.runs, curve::threshold(o, FRACTION))
         });
         reach.push(r);
-        println!(
+        say!(
             "{:<10} episodes {finished:>9}   mean return (per run, then over runs) in the last 10% of steps {}   {}   {:.1}s",
             m.to_string(),
             fin.map_or("n/a".to_string(), |f| format!("{f:.3}")),
@@ -186,36 +227,16 @@ pub fn run(a: LearnArgs) -> Result<()> {
                     ),
                     (None, _) => "n/a (po-hrl did not reach the target)".to_string(),
                 };
-                println!(
+                say!(
                     "ratio      steps to {:.0}% of the optimum, {f} : po-hrl = {line}",
                     FRACTION * 100.0
                 );
             }
         }
     }
+    super::emit(None, &out)?;
 
-    if let Some(path) = &a.plot {
-        let fig = plot::Figure {
-            title: format!(
-                "{}: {} runs each, epsilon {}",
-                cm.model.name, a.runs, a.epsilon
-            ),
-            series: results
-                .iter()
-                .zip(&curves)
-                .map(|((m, _), c)| plot::Series {
-                    label: m.to_string(),
-                    points: c,
-                })
-                .collect(),
-            optimum: opt.as_ref().ok().copied(),
-            log_x: log,
-            note: opt.as_ref().err().cloned(),
-        };
-        let svg = plot::svg(&fig).map_err(|e| CliError::Draw {
-            what: path.display().to_string(),
-            why: e.to_string(),
-        })?;
+    if let (Some(path), Some(svg)) = (&a.plot, &svg) {
         super::write_atomic(path, |w| w.write_all(svg.as_bytes()))?;
     }
     Ok(())

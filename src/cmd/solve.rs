@@ -27,6 +27,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
     if a.episode_cap == 0 {
         return Err(CliError::option("episode-cap", "at least 1", a.episode_cap).into());
     }
+    super::output::preflight(a.policy.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     let limit = a.domain.max_states;
     let start = cm.start_states(limit).map_err(porl::Error::from)?;
