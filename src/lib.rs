@@ -1,10 +1,9 @@
-//! porl: a declarative language and compiler for factored Markov decision
-//! problems, solved with partial-order hierarchical reinforcement learning.
-//!
-//! The pipeline, stage by stage, is in `docs/architecture.md`.
+#![doc = include_str!("../docs/architecture.md")]
+
+mod check;
+mod syntax;
 
 pub mod baseline;
-pub mod check;
 pub mod decompose;
 pub mod diagnostics;
 pub mod episode;
@@ -16,12 +15,15 @@ pub mod model;
 pub mod numeric;
 pub mod render;
 pub mod solve;
-pub mod syntax;
 
+pub use check::ENUMERATION_LIMIT;
+pub use decompose::{decompose, Choice, Hierarchy};
+pub use diagnostics::Report;
 pub use error::Error;
-
-use diagnostics::Report;
-use model::Compiled;
+pub use model::{Compiled, Model, State, Value};
+pub use solve::{solve_flat, solve_hierarchical, HierarchicalPolicy, SolveOptions};
+/// The parse stage alone, for tools that read the spanned AST.
+pub use syntax::{ast, parse};
 
 /// The front end in one call: parses `src` (named `name` in messages),
 /// checks and lowers it with the `--set` `overrides`, compiles the model

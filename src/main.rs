@@ -8,7 +8,21 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let cli = args::Cli::parse();
+    let cli = match args::Cli::try_parse() {
+        Ok(cli) => cli,
+        // `--help` and `--version` are answers, not errors.
+        Err(e) if !e.use_stderr() => {
+            let _ = cmd::output::print(&e.render().to_string());
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            let report = miette::Report::new(cmd::error::CliError::Usage {
+                message: e.render().to_string().trim_end().to_string(),
+            });
+            cmd::output::eprint(&format!("{report:?}\n"));
+            return ExitCode::from(1);
+        }
+    };
     let result = match cli.command {
         args::Command::Check(a) => cmd::check::run(a),
         args::Command::Generate(a) => cmd::generate::run(a),

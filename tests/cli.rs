@@ -99,7 +99,8 @@ fn an_unknown_override_is_a_diagnostic() {
     porl()
         .args(["check", "domains/one_room.dom", "--set", "slip"])
         .assert()
-        .code(2)
+        .code(1)
+        .stderr(predicate::str::contains("porl::usage"))
         .stderr(predicate::str::contains("expected NAME=VALUE"));
 }
 

@@ -255,7 +255,7 @@ fn truncated_sources_never_panic() {
             let prefix = &src[..end];
             // Whole domains can have large state spaces: parse them only.
             let result = if is_domain {
-                porl::syntax::parse(prefix)
+                porl::parse(prefix)
                     .map(|_| ())
                     .map_err(|e| Report::new("p.dom", prefix, e))
             } else {

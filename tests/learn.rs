@@ -239,18 +239,21 @@ fn plot_is_an_svg_with_every_method_and_the_optimum() {
 #[test]
 fn cli_rejects_bad_input() {
     let root = env!("CARGO_MANIFEST_DIR");
-    // An unknown method is a usage error.
+    // An unknown method is a usage error: exit status 1 and a porl:: code,
+    // like every other bad input.
     porl()
         .args(["learn", "domains/one_room.dom", "--method", "sarsa"])
         .current_dir(root)
         .assert()
-        .code(2)
-        .stderr(predicate::str::contains("unknown method `sarsa`"));
+        .code(1)
+        .stderr(predicate::str::contains("porl::usage"))
+        .stderr(predicate::str::contains("unknown method"))
+        .stderr(predicate::str::contains("`sarsa`"));
     porl()
         .args(["learn", "domains/one_room.dom", "--method", "flat:0"])
         .current_dir(root)
         .assert()
-        .code(2)
+        .code(1)
         .stderr(predicate::str::contains("(0, 1]"));
     porl()
         .args(["learn", "domains/one_room.dom", "--method", "flat:0.1"])

@@ -34,13 +34,13 @@ pub fn run(a: CheckArgs) -> Result<()> {
     let actions = m.actions.len() as u128;
     let _ = writeln!(out);
     let _ = writeln!(out, "valid states |S|   {}", group(states));
-    if cm.space.len() > porl::check::ENUMERATION_LIMIT {
+    if cm.space.len() > porl::ENUMERATION_LIMIT {
         let _ = writeln!(
             out,
             "                   (counted, not enumerated: the product has {} states, \
              more than the {} the state checks enumerate)",
             group(cm.space.len()),
-            group(porl::check::ENUMERATION_LIMIT)
+            group(porl::ENUMERATION_LIMIT)
         );
     }
     let _ = writeln!(out, "actions |A|        {}", actions);

@@ -28,6 +28,14 @@ pub enum CliError {
         source: std::io::Error,
     },
 
+    /// The command line does not parse (clap's message, with the usage).
+    #[error("{message}")]
+    #[diagnostic(
+        code(porl::usage),
+        help("`porl help` lists the commands, `porl help COMMAND` their options")
+    )]
+    Usage { message: String },
+
     /// A plot that cannot be drawn.
     #[error("cannot draw {what}: {why}")]
     #[diagnostic(
@@ -58,6 +66,7 @@ mod tests {
             CliError::InvalidOption { .. } => 0,
             CliError::ReadFile { .. } => 1,
             CliError::Draw { .. } => 2,
+            CliError::Usage { .. } => 3,
         }
     }
 
@@ -119,8 +128,11 @@ mod tests {
                 what: "x.svg".into(),
                 why: "no font".into(),
             },
+            CliError::Usage {
+                message: "unexpected argument '--x'".into(),
+            },
         ];
-        let mut seen = [false; 3];
+        let mut seen = [false; 4];
         for e in &all {
             seen[variant(e)] = true;
             assert_coded(e);

@@ -21,7 +21,7 @@ use smallvec::SmallVec;
 use crate::diagnostics::Report;
 
 use super::space::{Packed, Space, State, Values};
-use super::types::{ActionKind, Dir, Effect, Model, Placement, Slip, Step, Value, VariableKind};
+use super::types::{ActionKind, Dir, Effect, Model, Placement, Slip, Step, Value};
 
 /// One outcome of a (state, action) pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -351,7 +351,10 @@ impl Compiled {
 
     /// Whether `state` is terminal (satisfies a goal).
     pub fn is_terminal(&self, state: State) -> bool {
-        self.goal_of(state).is_some()
+        match &self.terminal_bits {
+            Some(bits) => bits[(state >> 6) as usize] >> (state & 63) & 1 == 1,
+            None => self.goal_of(state).is_some(),
+        }
     }
 
     /// The outcome of a step that makes `changes` and earned `reward`: the
@@ -732,13 +735,5 @@ impl Compiled {
             })
             .collect();
         format!("({})", parts.join(", "))
-    }
-
-    /// The number of cells of a cell variable, or `None` for other kinds.
-    pub fn cell_count(&self, var: usize) -> Option<u32> {
-        match self.model.vars[var].kind {
-            VariableKind::Cell { grid, .. } => Some(self.model.grids[grid].cells()),
-            _ => None,
-        }
     }
 }

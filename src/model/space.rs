@@ -3,7 +3,7 @@
 
 use strength_reduce::StrengthReducedU64;
 
-use super::types::{CmpOp, Cond, Model, Placement, Value, VariableKind};
+use super::types::{CmpOp, Cond, Model, Placement, Value};
 
 /// A state: its mixed-radix index over the full product of the variables.
 pub type State = u64;
@@ -55,11 +55,6 @@ impl Space {
     /// Whether the product is empty.
     pub fn is_empty(&self) -> bool {
         self.len == 0
-    }
-
-    /// Whether every state index fits in a `u64`.
-    pub fn fits_u64(&self) -> bool {
-        self.len <= u64::MAX as u128
     }
 
     /// Number of variables.
@@ -196,26 +191,9 @@ impl Model {
         }
     }
 
-    /// Whether these values form a valid state: every encoded object's values
-    /// are the code of some cell.
-    pub fn is_valid<V: Values + ?Sized>(&self, values: &V) -> bool {
-        self.objects
-            .iter()
-            .enumerate()
-            .all(|(o, obj)| match obj.placement {
-                Placement::CellVar { .. } => true,
-                Placement::Encoded { .. } => self.object_cell(o, values).is_some(),
-            })
-    }
-
     /// The integer (for a range variable) or label of a value.
     pub fn label(&self, var: usize, value: Value) -> &str {
         &self.vars[var].labels[value as usize]
-    }
-
-    /// Whether variable `var` is a plain integer range.
-    pub fn is_range(&self, var: usize) -> bool {
-        matches!(self.vars[var].kind, VariableKind::Range { .. })
     }
 }
 

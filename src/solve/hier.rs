@@ -48,7 +48,7 @@
 //! steps are the exit actions themselves (the rooms and mazes) nothing
 //! changes.
 //!
-//! Each subtask is solved by [`solve_ssp`]; a value it cannot reach with
+//! Each subtask is solved by [`solve`]; a value it cannot reach with
 //! probability 1 has value `−∞` there.
 //!
 //! **Root.** `Q(m) = Σ_o p_o (r_o + [not terminal] V(s'_o))` for the outcomes
@@ -56,7 +56,7 @@
 //! `V(s) = max over m available at abstract(s) of [Σ_i V_{i,v_i}(s^i) + Q(m)]`,
 //! `m` unavailable where a subtask value is `−∞`. The states `s'_o` that
 //! matter are the outcomes of the exit actions (the decision points), so the
-//! root is itself a small SSP over them, solved with [`solve_ssp`] (value
+//! root is itself a small SSP over them, solved with [`solve`] (value
 //! iteration after the almost-sure reachability test), and `Q(m)` follows.
 
 use std::collections::HashMap;

@@ -8,4 +8,4 @@
 pub mod ast;
 mod parser;
 
-pub use parser::{parse, PorlParser, Rule};
+pub use parser::parse;
