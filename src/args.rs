@@ -47,6 +47,28 @@ pub struct DomainArgs {
     /// The most states a command may enumerate.
     #[arg(long, value_name = "N", default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
     pub max_states: u64,
+    /// The most memory a stage's tables may take: bytes, or with K, M, G, T.
+    #[arg(long, value_name = "BYTES", default_value = "8G", value_parser = parse_bytes)]
+    pub max_memory: u64,
+}
+
+/// `123`, `64K`, `512M`, `8G`, `1T` (powers of 1024).
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let s = s.trim();
+    let (digits, shift) = match s.char_indices().last() {
+        Some((k, 'K' | 'k')) => (&s[..k], 10),
+        Some((k, 'M' | 'm')) => (&s[..k], 20),
+        Some((k, 'G' | 'g')) => (&s[..k], 30),
+        Some((k, 'T' | 't')) => (&s[..k], 40),
+        _ => (s, 0),
+    };
+    let n: u64 = digits
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a size: write bytes, or a number with K, M, G or T"))?;
+    n.checked_mul(1u64 << shift)
+        .filter(|&b| b > 0)
+        .ok_or_else(|| format!("`{s}` is not a size porl can use (1 byte to 16 EiB)"))
 }
 
 fn parse_set(s: &str) -> Result<(String, f64), String> {
@@ -168,6 +190,9 @@ pub struct StatsArgs {
     pub set: Vec<(String, f64)>,
     #[arg(long, default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
     pub max_states: u64,
+    /// The most memory a stage's tables may take: bytes, or with K, M, G, T.
+    #[arg(long, value_name = "BYTES", default_value = "8G", value_parser = parse_bytes)]
+    pub max_memory: u64,
     #[command(flatten)]
     pub discovery: DiscoveryArgs,
     #[arg(long, value_enum, default_value_t = StatsFormat::Text)]

@@ -5,7 +5,7 @@
 use miette::Diagnostic;
 use thiserror::Error as ThisError;
 
-use crate::model::LimitExceeded;
+use crate::model::{Compiled, LimitExceeded};
 
 /// Why a stage after the front end could not finish.
 #[derive(Debug, ThisError, Diagnostic)]
@@ -25,6 +25,18 @@ pub enum Error {
         help("`--discovery sample` explores instead ({steps} steps by default, which can take long); `--max-states N` raises the limit")
     )]
     TooLargeToEnumerate { size: u128, limit: u64, steps: u64 },
+
+    /// A table that would not fit the memory budget.
+    #[error("{what} would need {}, more than the memory budget of {}", bytes(*needed), bytes(*budget as u128))]
+    #[diagnostic(
+        code(porl::memory_budget),
+        help("raise the budget with `--max-memory BYTES` (for example `--max-memory 16G`), or make the domain smaller")
+    )]
+    MemoryBudget {
+        what: String,
+        needed: u128,
+        budget: u64,
+    },
 
     /// No start state could be drawn.
     #[error("no valid, non-terminal state satisfies the start condition")]
@@ -121,6 +133,36 @@ pub enum Error {
     },
 }
 
+impl Error {
+    /// Fail unless `bytes` for `what` fit the memory budget of `cm`.
+    pub fn check_memory(cm: &Compiled, what: &str, bytes: u128) -> Result<(), Error> {
+        if bytes > cm.memory_budget as u128 {
+            return Err(Error::MemoryBudget {
+                what: what.to_string(),
+                needed: bytes,
+                budget: cm.memory_budget,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Bytes in a readable unit: `3.2 GiB`.
+pub fn bytes(n: u128) -> String {
+    let units = ["bytes", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut x = n as f64;
+    let mut k = 0;
+    while x >= 1024.0 && k + 1 < units.len() {
+        x /= 1024.0;
+        k += 1;
+    }
+    if k == 0 {
+        format!("{n} bytes")
+    } else {
+        format!("{x:.1} {}", units[k])
+    }
+}
+
 impl From<LimitExceeded> for Error {
     fn from(e: LimitExceeded) -> Error {
         Error::StateLimit {
@@ -150,10 +192,11 @@ mod tests {
             Error::Generate { .. } => 9,
             Error::Write { .. } => 10,
             Error::TooLargeToEnumerate { .. } => 11,
+            Error::MemoryBudget { .. } => 12,
         }
     }
 
-    const VARIANTS: usize = 12;
+    const VARIANTS: usize = 13;
 
     fn examples() -> Vec<Error> {
         vec![
@@ -197,7 +240,19 @@ mod tests {
                 limit: 1,
                 steps: 4_000_000_000,
             },
+            Error::MemoryBudget {
+                what: "the flat Q table".into(),
+                needed: 8 << 30,
+                budget: 1 << 30,
+            },
         ]
+    }
+
+    #[test]
+    fn sizes_read_as_units() {
+        assert_eq!(bytes(512), "512 bytes");
+        assert_eq!(bytes(3 << 30), "3.0 GiB");
+        assert_eq!(bytes(1536), "1.5 KiB");
     }
 
     #[test]

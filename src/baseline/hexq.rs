@@ -58,9 +58,7 @@ use smallvec::SmallVec;
 use crate::decompose::scc::regions;
 use crate::decompose::{ChangedSet, Projection};
 use crate::error::Error;
-use crate::model::{
-    ActionKind, Compiled, Delta, LimitExceeded, Overlay, Placement, State, Value, Values,
-};
+use crate::model::{ActionKind, Compiled, Delta, Overlay, Placement, State, Value, Values};
 use crate::numeric::{same_dist, CHUNK};
 
 /// HEXQ's decomposition sizes.
@@ -100,10 +98,13 @@ pub struct HexqLevel {
 /// every variable (indexed by variable); the fastest one is reused as level 1.
 pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, Error> {
     cm.check_limit(limit)?;
+    // One flag byte per product state, and the levels' tables (at most a
+    // few per state).
+    Error::check_memory(cm, "HEXQ's state tables", cm.space.len() * 16)?;
     let tab = Tables::new(cm);
     let rates = change_rates(&tab);
     let order = order_by_rate(&rates);
-    Ok(hexq_ordered(&tab, level1, &order, &rates, limit)?)
+    hexq_ordered(&tab, level1, &order, &rates, limit)
 }
 
 /// No abstract state: the lookup failed.
@@ -792,7 +793,7 @@ fn hexq_ordered(
     order: &[usize],
     rates: &[f64],
     limit: u64,
-) -> Result<Hexq, LimitExceeded> {
+) -> Result<Hexq, Error> {
     let cm = tab.cm;
     cm.check_limit(limit)?;
     let names: Vec<String> = order

@@ -39,9 +39,11 @@ pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
     Ok(cm)
 }
 
-/// Load from the shared domain options.
+/// Load from the shared domain options, with their memory budget.
 pub fn load_domain(d: &DomainArgs) -> Result<Compiled> {
-    load(&d.file, &d.set)
+    let mut cm = load(&d.file, &d.set)?;
+    cm.memory_budget = d.max_memory;
+    Ok(cm)
 }
 
 /// The discovery path the options ask for.

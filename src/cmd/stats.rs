@@ -23,7 +23,8 @@ struct Row {
 pub fn run(a: StatsArgs) -> Result<()> {
     let mut rows = Vec::new();
     for file in &a.files {
-        let cm = super::load(file, &a.set)?;
+        let mut cm = super::load(file, &a.set)?;
+        cm.memory_budget = a.max_memory;
         let choice = super::choice(&cm, &a.discovery);
         let h = decompose(&cm, choice, a.max_states)?;
         let hq = if cm.check_limit(a.max_states).is_ok() {

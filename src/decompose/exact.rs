@@ -6,7 +6,8 @@ use smallvec::SmallVec;
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
-use crate::model::{Compiled, Delta, LimitExceeded, Value};
+use crate::error::Error;
+use crate::model::{Compiled, Delta, Value};
 use crate::numeric::{same_dist, CHUNK};
 
 /// A projected next-value distribution, sorted by symbol.
@@ -145,21 +146,46 @@ impl Chunk {
     }
 }
 
+/// Evidence tables alive at once: one per group of chunks, and the merge.
+pub(crate) fn accumulators() -> u128 {
+    2 * rayon::current_num_threads() as u128 + 1
+}
+
+/// Bytes of one set of per-pair tables of `cm`, `per_pair` bytes a pair.
+pub(crate) fn pair_tables(cm: &Compiled, per_pair: usize) -> u128 {
+    let pairs: u128 = (0..cm.num_vars())
+        .map(|i| cm.space.radix(i) as u128 * cm.num_actions() as u128)
+        .sum();
+    pairs * per_pair as u128
+}
+
 /// Run the exact analysis over every valid, non-terminal state.
-pub fn discover_exact(cm: &Compiled, limit: u64) -> Result<Evidence, LimitExceeded> {
+pub fn discover_exact(cm: &Compiled, limit: u64) -> Result<Evidence, Error> {
     cm.check_limit(limit)?;
+    let per_pair = std::mem::size_of::<PairEvidence>() + std::mem::size_of::<Option<Dist>>();
+    Error::check_memory(
+        cm,
+        "the exact discovery's evidence tables",
+        accumulators() * pair_tables(cm, per_pair),
+    )?;
     let total = cm.space.len() as u64;
     let chunk = CHUNK;
     let chunks: Vec<(u64, u64)> = (0..total.div_ceil(chunk))
         .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
         .collect();
+    // A few groups of chunks per thread, each folded into one table: the
+    // number of tables alive stays bounded whatever rayon's splitting.
+    let group = chunks
+        .len()
+        .div_ceil(2 * rayon::current_num_threads())
+        .max(1);
     let merged = chunks
-        .par_iter()
-        .fold(
-            || Chunk::new(cm),
-            |mut acc, &(lo, hi)| {
-                let mut buf = Vec::with_capacity(8);
-                let mut values = vec![0; cm.num_vars()];
+        .par_chunks(group)
+        .map(|g| {
+            let mut acc = Chunk::new(cm);
+            let mut buf = Vec::with_capacity(8);
+            let mut values = vec![0; cm.num_vars()];
+            for &(lo, hi) in g {
                 for s in lo..hi {
                     cm.space.decode(s, &mut values);
                     if !cm.is_valid_values(values.as_slice())
@@ -173,9 +199,9 @@ pub fn discover_exact(cm: &Compiled, limit: u64) -> Result<Evidence, LimitExceed
                         acc.read += 1;
                     }
                 }
-                acc
-            },
-        )
+            }
+            acc
+        })
         .reduce(|| Chunk::new(cm), Chunk::merge);
     Ok(Evidence {
         actions: cm.num_actions(),

@@ -93,6 +93,10 @@ struct Tally {
     internal: Vec<Vec<(u32, f64)>>,
     /// The first variable with a pair that showed too many symbols.
     overflow: Option<usize>,
+    /// Context-row counts this stream may hold (its share of the memory
+    /// budget), and whether a pair was refused its rows for want of it.
+    row_budget: usize,
+    rows_refused: bool,
 }
 
 const NO_ROWS: usize = usize::MAX;
@@ -123,17 +127,34 @@ impl Tally {
             counts: (0..n).map(|i| vec![[0; SYMBOLS]; per(i)]).collect(),
             internal: (0..n).map(|i| vec![(0, 0.0); per(i)]).collect(),
             overflow: None,
+            row_budget: usize::MAX,
+            rows_refused: false,
         }
     }
 
     /// The rows block of pair `idx` of variable `i`, allocated on first use.
-    fn rows_of(&mut self, i: usize, idx: usize) -> usize {
+    fn rows_of(&mut self, i: usize, idx: usize) -> Option<usize> {
         if self.start[i][idx] == NO_ROWS {
+            let held: usize = self.arena.iter().map(Vec::len).sum();
+            if held + self.block[i] > self.row_budget {
+                self.rows_refused = true;
+                return None;
+            }
             self.start[i][idx] = self.arena[i].len();
             let len = self.arena[i].len() + self.block[i];
             self.arena[i].resize(len, 0);
         }
-        self.start[i][idx]
+        Some(self.start[i][idx])
+    }
+
+    /// Bytes of one stream's fixed per-pair tables.
+    fn fixed_bytes(cm: &Compiled) -> u128 {
+        let per_pair = std::mem::size_of::<PairEvidence>()
+            + std::mem::size_of::<SmallVec<[Value; SYMBOLS]>>()
+            + std::mem::size_of::<usize>()
+            + std::mem::size_of::<[u32; SYMBOLS]>()
+            + std::mem::size_of::<(u32, f64)>();
+        super::exact::pair_tables(cm, per_pair)
     }
 
     fn observe(
@@ -189,7 +210,9 @@ impl Tally {
             if self.symbols[i][idx].len() < 2 {
                 continue;
             }
-            let base = self.rows_of(i, idx);
+            let Some(base) = self.rows_of(i, idx) else {
+                continue;
+            };
             let arena = &mut self.arena[i];
             for (j, &w) in values.iter().enumerate() {
                 if j != i {
@@ -223,6 +246,10 @@ impl Tally {
     /// Fold another stream in: symbol slots are remapped by value.
     fn merge(mut self, other: Tally) -> Tally {
         self.overflow = self.overflow.or(other.overflow);
+        self.rows_refused |= other.rows_refused;
+        // The merged rows are the union of the streams' rows, which their
+        // own shares bound already.
+        self.row_budget = usize::MAX;
         for i in 0..self.pairs.len() {
             for idx in 0..self.pairs[i].len() {
                 if !other.pairs[i][idx].seen {
@@ -256,7 +283,7 @@ impl Tally {
                 if theirs == NO_ROWS {
                     continue;
                 }
-                let base = self.rows_of(i, idx);
+                let base = self.rows_of(i, idx).expect("no budget while merging");
                 for cell in 0..self.block[i] {
                     let count = other.arena[i][theirs + cell];
                     let k = cell % SYMBOLS;
@@ -352,10 +379,17 @@ pub fn discover_sampled_with_models(
 ) -> Result<(Evidence, VarModels), Error> {
     let per_stream = opts.steps / STREAMS;
     let extra = opts.steps % STREAMS;
+    // Every stream's tables are alive until the merge, and one more.
+    let fixed = (STREAMS as u128 + 1) * Tally::fixed_bytes(cm);
+    Error::check_memory(cm, "sampled discovery's count tables", fixed)?;
+    // The streams' rows, then their union in the merge.
+    let rows = (cm.memory_budget as u128 - fixed) / (2 * STREAMS as u128) / 4;
+    let row_budget = usize::try_from(rows).unwrap_or(usize::MAX);
     let mut tally = (0..STREAMS)
         .into_par_iter()
         .map(|k| {
             let mut tally = Tally::new(cm);
+            tally.row_budget = row_budget;
             let mut g = rng(derive_seed(opts.seed, SeedUse::Exploration, k));
             let budget = per_stream + u64::from(k < extra);
             let mut done = 0u64;
@@ -403,6 +437,13 @@ pub fn discover_sampled_with_models(
         .into_iter()
         .reduce(Tally::merge)
         .expect("STREAMS > 0");
+    if tally.rows_refused {
+        return Err(Error::MemoryBudget {
+            what: "sampled discovery's per-context counts".to_string(),
+            needed: fixed + 2 * STREAMS as u128 * (row_budget as u128 + 1) * 4,
+            budget: cm.memory_budget,
+        });
+    }
     if let Some(i) = tally.overflow {
         return Err(Error::TooManySymbols {
             var: cm.model.vars[i].name.clone(),

@@ -57,7 +57,9 @@ pub fn table(cm: &Compiled, max_states: u64) -> Result<Vec<f32>, Error> {
             limit: max_states,
         });
     }
-    Ok(vec![0.0; size as usize * cm.num_actions()])
+    let entries = size * cm.num_actions() as u128;
+    Error::check_memory(cm, "the flat Q table", entries * 4)?;
+    Ok(vec![0.0; entries as usize])
 }
 
 /// ε-greedy tabular Q-learning as a controller of the episode loop.

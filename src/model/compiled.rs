@@ -124,7 +124,14 @@ pub struct Compiled {
     /// The front end's warnings about the source (`porl::compile` fills
     /// them in), for the caller to show.
     pub warnings: Option<Report>,
+    /// The most bytes a stage may allocate for tables that grow with the
+    /// domain (`--max-memory`); every stage checks its estimate against it
+    /// before it allocates.
+    pub memory_budget: u64,
 }
+
+/// The default memory budget: 8 GiB, a third of the project's machine.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
 
 /// The largest product for which terminal states are tabulated: the
 /// default state limit (20,000,000 states, 2.5 MB, well under a second), so
@@ -229,6 +236,7 @@ impl Compiled {
             terminal_bits: None,
             pinned: None,
             warnings: None,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
         };
         if cm.space.len() <= TERMINAL_BITS_LIMIT && !cm.model.goals.is_empty() {
             let n = cm.space.len() as u64;
@@ -629,6 +637,14 @@ impl Compiled {
     /// The start distribution: uniform over the valid non-terminal states that
     /// satisfy the start condition, as `(state, probability)`.
     pub fn start_states(&self, limit: u64) -> Result<Vec<(State, f64)>, LimitExceeded> {
+        // A fixed start needs no enumeration.
+        if let Some(s) = self.pinned {
+            return Ok(if self.is_terminal(s) {
+                Vec::new()
+            } else {
+                vec![(s, 1.0)]
+            });
+        }
         let states: Vec<State> = self
             .valid_states(limit)?
             .into_iter()

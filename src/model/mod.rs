@@ -5,7 +5,8 @@ mod space;
 mod types;
 
 pub use compiled::{
-    Compiled, Delta, LimitExceeded, Outcome, Overlay, Transition, DEFAULT_STATE_LIMIT,
+    Compiled, Delta, LimitExceeded, Outcome, Overlay, Transition, DEFAULT_MEMORY_BUDGET,
+    DEFAULT_STATE_LIMIT,
 };
 pub use space::{Packed, Space, State, Values};
 pub use types::*;

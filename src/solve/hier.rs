@@ -183,17 +183,25 @@ impl RegionModels {
             let r = h.abstract_states[a].regions[i];
             total += h.projections[i].regions[r].values.len() * actions;
         }
+        let threads = rayon::current_num_threads();
+        Error::check_memory(
+            cm,
+            "the subtasks' region models",
+            (2 * threads as u128 + 1) * total as u128 * std::mem::size_of::<Slot>() as u128,
+        )?;
         let empty = vec![Slot::Unseen; total];
         let size = cm.space.len() as u64;
         let chunks: Vec<(u64, u64)> = (0..size)
             .step_by(CHUNK as usize)
             .map(|lo| (lo, (lo + CHUNK).min(size)))
             .collect();
+        // A few groups of chunks per thread, each folded into one table.
+        let group = chunks.len().div_ceil(2 * threads).max(1);
         let slots = chunks
-            .par_iter()
-            .fold(
-                || empty.clone(),
-                |mut slots, &(lo, hi)| {
+            .par_chunks(group)
+            .map(|g| {
+                let mut slots = empty.clone();
+                for &(lo, hi) in g {
                     let mut values = vec![0 as Value; n];
                     let mut regions = vec![0usize; n];
                     let mut deltas: Vec<Delta> = Vec::with_capacity(8);
@@ -246,9 +254,9 @@ impl RegionModels {
                             }
                         }
                     }
-                    slots
-                },
-            )
+                }
+                slots
+            })
             .reduce(
                 || empty.clone(),
                 |a, b| a.into_iter().zip(b).map(|(x, y)| x.merge(y)).collect(),

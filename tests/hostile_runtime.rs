@@ -1,0 +1,166 @@
+//! Hostile input past the front end (issue 9): domains that load but whose
+//! tables, values or searches would crash, hang or eat the machine. Every
+//! case ends with a `porl::` code and exit status 1, in bounded time.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+
+/// How long one command may run before the test kills it.
+const LIMIT: Duration = Duration::from_secs(60);
+
+/// Runs `porl ARGS…`, killed after [`LIMIT`].
+fn run(args: &[&str], file: &Path, extra: &[&str]) -> Output {
+    let mut cmd = Command::cargo_bin("porl").expect("the porl binary is built");
+    cmd.env("NO_COLOR", "1").env_remove("RUST_BACKTRACE");
+    cmd.args(args).arg(file).args(extra).timeout(LIMIT);
+    let t0 = Instant::now();
+    let out = cmd.output().expect("porl runs");
+    assert!(
+        t0.elapsed() < LIMIT,
+        "porl {args:?} ran for {:?}",
+        t0.elapsed()
+    );
+    out
+}
+
+fn write(dir: &tempfile::TempDir, name: &str, src: &str) -> PathBuf {
+    let path = dir.path().join(name);
+    std::fs::write(&path, src).expect("the temporary file is written");
+    path
+}
+
+/// Exit status 1 with `code` on standard error, and no panic.
+fn assert_refused(out: &Output, what: &str, code: &str) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{what}: {stderr}");
+    assert!(stderr.contains(code), "{what}: no `{code}` in\n{stderr}");
+    assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+}
+
+/// An open W×W grid with one agent that leaves from the far corner, and a
+/// fixed start.
+fn open_grid(w: u32) -> String {
+    format!(
+        "domain open_{w}\ngrid g {w} x {w}\nvar agent : g\n\
+         move agent : north south east west slip stay 0.2\n\
+         action leave when agent = ({m}, {m}) -> terminate\n\
+         reward -1 per step\nstart agent = (0, 0)\n",
+        m = w - 1
+    )
+}
+
+/// Class 5: with a small `--max-memory`, every command that builds a table
+/// growing with the domain refuses before allocating it, saying how much it
+/// would need.
+#[test]
+fn tables_are_checked_against_the_memory_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(&dir, "open_300.dom", &open_grid(300));
+    let budget = ["--max-memory", "1M"];
+    for args in [
+        &["compile"][..],
+        &[
+            "compile",
+            "--discovery",
+            "sample",
+            "--explore-steps",
+            "1000",
+        ],
+        &["stats"],
+        &["solve"],
+        &[
+            "learn",
+            "--method",
+            "flat:0.1",
+            "--runs",
+            "1",
+            "--steps",
+            "100",
+            "--no-optimum",
+        ],
+        &[
+            "learn",
+            "--method",
+            "po-hrl",
+            "--runs",
+            "1",
+            "--steps",
+            "100",
+            "--no-optimum",
+        ],
+    ] {
+        let out = run(args, &file, &budget);
+        assert_refused(&out, &format!("porl {args:?}"), "porl::memory_budget");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("would need"), "{args:?}: {stderr}");
+    }
+    // What streams or samples needs no table: it still runs.
+    for args in [&["check"][..], &["simulate", "--steps", "1000"]] {
+        let out = run(args, &file, &budget);
+        assert!(out.status.success(), "porl {args:?}: {out:?}");
+    }
+}
+
+/// Class 2: the SCC search on an open grid is iterative, and a large open
+/// grid decomposes (one region, one abstract state).
+#[test]
+fn a_large_open_grid_decomposes() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(&dir, "open_300.dom", &open_grid(300));
+    let out = run(&["compile", "--format", "json"], &file, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["stats"]["abstract_states"], 1);
+    assert_eq!(json["variables"][0]["regions"].as_array().unwrap().len(), 1);
+}
+
+/// Class 6: a reward for every step and no cost anywhere makes the value
+/// infinite; value iteration says so instead of sweeping for hours.
+#[test]
+fn positive_cycles_are_divergence_not_a_hang() {
+    let src = "domain pay\nvar x : 0..4\naction up when x < 4 -> x := 4\naction wait -> stay\n\
+               reward 1 per step\ngoal when x = 4\nstart x = 0\n";
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(&dir, "pay.dom", src);
+    let out = run(&["solve"], &file, &[]);
+    assert_refused(&out, "solve", "porl::diverged");
+    let out = run(&["solve", "--no-flat"], &file, &[]);
+    // The hierarchy of this domain has no cycle to exploit: either it
+    // solves, or it says why; it never hangs or panics.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(matches!(out.status.code(), Some(0 | 1)), "{out:?}");
+}
+
+/// Class 6: no sweep is no value.
+#[test]
+fn zero_sweeps_print_no_value() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/one_room.dom");
+    let out = run(&["solve", "--max-sweeps", "0"], &file, &[]);
+    assert_refused(&out, "solve --max-sweeps 0", "porl::invalid_option");
+    assert!(out.stdout.is_empty());
+    let out = run(&["solve", "--max-sweeps", "1"], &file, &[]);
+    assert_refused(&out, "solve --max-sweeps 1", "porl::not_converged");
+    assert!(out.stdout.is_empty());
+}
+
+/// Class 8: a space too large to enumerate is refused by the automatic
+/// discovery, which names the sampled alternative, instead of starting a
+/// long exploration in silence.
+#[test]
+fn too_large_to_enumerate_is_said_at_once() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/breakfast.dom");
+    let t0 = Instant::now();
+    let out = run(&["compile"], &file, &["--max-states", "1000"]);
+    assert_refused(&out, "compile", "porl::too_large_to_enumerate");
+    assert!(t0.elapsed() < Duration::from_secs(10));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("1010000 states"), "{stderr}");
+}
