@@ -225,3 +225,23 @@ fn breakfast_sampled_matches_exact() {
     let s = decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled");
     assert!(exact(&cm).same_structure(&s));
 }
+
+/// Every valid fixture through the pipeline, snapshotted: its hierarchy as
+/// text (which starts with the domain's sizes), and the same hierarchy
+/// from a second decomposition.
+#[test]
+fn valid_fixtures_decompose_as_snapshotted() {
+    common::with_snapshots(|| {
+        insta::glob!("fixtures/valid/*.dom", |path| {
+            let src = std::fs::read_to_string(path).expect("fixture is readable");
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            let cm = porl::compile(&name, &src, &[])
+                .unwrap_or_else(|e| panic!("{name} compiles: {e:?}"));
+            let h = exact(&cm);
+            let text = render_text(&cm, &h, None);
+            assert_eq!(text, render_text(&cm, &exact(&cm), None), "{name}: stable");
+            assert!(h.stats.total_entries > 0, "{name}: an empty hierarchy");
+            insta::assert_snapshot!(text);
+        });
+    });
+}
