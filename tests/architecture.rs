@@ -170,3 +170,56 @@ fn the_library_uses_no_command_line_dependency() {
         }
     }
 }
+
+/// Every error the library or the CLI can give is a diagnostic with a
+/// `porl::` code: in every file that derives `Diagnostic`, each `#[error]`
+/// variant carries `code(porl::…)` before its name.
+#[test]
+fn every_error_variant_has_a_porl_code() {
+    let root = src();
+    let mut variants = 0;
+    for f in rust_files(&root) {
+        let text = std::fs::read_to_string(&f).unwrap();
+        if !text.contains("Diagnostic)]") {
+            continue;
+        }
+        let lines: Vec<&str> = text.lines().collect();
+        for (k, line) in lines.iter().enumerate() {
+            if !line.trim_start().starts_with("#[error(") {
+                continue;
+            }
+            // The attributes up to the item they belong to.
+            let mut j = k;
+            let mut coded = false;
+            while j < lines.len() {
+                let l = lines[j].trim_start();
+                coded |= l.contains("code(porl::");
+                let attribute = l.starts_with('#')
+                    || l.starts_with("code(")
+                    || l.starts_with("help(")
+                    || l.starts_with(')')
+                    || l.starts_with('"')
+                    || l.is_empty();
+                if !attribute && !lines[j].trim_end().ends_with(',') && !l.starts_with("#[") {
+                    break;
+                }
+                if !attribute {
+                    break;
+                }
+                j += 1;
+            }
+            let item = lines.get(j).copied().unwrap_or("").trim_start();
+            if item.starts_with("pub struct") || item.starts_with("struct") {
+                continue; // a container such as `Report`, which relates coded errors
+            }
+            variants += 1;
+            assert!(
+                coded,
+                "{}:{}: `{item}` has no `porl::` code",
+                f.strip_prefix(&root).unwrap().display(),
+                j + 1
+            );
+        }
+    }
+    assert!(variants >= 60, "only {variants} error variants found");
+}
