@@ -98,9 +98,8 @@ pub struct HexqLevel {
 /// every variable (indexed by variable); the fastest one is reused as level 1.
 pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, Error> {
     cm.check_limit(limit)?;
-    // One flag byte per product state, and the levels' tables (at most a
-    // few per state).
-    Error::check_memory(cm, "HEXQ's state tables", cm.space.len() * 16)?;
+    // The levels' tables: at most a few words per product state.
+    Error::check_memory(cm, "HEXQ's level tables", cm.space.len() * 16)?;
     let tab = Tables::new(cm);
     let rates = change_rates(&tab);
     let order = order_by_rate(&rates);
@@ -194,48 +193,29 @@ fn round_rel(x: f64) -> f64 {
     }
 }
 
-/// `flags` bit: the state is valid.
-const VALID: u8 = 1;
-/// `flags` bit: the state is terminal (satisfies a goal).
-const TERMINAL: u8 = 2;
-
-/// The compiled model, with the validity and termination of every state
-/// tabulated once (the analysis asks for them millions of times). All
-/// dynamics come from [`Compiled::deltas_into`] and [`Compiled::apply`].
+/// The compiled model as the analysis reads it: validity from the
+/// encodings' lookup tables, termination from the model's one terminal
+/// table (no copy of either). All dynamics come from
+/// [`Compiled::deltas_into`] and [`Compiled::apply`].
 struct Tables<'a> {
     cm: &'a Compiled,
-    flags: Vec<u8>,
 }
 
 impl<'a> Tables<'a> {
     fn new(cm: &'a Compiled) -> Tables<'a> {
-        let total = cm.space.len() as usize;
-        let mut flags = vec![0u8; total];
-        flags
-            .par_chunks_mut(CHUNK as usize)
-            .enumerate()
-            .for_each(|(k, chunk)| {
-                let lo = k as u64 * CHUNK;
-                for (i, f) in chunk.iter_mut().enumerate() {
-                    let s = lo + i as u64;
-                    if cm.is_valid(s) {
-                        *f = VALID | if cm.is_terminal(s) { TERMINAL } else { 0 };
-                    }
-                }
-            });
-        Tables { cm, flags }
+        Tables { cm }
     }
 
     /// Whether `s` is valid and not terminal: a state the analysis reads.
     #[inline]
     fn live(&self, s: State) -> bool {
-        self.flags[s as usize] == VALID
+        self.cm.is_valid(s) && !self.cm.is_terminal(s)
     }
 
     /// Whether `s` is valid.
     #[inline]
     fn valid(&self, s: State) -> bool {
-        self.flags[s as usize] & VALID != 0
+        self.cm.is_valid(s)
     }
 }
 
