@@ -245,3 +245,40 @@ fn valid_fixtures_decompose_as_snapshotted() {
         });
     });
 }
+
+/// Goal states act on nothing (spec §1, §5, §6): every abstract state holds
+/// a valid state that is not a goal state, and no multi-tasking action's
+/// joint state is invalid or a goal, on every bundled domain and valid
+/// fixture.
+#[test]
+fn goal_states_make_no_abstract_state_and_no_action() {
+    let mut domains: Vec<Compiled> = quick_domains().iter().map(|n| common::load(n)).collect();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid");
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        let src = std::fs::read_to_string(&p).unwrap();
+        domains.push(porl::compile("fixture.dom", &src, &[]).expect("valid fixture"));
+    }
+    let mut joint_goals_seen = 0;
+    for cm in &domains {
+        let h = exact(cm);
+        let valid = cm.valid_states(DEFAULT_STATE_LIMIT).unwrap();
+        for (k, a) in h.abstract_states.iter().enumerate() {
+            let acts = valid
+                .iter()
+                .any(|&s| !cm.is_terminal(s) && h.abstract_of(cm, s) == Some(k));
+            assert!(acts, "{}: A{k} holds only goal states", cm.model.name);
+            for m in &a.actions {
+                let joint = cm.space.encode(&m.targets);
+                assert!(
+                    cm.is_valid(joint) && !cm.is_terminal(joint),
+                    "{}",
+                    cm.model.name
+                );
+            }
+        }
+        // Goal states exist among these domains: the rule is exercised.
+        joint_goals_seen += valid.iter().filter(|&&s| cm.is_terminal(s)).count();
+    }
+    assert!(joint_goals_seen > 0);
+}

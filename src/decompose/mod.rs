@@ -354,7 +354,55 @@ fn abstract_tuples(cm: &Compiled, projections: &[Projection]) -> Vec<Vec<usize>>
         tuples = next;
     }
     tuples.sort();
+    if !cm.model.goals.is_empty() {
+        tuples.retain(|t| acts_somewhere(cm, projections, t));
+    }
     tuples
+}
+
+/// The most states of one region tuple that [`acts_somewhere`] reads.
+const TUPLE_SCAN_LIMIT: u128 = crate::model::DEFAULT_STATE_LIMIT as u128;
+
+/// Whether the tuple of regions holds a valid state that is not a goal
+/// state (spec §1, §5: goal states act on nothing). It reads the tuple's
+/// states until it finds one; a tuple of more than [`TUPLE_SCAN_LIMIT`]
+/// states is taken to act (only sampled discovery of a space that large
+/// meets one).
+fn acts_somewhere(cm: &Compiled, projections: &[Projection], tuple: &[usize]) -> bool {
+    let lists: Vec<&[Value]> = tuple
+        .iter()
+        .enumerate()
+        .map(|(i, &r)| projections[i].regions[r].values.as_slice())
+        .collect();
+    let size = lists
+        .iter()
+        .try_fold(1u128, |z, l| z.checked_mul(l.len() as u128));
+    if size.is_none_or(|z| z > TUPLE_SCAN_LIMIT) {
+        return true;
+    }
+    let n = lists.len();
+    let mut idx = vec![0usize; n];
+    let mut values: Vec<Value> = lists.iter().map(|l| l[0]).collect();
+    loop {
+        let s = cm.space.encode(&values);
+        if cm.is_valid(s) && !cm.is_terminal(s) {
+            return true;
+        }
+        let mut i = n;
+        loop {
+            if i == 0 {
+                return false;
+            }
+            i -= 1;
+            idx[i] += 1;
+            if idx[i] < lists[i].len() {
+                values[i] = lists[i][idx[i]];
+                break;
+            }
+            idx[i] = 0;
+            values[i] = lists[i][0];
+        }
+    }
 }
 
 /// The multi-tasking actions of one abstract state (spec §6).
@@ -385,7 +433,9 @@ fn multi_tasking_actions(
         let mut idx = vec![0usize; n];
         'product: loop {
             let targets: Vec<Value> = (0..n).map(|i| lists[i][idx[i]]).collect();
-            if cm.is_valid(cm.space.encode(&targets)) {
+            // The joint state must be valid and act (spec §6).
+            let joint = cm.space.encode(&targets);
+            if cm.is_valid(joint) && !cm.is_terminal(joint) {
                 let sets = found.entry((key.0, targets)).or_default();
                 if !sets.contains(&key.1) {
                     sets.push(key.1);
