@@ -441,16 +441,12 @@ pub enum Error {
     },
 
     /// The state checks were not run: the product is too large to enumerate.
-    #[error("the state checks were skipped: the product of the domains has {size} states, more than {limit}")]
-    #[diagnostic(
-        code(porl::checks_skipped),
-        severity(Warning),
-        help("not checked: {checks}; they run when the product has at most {limit} states")
-    )]
+    #[error("the state checks were skipped: {reason}")]
+    #[diagnostic(code(porl::checks_skipped), severity(Warning), help("{help}"))]
     ChecksSkipped {
+        reason: String,
+        help: String,
         size: String,
-        limit: String,
-        checks: String,
         #[label("{size} states")]
         span: SourceSpan,
     },

@@ -266,6 +266,28 @@ fn memory_is_bounded_before_it_is_allocated() {
         "check took {:?}",
         t0.elapsed()
     );
+
+    // 10^6 states, but goals of 1,200 conditions that each state would test
+    // (a 23 KB file): the state checks are skipped with a warning, not run
+    // for half a minute.
+    let mut heavy = String::from("domain d\nvar a : 0..999\nvar b : 0..999\naction r -> a := 0\n");
+    for g in 0..4 {
+        let alts: Vec<String> = (0..300)
+            .map(|i| format!("a = {i} & b = {}", (i * 7 + g) % 1000))
+            .collect();
+        heavy.push_str(&format!("goal when {}\n", alts.join(" | ")));
+    }
+    let file = write(&dir, "heavy.dom", &heavy);
+    let t0 = Instant::now();
+    let out = run(&["check"], &file, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{}", tail(&stderr));
+    assert!(stderr.contains("porl::checks_skipped"), "{stderr}");
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "check took {:?}",
+        t0.elapsed()
+    );
 }
 
 /// Class 6: numbers that are not finite.

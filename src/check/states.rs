@@ -13,7 +13,7 @@ use miette::SourceSpan;
 
 use super::ENUMERATION_LIMIT;
 use crate::diagnostics::Error;
-use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value};
+use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value, EVALUATION_BUDGET};
 
 /// What lowering leaves for the state checks: the facts they need that the
 /// model does not keep.
@@ -58,14 +58,50 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
     let mut errors = Vec::new();
     let (model, space) = (&cm.model, &cm.space);
     let (sums, guard_spans) = (&pending.sums, &pending.guard_spans);
-    if space.len() > ENUMERATION_LIMIT {
+    // What one state costs: every goal, the start, every guard.
+    let nodes: u128 = model
+        .goals
+        .iter()
+        .map(|g| &g.cond)
+        .chain([&model.start.cond])
+        .chain(sums.iter().map(|s| &s.guard))
+        .chain(model.actions.iter().flat_map(|a| match &a.kind {
+            ActionKind::Rule { clauses } => clauses.iter().map(|c| &c.guard).collect(),
+            ActionKind::Move { .. } => Vec::new(),
+        }))
+        .map(|c| u128::from(c.size()))
+        .sum();
+    let work = space.len().saturating_mul(nodes);
+    let reason = if space.len() > ENUMERATION_LIMIT {
+        Some(format!(
+            "the product of the domains has {} states, more than {}",
+            super::group(space.len()),
+            super::group(ENUMERATION_LIMIT)
+        ))
+    } else if work > EVALUATION_BUDGET {
+        Some(format!(
+            "testing the conditions in all {} states means evaluating {} condition nodes, \
+             more than {}",
+            super::group(space.len()),
+            super::group(work),
+            super::group(EVALUATION_BUDGET)
+        ))
+    } else {
+        None
+    };
+    if let Some(reason) = reason {
         report_sums(sums, &mut errors);
         errors.push(Error::ChecksSkipped {
+            reason,
+            help: format!(
+                "not checked: overlapping guards, goals that no state satisfies, an empty \
+                 start, outcomes that break an encoding; they run when the product has at \
+                 most {} states and testing the conditions in all of them evaluates at most \
+                 {} condition nodes",
+                super::group(ENUMERATION_LIMIT),
+                super::group(EVALUATION_BUDGET)
+            ),
             size: super::group(space.len()),
-            limit: super::group(ENUMERATION_LIMIT),
-            checks: "overlapping guards, goals that no state satisfies, an empty start, \
-                     outcomes that break an encoding"
-                .to_string(),
             span: pending.domain_span,
         });
         return errors;

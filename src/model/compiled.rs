@@ -21,7 +21,9 @@ use smallvec::SmallVec;
 use crate::diagnostics::Report;
 
 use super::space::{Packed, Space, State, Values};
-use super::types::{ActionKind, Dir, Effect, Model, Placement, Slip, Step, Value, VariableKind};
+use super::types::{
+    ActionKind, Dir, Effect, Grid, Model, Placement, Slip, Step, Value, VariableKind,
+};
 
 /// One outcome of a (state, action) pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,9 +106,27 @@ struct MoveTable {
     grid: usize,
     /// `(cumulative probability, direction or None for stay)`.
     choices: Vec<(f64, Option<Dir>)>,
-    /// Per cell, the merged distribution over where the move leads:
-    /// `Step::Blocked` stands for staying put.
-    by_cell: Vec<SmallVec<[(f64, Step); 4]>>,
+}
+
+impl MoveTable {
+    /// The merged distribution over where the move leads from `cell` of
+    /// `grid` (`Step::Blocked` stands for staying put). Computed when asked,
+    /// from at most four choices, so that a move costs no memory per cell.
+    #[inline]
+    fn dist_at(&self, grid: &Grid, cell: u32) -> SmallVec<[(f64, Step); 4]> {
+        let steps = &grid.steps[cell as usize];
+        let mut dist: SmallVec<[(f64, Step); 4]> = SmallVec::new();
+        let mut prev = 0.0;
+        for &(acc, dir) in &self.choices {
+            let to = dir.map_or(Step::Blocked, |d: Dir| steps[d.index()]);
+            match dist.iter_mut().find(|e| e.1 == to) {
+                Some(e) => e.0 += acc - prev,
+                None => dist.push((acc - prev, to)),
+            }
+            prev = acc;
+        }
+        dist
+    }
 }
 
 /// A compiled domain.
@@ -125,6 +145,11 @@ pub struct Compiled {
     /// them in), for the caller to show.
     pub warnings: Option<Report>,
 }
+
+/// The most condition nodes ([`Cond::size`](super::Cond::size)) a whole-
+/// space tabulation may evaluate, states times nodes per state: a second
+/// or two. The goal bits here and the front end's state checks keep to it.
+pub const EVALUATION_BUDGET: u128 = 400_000_000;
 
 /// The largest product for which terminal states are tabulated: the
 /// default state limit (20,000,000 states, 2.5 MB, well under a second), so
@@ -194,28 +219,10 @@ impl Compiled {
                             (acc, d)
                         })
                         .collect();
-                    let grid = &model.grids[model.objects[object].grid];
-                    let by_cell = (0..grid.cells() as usize)
-                        .map(|cell| {
-                            let mut dist: SmallVec<[(f64, Step); 4]> = SmallVec::new();
-                            let mut prev = 0.0;
-                            for &(acc, dir) in &choices {
-                                let to =
-                                    dir.map_or(Step::Blocked, |d: Dir| grid.steps[cell][d.index()]);
-                                match dist.iter_mut().find(|e| e.1 == to) {
-                                    Some(e) => e.0 += acc - prev,
-                                    None => dist.push((acc - prev, to)),
-                                }
-                                prev = acc;
-                            }
-                            dist
-                        })
-                        .collect();
                     Some(MoveTable {
                         object,
                         grid: model.objects[object].grid,
                         choices,
-                        by_cell,
                     })
                 }
                 ActionKind::Rule { .. } => None,
@@ -230,7 +237,16 @@ impl Compiled {
             pinned: None,
             warnings: None,
         };
-        if cm.space.len() <= TERMINAL_BITS_LIMIT && !cm.model.goals.is_empty() {
+        let goal_nodes: u128 = cm
+            .model
+            .goals
+            .iter()
+            .map(|g| u128::from(g.cond.size()))
+            .sum();
+        if cm.space.len() <= TERMINAL_BITS_LIMIT
+            && !cm.model.goals.is_empty()
+            && cm.space.len().saturating_mul(goal_nodes) <= EVALUATION_BUDGET
+        {
             let n = cm.space.len() as u64;
             let mut bits = vec![0u64; n.div_ceil(64) as usize];
             let mut values = vec![0; cm.num_vars()];
@@ -479,7 +495,7 @@ impl Compiled {
                 return;
             };
             // Destinations are distinct, so their outcomes need no merging.
-            for &(p, to) in &mv.by_cell[cell as usize] {
+            for (p, to) in mv.dist_at(&self.model.grids[mv.grid], cell) {
                 out.push(match to {
                     Step::Cell(c) => {
                         self.land(at, p, self.place(mv.object, values, c), step, false)

@@ -6,6 +6,7 @@ mod types;
 
 pub use compiled::{
     Compiled, Delta, LimitExceeded, Outcome, Overlay, Transition, DEFAULT_STATE_LIMIT,
+    EVALUATION_BUDGET,
 };
 pub use space::{Packed, Space, State, Values};
 pub use types::*;

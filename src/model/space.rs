@@ -175,6 +175,19 @@ impl Cond {
     }
 }
 
+impl Cond {
+    /// The number of nodes of the condition: what one evaluation costs, at
+    /// most. (Recursion is bounded by the front end's nesting limit.)
+    pub fn size(&self) -> u64 {
+        match self {
+            Cond::True | Cond::Cmp { .. } | Cond::At { .. } => 1,
+            Cond::In { values, .. } => 1 + values.len() as u64 / 8,
+            Cond::And(cs) | Cond::Or(cs) => 1 + cs.iter().map(Cond::size).sum::<u64>(),
+            Cond::Not(c) => 1 + c.size(),
+        }
+    }
+}
+
 impl Model {
     /// The cell an object stands on, or `None` when it is off the grid (an
     /// extra value such as the stomach) or the encoding matches no cell.
