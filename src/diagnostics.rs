@@ -555,6 +555,14 @@ pub enum Error {
         span: SourceSpan,
     },
 
+    /// Drawing start states at random found none.
+    #[error("no start state found in {draws} random draws from the {size} states of the product")]
+    #[diagnostic(
+        code(porl::no_start_found),
+        help("the start condition may hold in no valid, non-terminal state, or in too few of them to find by chance; a start that pins every variable is found without drawing")
+    )]
+    NoStartFound { draws: String, size: String },
+
     /// A state space too large for a command that enumerates it.
     #[error("the state space has {size} states, more than the limit of {limit}")]
     #[diagnostic(

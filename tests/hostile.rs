@@ -341,4 +341,27 @@ fn sizes_are_reported_truthfully() {
         "{stderr}"
     );
     assert!(!stderr.contains("start condition"), "{stderr}");
+
+    // A start of 2^18 of the 2^40 states: random draws find none, and the
+    // commands that draw say so, not that no state satisfies it.
+    let mut narrow = binary_vars(40);
+    let pins: Vec<String> = (0..22).map(|i| format!("v{i} = 1")).collect();
+    narrow.push_str(&format!("start {}\n", pins.join(" & ")));
+    let file = write(&dir, "narrow.dom", &narrow);
+    for args in [&SUBCOMMANDS[4], &SUBCOMMANDS[6]] {
+        let out = run(args, &file, &[]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "porl {args:?}: {}",
+            tail(&stderr)
+        );
+        assert!(
+            stderr.contains("porl::no_start_found") && stderr.contains("1,099,511,627,776"),
+            "porl {args:?}: {}",
+            tail(&stderr)
+        );
+        assert!(!stderr.contains("holds in no valid"), "{stderr}");
+    }
 }

@@ -1573,14 +1573,25 @@ fn quote_list(names: &[String]) -> String {
 }
 
 /// The candidate closest to `name`, if it is close enough to be a typo.
+/// Names longer than [`MAX_SUGGESTED`] characters get no suggestion, and
+/// candidates whose length differs by more than the allowed distance are
+/// skipped, so that many unknown names against many candidates stay cheap.
 fn suggest<'c>(name: &str, candidates: impl Iterator<Item = &'c String>) -> Option<String> {
-    let limit = name.chars().count().div_ceil(3);
+    let len = name.chars().count();
+    if len > MAX_SUGGESTED {
+        return None;
+    }
+    let limit = len.div_ceil(3);
     candidates
+        .filter(|c| c.len().abs_diff(len) <= limit && c.len() <= 4 * MAX_SUGGESTED)
         .map(|c| (edit_distance(name, c), c))
         .filter(|(d, _)| *d <= limit)
         .min_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(b.1)))
         .map(|(_, c)| c.clone())
 }
+
+/// The longest name [`suggest`] looks for a near miss of.
+const MAX_SUGGESTED: usize = 32;
 
 /// Levenshtein distance.
 fn edit_distance(a: &str, b: &str) -> usize {

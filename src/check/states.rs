@@ -70,7 +70,8 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
             ActionKind::Move { .. } => Vec::new(),
         }))
         .map(|c| u128::from(c.size()))
-        .sum();
+        .sum::<u128>()
+        + effects_work(model);
     let work = space.len().saturating_mul(nodes);
     let reason = if space.len() > ENUMERATION_LIMIT {
         Some(format!(
@@ -113,6 +114,7 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
     let mut overlaps: Vec<Option<(usize, usize, String)>> = vec![None; model.actions.len()];
     // Per (action, clause, effect): whether a bad next state was reported.
     let mut bad_next: Vec<(usize, usize, usize, usize, String)> = Vec::new();
+    let mut bad_seen: std::collections::HashSet<(usize, usize, usize)> = Default::default();
     let encoded: Vec<bool> = (0..model.vars.len())
         .map(|v| {
             model.objects.iter().any(|o| match &o.placement {
@@ -170,7 +172,7 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
                     if !effect.assign.iter().any(|&(v, _)| encoded[v]) {
                         continue;
                     }
-                    if bad_next.iter().any(|b| (b.0, b.1, b.2) == (a, c, e)) {
+                    if bad_seen.contains(&(a, c, e)) {
                         continue;
                     }
                     next.copy_from_slice(&values);
@@ -181,6 +183,7 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
                         matches!(model.objects[o].placement, Placement::Encoded { .. })
                             && cm.cell_of(o, next.as_slice()).is_none()
                     }) {
+                        bad_seen.insert((a, c, e));
                         bad_next.push((a, c, e, o, show(model, &values)));
                     }
                 }
@@ -236,6 +239,20 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
         });
     }
     errors
+}
+
+/// What testing the outcomes of every clause against the encodings costs in
+/// one state, at most: each effect against each object.
+fn effects_work(model: &Model) -> u128 {
+    let effects: usize = model
+        .actions
+        .iter()
+        .map(|a| match &a.kind {
+            ActionKind::Rule { clauses } => clauses.iter().map(|c| c.effects.len()).sum(),
+            ActionKind::Move { .. } => 0,
+        })
+        .sum();
+    (effects as u128).saturating_mul(model.objects.len().max(1) as u128)
 }
 
 /// A state for messages: `{x=3, y=4}`.

@@ -67,7 +67,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
     validate(&a)?;
     let cm = super::load_domain(&a.domain)?;
     cm.sample_start(&mut porl::model::rng(0))
-        .ok_or_else(|| miette!("the start condition holds in no valid, non-terminal state"))?;
+        .ok_or_else(|| super::simulate::no_start_found(&cm))?;
     let opts = LearnOptions {
         steps: a.steps,
         epsilon: a.epsilon,

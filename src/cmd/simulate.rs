@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use miette::{miette, Result};
+use miette::Result;
 use rand::Rng;
 
 use crate::args::SimulateArgs;
@@ -12,13 +12,13 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     let mut rng = porl::model::rng(a.seed);
     let start = || {
         cm.sample_start(&mut porl::model::rng(0))
-            .ok_or_else(|| miette!("the start condition holds in no valid, non-terminal state"))
+            .ok_or_else(|| no_start_found(&cm))
     };
     start()?;
     let actions = cm.num_actions();
     let mut state = cm
         .sample_start(&mut rng)
-        .ok_or_else(|| miette!("no start state"))?;
+        .ok_or_else(|| no_start_found(&cm))?;
     let (mut ret, mut len) = (0.0f64, 0u64);
     let (mut episodes, mut truncated) = (0u64, 0u64);
     let (mut sum_ret, mut sum_len) = (0.0f64, 0u64);
@@ -43,7 +43,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
                 len = 0;
                 state = cm
                     .sample_start(&mut rng)
-                    .ok_or_else(|| miette!("no start state"))?;
+                    .ok_or_else(|| no_start_found(&cm))?;
             }
         }
     }
@@ -67,4 +67,12 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         println!("mean length         n/a (no episode completed; {len} steps in the open one)");
     }
     Ok(())
+}
+
+/// Drawing a start state failed: say how hard it tried, over how many states.
+pub fn no_start_found(cm: &porl::model::Compiled) -> miette::Report {
+    miette::Report::new(porl::diagnostics::Error::NoStartFound {
+        draws: porl::check::group(u128::from(porl::model::START_DRAWS)),
+        size: porl::check::group(cm.space.len()),
+    })
 }

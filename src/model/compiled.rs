@@ -75,6 +75,9 @@ pub struct Transition {
     pub terminal: bool,
 }
 
+/// How many states [`Compiled::sample_start`] draws before it gives up.
+pub const START_DRAWS: u64 = 1_000_000;
+
 /// The default limit on states a command may enumerate.
 pub const DEFAULT_STATE_LIMIT: u64 = 20_000_000;
 
@@ -684,7 +687,7 @@ impl Compiled {
         if n == 0 {
             return None;
         }
-        for _ in 0..1_000_000 {
+        for _ in 0..START_DRAWS {
             let s = rng.gen_range(0..n);
             if self.is_valid(s) && !self.is_terminal(s) && keep(s) {
                 return Some(s);

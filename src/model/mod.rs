@@ -6,7 +6,7 @@ mod types;
 
 pub use compiled::{
     Compiled, Delta, LimitExceeded, Outcome, Overlay, Transition, DEFAULT_STATE_LIMIT,
-    EVALUATION_BUDGET,
+    EVALUATION_BUDGET, START_DRAWS,
 };
 pub use space::{Packed, Space, State, Values};
 pub use types::*;
