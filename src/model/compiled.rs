@@ -181,7 +181,10 @@ impl Compiled {
                         .collect();
                     let sub = Space::from_radix(radix);
                     let sub_stride = (0..vars.len()).map(|k| sub.stride(k)).collect();
-                    let mut cell_of = vec![NO_CELL; sub.len() as usize];
+                    let entries = usize::try_from(sub.len()).expect(
+                        "the front end bounds an encoding's table (porl::encoding_too_large)",
+                    );
+                    let mut cell_of = vec![NO_CELL; entries];
                     for (cell, code) in codes.iter().enumerate() {
                         cell_of[sub.encode(code) as usize] = cell as u32;
                     }
@@ -567,7 +570,9 @@ impl Compiled {
     pub fn apply(&self, state: State, values: &[Value], changes: &[(usize, Value)]) -> State {
         let mut s = state;
         for &(var, v) in changes {
-            s = s + v as u64 * self.space.stride(var) - values[var] as u64 * self.space.stride(var);
+            // Take the old digit out first: `s + new` can pass u64::MAX in
+            // a product near 2^64, `s - old` never goes below 0.
+            s = s - values[var] as u64 * self.space.stride(var) + v as u64 * self.space.stride(var);
         }
         s
     }
