@@ -513,19 +513,19 @@ pub enum Error {
         span: SourceSpan,
     },
 
-    /// An encoded object whose lookup table would be too large.
-    #[error(
-        "object `{object}` needs a lookup table of {size} entries, more than the limit of {limit}"
-    )]
+    /// An encoded object whose lookup table, or whose evaluation in every
+    /// cell, would be too large.
+    #[error("object `{object}` needs {what}, more than the limit of {limit}")]
     #[diagnostic(
         code(porl::encoding_too_large),
-        help("the table has one entry per combination of the encoded variables' values: narrow their ranges to the values the cells use")
+        help("the lookup table has one entry per combination of the encoded variables' values, and each expression is evaluated in every cell: narrow the ranges to the values the cells use, and keep the expressions short")
     )]
     EncodingTooLarge {
         object: String,
-        size: String,
+        what: String,
         limit: String,
-        #[label("{size} combinations")]
+        label: String,
+        #[label("{label}")]
         span: SourceSpan,
     },
 

@@ -243,6 +243,21 @@ fn memory_is_bounded_before_it_is_allocated() {
         grids.push_str(&format!("grid g{g} 1000 x 1000\n"));
     }
     refused("grids.dom", &grids, &[], "porl::too_many_cells");
+    // An encoding of 500 nodes evaluated in a million cells.
+    let costly = format!(
+        "domain d\ngrid g 1000 x 1000\nvar a : 0..999\nvar b : 0..999\n\
+         object o on g : a = col + 0 * ({}), b = row\nmove o : north\n",
+        vec!["1"; 500].join(" + ")
+    );
+    refused("costly.dom", &costly, &[], "porl::encoding_too_large");
+    // 60 objects that alias at their second cell: no code past it is kept,
+    // and the evaluations of all the encodings together are bounded.
+    let mut aliased = String::from("domain d\ngrid g 1000 x 1000\n");
+    for i in 0..60 {
+        aliased.push_str(&format!("var v{i} : 0..1\nobject o{i} on g : v{i} = 0\n"));
+    }
+    aliased.push_str("move o0 : north\n");
+    refused("aliased.dom", &aliased, &[], "porl::aliasing");
 
     // 10^8 states and 200 goals: too many to tabulate while loading.
     let mut goals =

@@ -201,3 +201,25 @@ fn apply(op: BinOp, x: f64, y: f64, int: bool, y_span: SourceSpan) -> Result<f64
         BinOp::Rem => x % y,
     })
 }
+
+/// The number of nodes of an expression: what one evaluation costs, at
+/// most. (Recursion is bounded by the parser's nesting limit; a chain is
+/// summed in a loop.)
+pub fn size(e: &Expr) -> u64 {
+    match &e.kind {
+        ExprKind::Num(_) | ExprKind::Name(_) | ExprKind::Col | ExprKind::Row => 1,
+        ExprKind::Neg(inner) => 1 + size(inner),
+        ExprKind::Chain(first, rest) => {
+            1 + size(first) + rest.iter().map(|(_, e)| size(e)).sum::<u64>()
+        }
+        ExprKind::If(test, then, other) => 1 + bool_size(test) + size(then) + size(other),
+    }
+}
+
+fn bool_size(b: &BoolExpr) -> u64 {
+    match b {
+        BoolExpr::Cmp(_, x, y) => 1 + size(x) + size(y),
+        BoolExpr::And(parts) | BoolExpr::Or(parts) => 1 + parts.iter().map(bool_size).sum::<u64>(),
+        BoolExpr::Not(inner) => 1 + bool_size(inner),
+    }
+}

@@ -43,6 +43,10 @@ pub const MAX_VARIABLES: usize = 63;
 /// encoded variables' domains): 16,777,216, 64 MiB.
 pub const MAX_ENCODING: u128 = 1 << 24;
 
+/// The most expression nodes all encodings together may evaluate (cells
+/// times the nodes of the object's expressions): a second or two.
+pub const MAX_ENCODING_WORK: u128 = 40_000_000;
+
 /// The most cells of all grids together: each costs about 60 bytes (its
 /// moves and landmark), and a cell variable's labels one string per cell.
 pub const MAX_CELLS: u64 = 2_000_000;
@@ -154,6 +158,8 @@ struct Lowerer<'a> {
     sizes: Sizes,
     /// Cells of all grids so far.
     cells: u64,
+    /// Expression nodes the encodings so far evaluate.
+    encoding_work: u128,
 }
 
 /// The variables' domain sizes, counted as they are declared so that
@@ -204,6 +210,7 @@ impl<'a> Lowerer<'a> {
                 ..Sizes::default()
             },
             cells: 0,
+            encoding_work: 0,
         }
     }
 
@@ -843,10 +850,12 @@ impl<'a> Lowerer<'a> {
                 acc.checked_mul(self.vars[v].labels.len() as u128)
             });
             if table.is_none_or(|t| t > MAX_ENCODING) {
+                let size = table.map_or_else(|| "more than 2^128".to_string(), group);
                 self.errors.push(Error::EncodingTooLarge {
                     object: o.name.name.clone(),
-                    size: table.map_or_else(|| "more than 2^128".to_string(), group),
+                    what: format!("a lookup table of {size} entries"),
                     limit: group(MAX_ENCODING),
+                    label: format!("{size} combinations"),
                     span: o.span,
                 });
                 continue;
@@ -865,6 +874,9 @@ impl<'a> Lowerer<'a> {
     }
 
     /// The code of every cell, checked against the ranges and for aliasing.
+    /// Aliasing is found as the codes are computed, so a domain that aliases
+    /// stores no more codes than it has distinct ones; the cells are still
+    /// all evaluated, so every out-of-range value is reported first.
     fn encode(
         &mut self,
         o: &ast::ObjectDecl,
@@ -874,7 +886,35 @@ impl<'a> Lowerer<'a> {
     ) -> Option<Vec<Vec<Value>>> {
         let g = &self.grids[grid].grid;
         let (width, cells) = (g.width, g.cells());
+        let nodes: u64 = fields.iter().map(|f| expr::size(&f.expr)).sum();
+        let work = u128::from(cells) * u128::from(nodes);
+        self.encoding_work += work;
+        if self.encoding_work > MAX_ENCODING_WORK {
+            self.errors.push(Error::EncodingTooLarge {
+                object: o.name.name.clone(),
+                what: format!(
+                    "{} expression evaluations ({} cells, {} nodes each), with the objects \
+                     before it {}",
+                    group(work),
+                    group(u128::from(cells)),
+                    group(u128::from(nodes)),
+                    group(self.encoding_work)
+                ),
+                limit: group(MAX_ENCODING_WORK),
+                label: format!("{} nodes in every cell", group(u128::from(nodes))),
+                span: o.span,
+            });
+            return None;
+        }
+        // Mixed-radix index of a code over the encoded ranges (at most
+        // MAX_ENCODING, checked by the caller).
+        let sizes: Vec<u64> = vars
+            .iter()
+            .map(|&v| self.vars[v].labels.len() as u64)
+            .collect();
         let mut codes = Vec::with_capacity(cells as usize);
+        let mut seen: HashMap<u64, u32> = HashMap::new();
+        let mut alias: Option<(u32, u32)> = None;
         let mut failed = vec![false; vars.len()];
         for cell in 0..cells {
             let (x, y) = (cell % width, cell / width);
@@ -910,33 +950,45 @@ impl<'a> Lowerer<'a> {
                     }
                 }
             }
-            codes.push(code);
+            if alias.is_some() || failed.iter().any(|&f| f) {
+                continue;
+            }
+            let index = code
+                .iter()
+                .zip(&sizes)
+                .fold(0u64, |acc, (&c, &n)| acc * n + u64::from(c));
+            match seen.insert(index, cell) {
+                Some(other) => {
+                    alias = Some((other, cell));
+                    codes = Vec::new();
+                    seen = HashMap::new();
+                    // The aliased code, for the message.
+                    codes.push(code);
+                }
+                None => codes.push(code),
+            }
         }
         if failed.iter().any(|&f| f) {
             return None;
         }
-        let mut seen: HashMap<&[Value], u32> = HashMap::new();
-        for (cell, code) in codes.iter().enumerate() {
-            if let Some(&other) = seen.get(code.as_slice()) {
-                let g = &self.grids[grid].grid;
-                let ((ax, ay), (bx, by)) = (g.coords(other), g.coords(cell as u32));
-                let shown: Vec<String> = vars
-                    .iter()
-                    .zip(code)
-                    .map(|(&v, &c)| {
-                        format!("{}={}", self.vars[v].name, self.vars[v].labels[c as usize])
-                    })
-                    .collect();
-                self.errors.push(Error::Aliasing {
-                    object: o.name.name.clone(),
-                    a: format!("({ax}, {ay})"),
-                    b: format!("({bx}, {by})"),
-                    code: shown.join(", "),
-                    span: o.span,
-                });
-                return None;
-            }
-            seen.insert(code, cell as u32);
+        if let Some((other, cell)) = alias {
+            let g = &self.grids[grid].grid;
+            let ((ax, ay), (bx, by)) = (g.coords(other), g.coords(cell));
+            let shown: Vec<String> = vars
+                .iter()
+                .zip(&codes[0])
+                .map(|(&v, &c)| {
+                    format!("{}={}", self.vars[v].name, self.vars[v].labels[c as usize])
+                })
+                .collect();
+            self.errors.push(Error::Aliasing {
+                object: o.name.name.clone(),
+                a: format!("({ax}, {ay})"),
+                b: format!("({bx}, {by})"),
+                code: shown.join(", "),
+                span: o.span,
+            });
+            return None;
         }
         Some(codes)
     }
