@@ -39,8 +39,8 @@ const MAX_DOMAIN: i64 = 1_000_000;
 /// "every variable" (`ChangedSet::ALL`).
 pub const MAX_VARIABLES: usize = 63;
 
-/// The most entries of an encoded object's lookup table (the product of its
-/// encoded variables' domains): 16,777,216, 64 MiB.
+/// The most entries of the encoded objects' lookup tables together (each
+/// the product of its encoded variables' domains): 16,777,216, 64 MiB.
 pub const MAX_ENCODING: u128 = 1 << 24;
 
 /// The most expression nodes all encodings together may evaluate (cells
@@ -160,6 +160,8 @@ struct Lowerer<'a> {
     cells: u64,
     /// Expression nodes the encodings so far evaluate.
     encoding_work: u128,
+    /// Entries of the encoded objects' lookup tables so far.
+    tables: u128,
 }
 
 /// The variables' domain sizes, counted as they are declared so that
@@ -211,6 +213,7 @@ impl<'a> Lowerer<'a> {
             },
             cells: 0,
             encoding_work: 0,
+            tables: 0,
         }
     }
 
@@ -849,17 +852,23 @@ impl<'a> Lowerer<'a> {
             let table = vars.iter().try_fold(1u128, |acc, &v| {
                 acc.checked_mul(self.vars[v].labels.len() as u128)
             });
-            if table.is_none_or(|t| t > MAX_ENCODING) {
+            let total = table.and_then(|t| t.checked_add(self.tables));
+            if total.is_none_or(|t| t > MAX_ENCODING) {
                 let size = table.map_or_else(|| "more than 2^128".to_string(), group);
+                let others = match self.tables {
+                    0 => String::new(),
+                    n => format!(" (and the objects before it {})", group(n)),
+                };
                 self.errors.push(Error::EncodingTooLarge {
                     object: o.name.name.clone(),
-                    what: format!("a lookup table of {size} entries"),
+                    what: format!("a lookup table of {size} entries{others}"),
                     limit: group(MAX_ENCODING),
                     label: format!("{size} combinations"),
                     span: o.span,
                 });
                 continue;
             }
+            self.tables = total.unwrap_or(u128::MAX);
             if let Some(codes) = self.encode(o, grid, &vars, &exprs) {
                 self.object_index
                     .insert(o.name.name.clone(), self.objects.len());
