@@ -573,13 +573,31 @@ pub enum Error {
 }
 
 /// All the problems of one file, rendered together under the file's name.
+/// At most [`MAX_SHOWN`] of them are kept: rendering one reads the source
+/// up to its line, so thousands would take minutes.
 #[derive(Clone, Debug, Error)]
-#[error("{} in `{}`", count(.errors), .src.name())]
+#[error("{}", .title)]
 pub struct Report {
-    src: NamedSource<String>,
+    /// Boxed, so that a `Result<_, Report>` stays small.
+    src: Box<NamedSource<String>>,
+    /// The problems shown: the first [`MAX_SHOWN`].
     errors: Vec<Error>,
+    /// "3 errors and 1 warning in `FILE`", counting those not shown.
+    title: String,
     /// Where a label lies too far right to draw: `(line, column)`, 1-based.
     too_wide: Option<(usize, usize)>,
+}
+
+/// The most problems one report shows.
+pub const MAX_SHOWN: usize = 100;
+
+/// "; the first 100 are shown" when some are not.
+fn shown(shown: usize, total: usize) -> String {
+    if shown < total {
+        format!("; the first {shown} are shown")
+    } else {
+        String::new()
+    }
 }
 
 /// Labels past this byte column of their line are not drawn: the renderer
@@ -621,7 +639,7 @@ fn count(errors: &[Error]) -> String {
 impl Diagnostic for Report {
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
         match self.too_wide {
-            None => Some(&self.src),
+            None => Some(&*self.src),
             Some(_) => None,
         }
     }
@@ -653,15 +671,23 @@ impl Error {
 
 impl Report {
     /// Bundles the problems of one source file.
-    pub fn new(file_name: &str, src: &str, errors: Vec<Error>) -> Report {
+    pub fn new(file_name: &str, src: &str, mut errors: Vec<Error>) -> Report {
+        let title = format!(
+            "{} in `{file_name}`{}",
+            count(&errors),
+            shown(errors.len().min(MAX_SHOWN), errors.len())
+        );
+        errors.truncate(MAX_SHOWN);
         Report {
-            src: NamedSource::new(file_name, src.to_string()),
+            src: Box::new(NamedSource::new(file_name, src.to_string())),
             too_wide: too_wide(src, &errors),
             errors,
+            title,
         }
     }
 
-    /// The individual problems, errors and warnings.
+    /// The individual problems, errors and warnings (the first
+    /// [`MAX_SHOWN`]).
     pub fn errors(&self) -> &[Error] {
         &self.errors
     }

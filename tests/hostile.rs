@@ -258,6 +258,13 @@ fn memory_is_bounded_before_it_is_allocated() {
     }
     aliased.push_str("move o0 : north\n");
     refused("aliased.dom", &aliased, &[], "porl::aliasing");
+    // 20,000 errors in a 320 KB file: a report shows the first 100, since
+    // drawing each reads the source up to it (32 s for all of them).
+    let many = format!(
+        "domain d\nvar x : 0..1\naction a -> x := 0\n{}",
+        "goal when y = 1\n".repeat(20_000)
+    );
+    refused("many.dom", &many, &[], "the first 100 are shown");
 
     // 10^8 states and 200 goals: too many to tabulate while loading.
     let mut goals =
