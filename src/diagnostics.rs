@@ -563,6 +563,14 @@ pub enum Error {
     )]
     NoStartFound { draws: String, size: String },
 
+    /// A domain file that cannot be read as text.
+    #[error("cannot read {path}: {reason}")]
+    #[diagnostic(
+        code(porl::unreadable),
+        help("a domain is a UTF-8 text file; check the path and its permissions")
+    )]
+    Unreadable { path: String, reason: String },
+
     /// A state space too large for a command that enumerates it.
     #[error("the state space has {size} states, more than the limit of {limit}")]
     #[diagnostic(

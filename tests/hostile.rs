@@ -202,6 +202,22 @@ fn degenerate_domains_are_refused() {
         " ".repeat(70_000)
     );
     refused("long_line.dom", &long, &[], "porl::unknown_name");
+    // Not text at all, and no file at all.
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let binary = dir.path().join("binary.dom");
+    std::fs::write(&binary, b"domain d\n\xff\xfe\x00\n").expect("written");
+    let missing = dir.path().join("missing.dom");
+    for file in [&binary, &missing] {
+        for args in SUBCOMMANDS {
+            let out = run(args, file, &[]);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "porl {args:?}: {stderr}");
+            assert!(
+                stderr.contains("porl::unreadable"),
+                "porl {args:?}: {stderr}"
+            );
+        }
+    }
 }
 
 /// Class 4: sizes the representation cannot hold.

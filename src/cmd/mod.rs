@@ -23,10 +23,13 @@ use crate::args::{DiscoveryArg, DiscoveryArgs, DomainArgs};
 /// Read, parse, check and compile a domain file. Warnings go to standard
 /// error, and the load goes on.
 pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
-    let src = std::fs::read_to_string(file)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot read {}", file.display()))?;
     let name = file.display().to_string();
+    let src = std::fs::read_to_string(file).map_err(|e| {
+        miette::Report::new(porl::diagnostics::Error::Unreadable {
+            path: name.clone(),
+            reason: e.to_string(),
+        })
+    })?;
     let mut cm = porl::compile(&name, &src, set).map_err(miette::Report::new)?;
     if let Some(warnings) = cm.warnings.take() {
         eprintln!("{:?}", miette::Report::new(warnings));
