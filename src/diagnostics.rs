@@ -441,16 +441,12 @@ pub enum Error {
     },
 
     /// The state checks were not run: the product is too large to enumerate.
-    #[error("the state checks were skipped: the product of the domains has {size} states, more than {limit}")]
-    #[diagnostic(
-        code(porl::checks_skipped),
-        severity(Warning),
-        help("not checked: {checks}; they run when the product has at most {limit} states")
-    )]
+    #[error("the state checks were skipped: {reason}")]
+    #[diagnostic(code(porl::checks_skipped), severity(Warning), help("{help}"))]
     ChecksSkipped {
+        reason: String,
+        help: String,
         size: String,
-        limit: String,
-        checks: String,
         #[label("{size} states")]
         span: SourceSpan,
     },
@@ -517,19 +513,19 @@ pub enum Error {
         span: SourceSpan,
     },
 
-    /// An encoded object whose lookup table would be too large.
-    #[error(
-        "object `{object}` needs a lookup table of {size} entries, more than the limit of {limit}"
-    )]
+    /// An encoded object whose lookup table, or whose evaluation in every
+    /// cell, would be too large.
+    #[error("object `{object}` needs {what}, more than the limit of {limit}")]
     #[diagnostic(
         code(porl::encoding_too_large),
-        help("the table has one entry per combination of the encoded variables' values: narrow their ranges to the values the cells use")
+        help("the lookup table has one entry per combination of the encoded variables' values, and each expression is evaluated in every cell: narrow the ranges to the values the cells use, and keep the expressions short")
     )]
     EncodingTooLarge {
         object: String,
-        size: String,
+        what: String,
         limit: String,
-        #[label("{size} combinations")]
+        label: String,
+        #[label("{label}")]
         span: SourceSpan,
     },
 
@@ -559,6 +555,22 @@ pub enum Error {
         span: SourceSpan,
     },
 
+    /// Drawing start states at random found none.
+    #[error("no start state found in {draws} random draws from the {size} states of the product")]
+    #[diagnostic(
+        code(porl::no_start_found),
+        help("the start condition may hold in no valid, non-terminal state, or in too few of them to find by chance; a start that pins every variable is found without drawing")
+    )]
+    NoStartFound { draws: String, size: String },
+
+    /// A domain file that cannot be read as text.
+    #[error("cannot read {path}: {reason}")]
+    #[diagnostic(
+        code(porl::unreadable),
+        help("a domain is a UTF-8 text file; check the path and its permissions")
+    )]
+    Unreadable { path: String, reason: String },
+
     /// A state space too large for a command that enumerates it.
     #[error("the state space has {size} states, more than the limit of {limit}")]
     #[diagnostic(
@@ -569,13 +581,31 @@ pub enum Error {
 }
 
 /// All the problems of one file, rendered together under the file's name.
+/// At most [`MAX_SHOWN`] of them are kept: rendering one reads the source
+/// up to its line, so thousands would take minutes.
 #[derive(Clone, Debug, Error)]
-#[error("{} in `{}`", count(.errors), .src.name())]
+#[error("{}", .title)]
 pub struct Report {
-    src: NamedSource<String>,
+    /// Boxed, so that a `Result<_, Report>` stays small.
+    src: Box<NamedSource<String>>,
+    /// The problems shown: the first [`MAX_SHOWN`].
     errors: Vec<Error>,
+    /// "3 errors and 1 warning in `FILE`", counting those not shown.
+    title: String,
     /// Where a label lies too far right to draw: `(line, column)`, 1-based.
     too_wide: Option<(usize, usize)>,
+}
+
+/// The most problems one report shows.
+pub const MAX_SHOWN: usize = 100;
+
+/// "; the first 100 are shown" when some are not.
+fn shown(shown: usize, total: usize) -> String {
+    if shown < total {
+        format!("; the first {shown} are shown")
+    } else {
+        String::new()
+    }
 }
 
 /// Labels past this byte column of their line are not drawn: the renderer
@@ -617,7 +647,7 @@ fn count(errors: &[Error]) -> String {
 impl Diagnostic for Report {
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
         match self.too_wide {
-            None => Some(&self.src),
+            None => Some(&*self.src),
             Some(_) => None,
         }
     }
@@ -649,15 +679,23 @@ impl Error {
 
 impl Report {
     /// Bundles the problems of one source file.
-    pub fn new(file_name: &str, src: &str, errors: Vec<Error>) -> Report {
+    pub fn new(file_name: &str, src: &str, mut errors: Vec<Error>) -> Report {
+        let title = format!(
+            "{} in `{file_name}`{}",
+            count(&errors),
+            shown(errors.len().min(MAX_SHOWN), errors.len())
+        );
+        errors.truncate(MAX_SHOWN);
         Report {
-            src: NamedSource::new(file_name, src.to_string()),
+            src: Box::new(NamedSource::new(file_name, src.to_string())),
             too_wide: too_wide(src, &errors),
             errors,
+            title,
         }
     }
 
-    /// The individual problems, errors and warnings.
+    /// The individual problems, errors and warnings (the first
+    /// [`MAX_SHOWN`]).
     pub fn errors(&self) -> &[Error] {
         &self.errors
     }

@@ -16,7 +16,7 @@ pub mod numeric;
 pub mod render;
 pub mod solve;
 
-pub use check::ENUMERATION_LIMIT;
+pub use check::{group, ENUMERATION_LIMIT};
 pub use decompose::{decompose, Choice, Hierarchy};
 pub use diagnostics::Report;
 pub use error::Error;

@@ -202,6 +202,22 @@ fn degenerate_domains_are_refused() {
         " ".repeat(70_000)
     );
     refused("long_line.dom", &long, &[], "porl::unknown_name");
+    // Not text at all, and no file at all.
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let binary = dir.path().join("binary.dom");
+    std::fs::write(&binary, b"domain d\n\xff\xfe\x00\n").expect("written");
+    let missing = dir.path().join("missing.dom");
+    for file in [&binary, &missing] {
+        for args in SUBCOMMANDS {
+            let out = run(args, file, &[]);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "porl {args:?}: {stderr}");
+            assert!(
+                stderr.contains("porl::unreadable"),
+                "porl {args:?}: {stderr}"
+            );
+        }
+    }
 }
 
 /// Class 4: sizes the representation cannot hold.
@@ -243,6 +259,28 @@ fn memory_is_bounded_before_it_is_allocated() {
         grids.push_str(&format!("grid g{g} 1000 x 1000\n"));
     }
     refused("grids.dom", &grids, &[], "porl::too_many_cells");
+    // An encoding of 500 nodes evaluated in a million cells.
+    let costly = format!(
+        "domain d\ngrid g 1000 x 1000\nvar a : 0..999\nvar b : 0..999\n\
+         object o on g : a = col + 0 * ({}), b = row\nmove o : north\n",
+        vec!["1"; 500].join(" + ")
+    );
+    refused("costly.dom", &costly, &[], "porl::encoding_too_large");
+    // 60 objects that alias at their second cell: no code past it is kept,
+    // and the evaluations of all the encodings together are bounded.
+    let mut aliased = String::from("domain d\ngrid g 1000 x 1000\n");
+    for i in 0..60 {
+        aliased.push_str(&format!("var v{i} : 0..1\nobject o{i} on g : v{i} = 0\n"));
+    }
+    aliased.push_str("move o0 : north\n");
+    refused("aliased.dom", &aliased, &[], "porl::aliasing");
+    // 20,000 errors in a 320 KB file: a report shows the first 100, since
+    // drawing each reads the source up to it (32 s for all of them).
+    let many = format!(
+        "domain d\nvar x : 0..1\naction a -> x := 0\n{}",
+        "goal when y = 1\n".repeat(20_000)
+    );
+    refused("many.dom", &many, &[], "the first 100 are shown");
 
     // 10^8 states and 200 goals: too many to tabulate while loading.
     let mut goals =
@@ -261,6 +299,28 @@ fn memory_is_bounded_before_it_is_allocated() {
         "{}",
         tail(&String::from_utf8_lossy(&out.stderr))
     );
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "check took {:?}",
+        t0.elapsed()
+    );
+
+    // 10^6 states, but goals of 1,200 conditions that each state would test
+    // (a 23 KB file): the state checks are skipped with a warning, not run
+    // for half a minute.
+    let mut heavy = String::from("domain d\nvar a : 0..999\nvar b : 0..999\naction r -> a := 0\n");
+    for g in 0..4 {
+        let alts: Vec<String> = (0..300)
+            .map(|i| format!("a = {i} & b = {}", (i * 7 + g) % 1000))
+            .collect();
+        heavy.push_str(&format!("goal when {}\n", alts.join(" | ")));
+    }
+    let file = write(&dir, "heavy.dom", &heavy);
+    let t0 = Instant::now();
+    let out = run(&["check"], &file, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{}", tail(&stderr));
+    assert!(stderr.contains("porl::checks_skipped"), "{stderr}");
     assert!(
         t0.elapsed() < Duration::from_secs(5),
         "check took {:?}",
@@ -319,4 +379,27 @@ fn sizes_are_reported_truthfully() {
         "{stderr}"
     );
     assert!(!stderr.contains("start condition"), "{stderr}");
+
+    // A start of 2^18 of the 2^40 states: random draws find none, and the
+    // commands that draw say so, not that no state satisfies it.
+    let mut narrow = binary_vars(40);
+    let pins: Vec<String> = (0..22).map(|i| format!("v{i} = 1")).collect();
+    narrow.push_str(&format!("start {}\n", pins.join(" & ")));
+    let file = write(&dir, "narrow.dom", &narrow);
+    for args in [&SUBCOMMANDS[4], &SUBCOMMANDS[6]] {
+        let out = run(args, &file, &[]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "porl {args:?}: {}",
+            tail(&stderr)
+        );
+        assert!(
+            stderr.contains("porl::no_start_found") && stderr.contains("1,099,511,627,776"),
+            "porl {args:?}: {}",
+            tail(&stderr)
+        );
+        assert!(!stderr.contains("holds in no valid"), "{stderr}");
+    }
 }

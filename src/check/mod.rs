@@ -39,9 +39,13 @@ const MAX_DOMAIN: i64 = 1_000_000;
 /// "every variable" (`ChangedSet::ALL`).
 pub const MAX_VARIABLES: usize = 63;
 
-/// The most entries of an encoded object's lookup table (the product of its
-/// encoded variables' domains): 16,777,216, 64 MiB.
+/// The most entries of the encoded objects' lookup tables together (each
+/// the product of its encoded variables' domains): 16,777,216, 64 MiB.
 pub const MAX_ENCODING: u128 = 1 << 24;
+
+/// The most expression nodes all encodings together may evaluate (cells
+/// times the nodes of the object's expressions): a second or two.
+pub const MAX_ENCODING_WORK: u128 = 40_000_000;
 
 /// The most cells of all grids together: each costs about 60 bytes (its
 /// moves and landmark), and a cell variable's labels one string per cell.
@@ -154,6 +158,10 @@ struct Lowerer<'a> {
     sizes: Sizes,
     /// Cells of all grids so far.
     cells: u64,
+    /// Expression nodes the encodings so far evaluate.
+    encoding_work: u128,
+    /// Entries of the encoded objects' lookup tables so far.
+    tables: u128,
 }
 
 /// The variables' domain sizes, counted as they are declared so that
@@ -204,6 +212,8 @@ impl<'a> Lowerer<'a> {
                 ..Sizes::default()
             },
             cells: 0,
+            encoding_work: 0,
+            tables: 0,
         }
     }
 
@@ -842,15 +852,23 @@ impl<'a> Lowerer<'a> {
             let table = vars.iter().try_fold(1u128, |acc, &v| {
                 acc.checked_mul(self.vars[v].labels.len() as u128)
             });
-            if table.is_none_or(|t| t > MAX_ENCODING) {
+            let total = table.and_then(|t| t.checked_add(self.tables));
+            if total.is_none_or(|t| t > MAX_ENCODING) {
+                let size = table.map_or_else(|| "more than 2^128".to_string(), group);
+                let others = match self.tables {
+                    0 => String::new(),
+                    n => format!(" (and the objects before it {})", group(n)),
+                };
                 self.errors.push(Error::EncodingTooLarge {
                     object: o.name.name.clone(),
-                    size: table.map_or_else(|| "more than 2^128".to_string(), group),
+                    what: format!("a lookup table of {size} entries{others}"),
                     limit: group(MAX_ENCODING),
+                    label: format!("{size} combinations"),
                     span: o.span,
                 });
                 continue;
             }
+            self.tables = total.unwrap_or(u128::MAX);
             if let Some(codes) = self.encode(o, grid, &vars, &exprs) {
                 self.object_index
                     .insert(o.name.name.clone(), self.objects.len());
@@ -865,6 +883,9 @@ impl<'a> Lowerer<'a> {
     }
 
     /// The code of every cell, checked against the ranges and for aliasing.
+    /// Aliasing is found as the codes are computed, so a domain that aliases
+    /// stores no more codes than it has distinct ones; the cells are still
+    /// all evaluated, so every out-of-range value is reported first.
     fn encode(
         &mut self,
         o: &ast::ObjectDecl,
@@ -874,7 +895,35 @@ impl<'a> Lowerer<'a> {
     ) -> Option<Vec<Vec<Value>>> {
         let g = &self.grids[grid].grid;
         let (width, cells) = (g.width, g.cells());
+        let nodes: u64 = fields.iter().map(|f| expr::size(&f.expr)).sum();
+        let work = u128::from(cells) * u128::from(nodes);
+        self.encoding_work += work;
+        if self.encoding_work > MAX_ENCODING_WORK {
+            self.errors.push(Error::EncodingTooLarge {
+                object: o.name.name.clone(),
+                what: format!(
+                    "{} expression evaluations ({} cells, {} nodes each), with the objects \
+                     before it {}",
+                    group(work),
+                    group(u128::from(cells)),
+                    group(u128::from(nodes)),
+                    group(self.encoding_work)
+                ),
+                limit: group(MAX_ENCODING_WORK),
+                label: format!("{} nodes in every cell", group(u128::from(nodes))),
+                span: o.span,
+            });
+            return None;
+        }
+        // Mixed-radix index of a code over the encoded ranges (at most
+        // MAX_ENCODING, checked by the caller).
+        let sizes: Vec<u64> = vars
+            .iter()
+            .map(|&v| self.vars[v].labels.len() as u64)
+            .collect();
         let mut codes = Vec::with_capacity(cells as usize);
+        let mut seen: HashMap<u64, u32> = HashMap::new();
+        let mut alias: Option<(u32, u32)> = None;
         let mut failed = vec![false; vars.len()];
         for cell in 0..cells {
             let (x, y) = (cell % width, cell / width);
@@ -910,33 +959,45 @@ impl<'a> Lowerer<'a> {
                     }
                 }
             }
-            codes.push(code);
+            if alias.is_some() || failed.iter().any(|&f| f) {
+                continue;
+            }
+            let index = code
+                .iter()
+                .zip(&sizes)
+                .fold(0u64, |acc, (&c, &n)| acc * n + u64::from(c));
+            match seen.insert(index, cell) {
+                Some(other) => {
+                    alias = Some((other, cell));
+                    codes = Vec::new();
+                    seen = HashMap::new();
+                    // The aliased code, for the message.
+                    codes.push(code);
+                }
+                None => codes.push(code),
+            }
         }
         if failed.iter().any(|&f| f) {
             return None;
         }
-        let mut seen: HashMap<&[Value], u32> = HashMap::new();
-        for (cell, code) in codes.iter().enumerate() {
-            if let Some(&other) = seen.get(code.as_slice()) {
-                let g = &self.grids[grid].grid;
-                let ((ax, ay), (bx, by)) = (g.coords(other), g.coords(cell as u32));
-                let shown: Vec<String> = vars
-                    .iter()
-                    .zip(code)
-                    .map(|(&v, &c)| {
-                        format!("{}={}", self.vars[v].name, self.vars[v].labels[c as usize])
-                    })
-                    .collect();
-                self.errors.push(Error::Aliasing {
-                    object: o.name.name.clone(),
-                    a: format!("({ax}, {ay})"),
-                    b: format!("({bx}, {by})"),
-                    code: shown.join(", "),
-                    span: o.span,
-                });
-                return None;
-            }
-            seen.insert(code, cell as u32);
+        if let Some((other, cell)) = alias {
+            let g = &self.grids[grid].grid;
+            let ((ax, ay), (bx, by)) = (g.coords(other), g.coords(cell));
+            let shown: Vec<String> = vars
+                .iter()
+                .zip(&codes[0])
+                .map(|(&v, &c)| {
+                    format!("{}={}", self.vars[v].name, self.vars[v].labels[c as usize])
+                })
+                .collect();
+            self.errors.push(Error::Aliasing {
+                object: o.name.name.clone(),
+                a: format!("({ax}, {ay})"),
+                b: format!("({bx}, {by})"),
+                code: shown.join(", "),
+                span: o.span,
+            });
+            return None;
         }
         Some(codes)
     }
@@ -1573,14 +1634,25 @@ fn quote_list(names: &[String]) -> String {
 }
 
 /// The candidate closest to `name`, if it is close enough to be a typo.
+/// Names longer than [`MAX_SUGGESTED`] characters get no suggestion, and
+/// candidates whose length differs by more than the allowed distance are
+/// skipped, so that many unknown names against many candidates stay cheap.
 fn suggest<'c>(name: &str, candidates: impl Iterator<Item = &'c String>) -> Option<String> {
-    let limit = name.chars().count().div_ceil(3);
+    let len = name.chars().count();
+    if len > MAX_SUGGESTED {
+        return None;
+    }
+    let limit = len.div_ceil(3);
     candidates
+        .filter(|c| c.len().abs_diff(len) <= limit && c.len() <= 4 * MAX_SUGGESTED)
         .map(|c| (edit_distance(name, c), c))
         .filter(|(d, _)| *d <= limit)
         .min_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(b.1)))
         .map(|(_, c)| c.clone())
 }
+
+/// The longest name [`suggest`] looks for a near miss of.
+const MAX_SUGGESTED: usize = 32;
 
 /// Levenshtein distance.
 fn edit_distance(a: &str, b: &str) -> usize {

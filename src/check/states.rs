@@ -13,7 +13,7 @@ use miette::SourceSpan;
 
 use super::ENUMERATION_LIMIT;
 use crate::diagnostics::Error;
-use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value};
+use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value, EVALUATION_BUDGET};
 
 /// What lowering leaves for the state checks: the facts they need that the
 /// model does not keep.
@@ -58,14 +58,51 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
     let mut errors = Vec::new();
     let (model, space) = (&cm.model, &cm.space);
     let (sums, guard_spans) = (&pending.sums, &pending.guard_spans);
-    if space.len() > ENUMERATION_LIMIT {
+    // What one state costs: every goal, the start, every guard.
+    let nodes: u128 = model
+        .goals
+        .iter()
+        .map(|g| &g.cond)
+        .chain([&model.start.cond])
+        .chain(sums.iter().map(|s| &s.guard))
+        .chain(model.actions.iter().flat_map(|a| match &a.kind {
+            ActionKind::Rule { clauses } => clauses.iter().map(|c| &c.guard).collect(),
+            ActionKind::Move { .. } => Vec::new(),
+        }))
+        .map(|c| u128::from(c.size()))
+        .sum::<u128>()
+        + effects_work(model);
+    let work = space.len().saturating_mul(nodes);
+    let reason = if space.len() > ENUMERATION_LIMIT {
+        Some(format!(
+            "the product of the domains has {} states, more than {}",
+            super::group(space.len()),
+            super::group(ENUMERATION_LIMIT)
+        ))
+    } else if work > EVALUATION_BUDGET {
+        Some(format!(
+            "testing the conditions in all {} states means evaluating {} condition nodes, \
+             more than {}",
+            super::group(space.len()),
+            super::group(work),
+            super::group(EVALUATION_BUDGET)
+        ))
+    } else {
+        None
+    };
+    if let Some(reason) = reason {
         report_sums(sums, &mut errors);
         errors.push(Error::ChecksSkipped {
+            reason,
+            help: format!(
+                "not checked: overlapping guards, goals that no state satisfies, an empty \
+                 start, outcomes that break an encoding; they run when the product has at \
+                 most {} states and testing the conditions in all of them evaluates at most \
+                 {} condition nodes",
+                super::group(ENUMERATION_LIMIT),
+                super::group(EVALUATION_BUDGET)
+            ),
             size: super::group(space.len()),
-            limit: super::group(ENUMERATION_LIMIT),
-            checks: "overlapping guards, goals that no state satisfies, an empty start, \
-                     outcomes that break an encoding"
-                .to_string(),
             span: pending.domain_span,
         });
         return errors;
@@ -77,6 +114,7 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
     let mut overlaps: Vec<Option<(usize, usize, String)>> = vec![None; model.actions.len()];
     // Per (action, clause, effect): whether a bad next state was reported.
     let mut bad_next: Vec<(usize, usize, usize, usize, String)> = Vec::new();
+    let mut bad_seen: std::collections::HashSet<(usize, usize, usize)> = Default::default();
     let encoded: Vec<bool> = (0..model.vars.len())
         .map(|v| {
             model.objects.iter().any(|o| match &o.placement {
@@ -134,7 +172,7 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
                     if !effect.assign.iter().any(|&(v, _)| encoded[v]) {
                         continue;
                     }
-                    if bad_next.iter().any(|b| (b.0, b.1, b.2) == (a, c, e)) {
+                    if bad_seen.contains(&(a, c, e)) {
                         continue;
                     }
                     next.copy_from_slice(&values);
@@ -145,6 +183,7 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
                         matches!(model.objects[o].placement, Placement::Encoded { .. })
                             && cm.cell_of(o, next.as_slice()).is_none()
                     }) {
+                        bad_seen.insert((a, c, e));
                         bad_next.push((a, c, e, o, show(model, &values)));
                     }
                 }
@@ -200,6 +239,20 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
         });
     }
     errors
+}
+
+/// What testing the outcomes of every clause against the encodings costs in
+/// one state, at most: each effect against each object.
+fn effects_work(model: &Model) -> u128 {
+    let effects: usize = model
+        .actions
+        .iter()
+        .map(|a| match &a.kind {
+            ActionKind::Rule { clauses } => clauses.iter().map(|c| c.effects.len()).sum(),
+            ActionKind::Move { .. } => 0,
+        })
+        .sum();
+    (effects as u128).saturating_mul(model.objects.len().max(1) as u128)
 }
 
 /// A state for messages: `{x=3, y=4}`.

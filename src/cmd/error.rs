@@ -1,5 +1,5 @@
 //! The errors the command line itself can give: options out of range,
-//! files it cannot read, pictures it cannot draw. Each has a `porl::` code.
+//! command lines that do not parse, pictures it cannot draw. Each has a `porl::` code.
 
 use miette::Diagnostic;
 use thiserror::Error;
@@ -14,18 +14,6 @@ pub enum CliError {
         option: &'static str,
         expected: &'static str,
         found: String,
-    },
-
-    /// An input file that cannot be read.
-    #[error("cannot read {path}: {source}")]
-    #[diagnostic(
-        code(porl::read_file),
-        help("check the path and that the file is readable text")
-    )]
-    ReadFile {
-        path: String,
-        #[source]
-        source: std::io::Error,
     },
 
     /// The command line does not parse (clap's message, with the usage).
@@ -64,9 +52,8 @@ mod tests {
     fn variant(e: &CliError) -> usize {
         match e {
             CliError::InvalidOption { .. } => 0,
-            CliError::ReadFile { .. } => 1,
-            CliError::Draw { .. } => 2,
-            CliError::Usage { .. } => 3,
+            CliError::Draw { .. } => 1,
+            CliError::Usage { .. } => 2,
         }
     }
 
@@ -120,10 +107,6 @@ mod tests {
     fn every_cli_error_has_a_porl_code_and_help() {
         let all = [
             CliError::option("runs", "at least 1", 0),
-            CliError::ReadFile {
-                path: "x.dom".into(),
-                source: std::io::Error::other("missing"),
-            },
             CliError::Draw {
                 what: "x.svg".into(),
                 why: "no font".into(),
@@ -132,7 +115,7 @@ mod tests {
                 message: "unexpected argument '--x'".into(),
             },
         ];
-        let mut seen = [false; 4];
+        let mut seen = [false; 3];
         for e in &all {
             seen[variant(e)] = true;
             assert_coded(e);

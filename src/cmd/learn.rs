@@ -61,7 +61,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
     super::output::preflight(a.plot.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     cm.sample_start(&mut porl::model::rng(0))
-        .ok_or(porl::Error::NoStartState)?;
+        .ok_or_else(|| super::simulate::no_start_found(&cm))?;
     let opts = LearnOptions {
         steps: a.steps,
         epsilon: a.epsilon,

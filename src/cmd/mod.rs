@@ -27,11 +27,13 @@ pub use output::{emit, write_atomic};
 /// Read, parse, check and compile a domain file. Warnings go to standard
 /// error, and the load goes on.
 pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
-    let src = std::fs::read_to_string(file).map_err(|source| error::CliError::ReadFile {
-        path: file.display().to_string(),
-        source,
-    })?;
     let name = file.display().to_string();
+    let src = std::fs::read_to_string(file).map_err(|e| {
+        miette::Report::new(porl::diagnostics::Error::Unreadable {
+            path: name.clone(),
+            reason: e.to_string(),
+        })
+    })?;
     let mut cm = porl::compile(&name, &src, set).map_err(miette::Report::new)?;
     if let Some(warnings) = cm.warnings.take() {
         output::eprint(&format!("{:?}\n", miette::Report::new(warnings)));

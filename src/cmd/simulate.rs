@@ -14,6 +14,9 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     }
     let cm = super::load_domain(&a.domain)?;
     let mut rng = porl::model::rng(a.seed);
+    // Say what the random start draws found before any episode runs.
+    cm.sample_start(&mut porl::model::rng(0))
+        .ok_or_else(|| no_start_found(&cm))?;
     let (mut episodes, mut truncated) = (0u64, 0u64);
     let (mut sum_ret, mut sum_len, mut ended_len) = (0.0f64, 0u64, 0u64);
     let t0 = Instant::now();
@@ -65,4 +68,12 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         );
     }
     super::emit(None, &out)
+}
+
+/// Drawing a start state failed: say how hard it tried, over how many states.
+pub fn no_start_found(cm: &porl::model::Compiled) -> miette::Report {
+    miette::Report::new(porl::diagnostics::Error::NoStartFound {
+        draws: porl::group(u128::from(porl::model::START_DRAWS)),
+        size: porl::group(cm.space.len()),
+    })
 }

@@ -21,7 +21,7 @@ use smallvec::SmallVec;
 use crate::diagnostics::Report;
 
 use super::space::{Packed, Space, State, Values};
-use super::types::{ActionKind, Dir, Effect, Model, Placement, Slip, Step, Value};
+use super::types::{ActionKind, Dir, Effect, Grid, Model, Placement, Slip, Step, Value};
 
 /// One outcome of a (state, action) pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,6 +73,9 @@ pub struct Transition {
     pub terminal: bool,
 }
 
+/// How many states [`Compiled::sample_start`] draws before it gives up.
+pub const START_DRAWS: u64 = 1_000_000;
+
 /// The default limit on states a command may enumerate.
 pub const DEFAULT_STATE_LIMIT: u64 = 20_000_000;
 
@@ -104,9 +107,27 @@ struct MoveTable {
     grid: usize,
     /// `(cumulative probability, direction or None for stay)`.
     choices: Vec<(f64, Option<Dir>)>,
-    /// Per cell, the merged distribution over where the move leads:
-    /// `Step::Blocked` stands for staying put.
-    by_cell: Vec<SmallVec<[(f64, Step); 4]>>,
+}
+
+impl MoveTable {
+    /// The merged distribution over where the move leads from `cell` of
+    /// `grid` (`Step::Blocked` stands for staying put). Computed when asked,
+    /// from at most four choices, so that a move costs no memory per cell.
+    #[inline]
+    fn dist_at(&self, grid: &Grid, cell: u32) -> SmallVec<[(f64, Step); 4]> {
+        let steps = &grid.steps[cell as usize];
+        let mut dist: SmallVec<[(f64, Step); 4]> = SmallVec::new();
+        let mut prev = 0.0;
+        for &(acc, dir) in &self.choices {
+            let to = dir.map_or(Step::Blocked, |d: Dir| steps[d.index()]);
+            match dist.iter_mut().find(|e| e.1 == to) {
+                Some(e) => e.0 += acc - prev,
+                None => dist.push((acc - prev, to)),
+            }
+            prev = acc;
+        }
+        dist
+    }
 }
 
 /// A compiled domain.
@@ -132,6 +153,11 @@ pub struct Compiled {
 
 /// The default memory budget: 8 GiB, a third of the project's machine.
 pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
+
+/// The most condition nodes ([`Cond::size`](super::Cond::size)) a whole-
+/// space tabulation may evaluate, states times nodes per state: a second
+/// or two. The goal bits here and the front end's state checks keep to it.
+pub const EVALUATION_BUDGET: u128 = 400_000_000;
 
 /// The largest product for which terminal states are tabulated: the
 /// default state limit (20,000,000 states, 2.5 MB, well under a second), so
@@ -160,7 +186,10 @@ impl Compiled {
                         .collect();
                     let sub = Space::from_radix(radix);
                     let sub_stride = (0..vars.len()).map(|k| sub.stride(k)).collect();
-                    let mut cell_of = vec![NO_CELL; sub.len() as usize];
+                    let entries = usize::try_from(sub.len()).expect(
+                        "the front end bounds an encoding's table (porl::encoding_too_large)",
+                    );
+                    let mut cell_of = vec![NO_CELL; entries];
                     for (cell, code) in codes.iter().enumerate() {
                         cell_of[sub.encode(code) as usize] = cell as u32;
                     }
@@ -201,28 +230,10 @@ impl Compiled {
                             (acc, d)
                         })
                         .collect();
-                    let grid = &model.grids[model.objects[object].grid];
-                    let by_cell = (0..grid.cells() as usize)
-                        .map(|cell| {
-                            let mut dist: SmallVec<[(f64, Step); 4]> = SmallVec::new();
-                            let mut prev = 0.0;
-                            for &(acc, dir) in &choices {
-                                let to =
-                                    dir.map_or(Step::Blocked, |d: Dir| grid.steps[cell][d.index()]);
-                                match dist.iter_mut().find(|e| e.1 == to) {
-                                    Some(e) => e.0 += acc - prev,
-                                    None => dist.push((acc - prev, to)),
-                                }
-                                prev = acc;
-                            }
-                            dist
-                        })
-                        .collect();
                     Some(MoveTable {
                         object,
                         grid: model.objects[object].grid,
                         choices,
-                        by_cell,
                     })
                 }
                 ActionKind::Rule { .. } => None,
@@ -238,7 +249,16 @@ impl Compiled {
             warnings: None,
             memory_budget: DEFAULT_MEMORY_BUDGET,
         };
-        if cm.space.len() <= TERMINAL_BITS_LIMIT && !cm.model.goals.is_empty() {
+        let goal_nodes: u128 = cm
+            .model
+            .goals
+            .iter()
+            .map(|g| u128::from(g.cond.size()))
+            .sum();
+        if cm.space.len() <= TERMINAL_BITS_LIMIT
+            && !cm.model.goals.is_empty()
+            && cm.space.len().saturating_mul(goal_nodes) <= EVALUATION_BUDGET
+        {
             let n = cm.space.len() as u64;
             let mut bits = vec![0u64; n.div_ceil(64) as usize];
             let mut values = vec![0; cm.num_vars()];
@@ -490,7 +510,7 @@ impl Compiled {
                 return;
             };
             // Destinations are distinct, so their outcomes need no merging.
-            for &(p, to) in &mv.by_cell[cell as usize] {
+            for (p, to) in mv.dist_at(&self.model.grids[mv.grid], cell) {
                 out.push(match to {
                     Step::Cell(c) => {
                         self.land(at, p, self.place(mv.object, values, c), step, false)
@@ -559,7 +579,9 @@ impl Compiled {
     pub fn apply(&self, state: State, values: &[Value], changes: &[(usize, Value)]) -> State {
         let mut s = state;
         for &(var, v) in changes {
-            s = s + v as u64 * self.space.stride(var) - values[var] as u64 * self.space.stride(var);
+            // Take the old digit out first: `s + new` can pass u64::MAX in
+            // a product near 2^64, `s - old` never goes below 0.
+            s = s - values[var] as u64 * self.space.stride(var) + v as u64 * self.space.stride(var);
         }
         s
     }
@@ -687,7 +709,7 @@ impl Compiled {
         if n == 0 {
             return None;
         }
-        for _ in 0..1_000_000 {
+        for _ in 0..START_DRAWS {
             let s = rng.gen_range(0..n);
             if self.is_valid(s) && !self.is_terminal(s) && keep(s) {
                 return Some(s);
