@@ -571,6 +571,20 @@ pub enum Error {
     )]
     Unreadable { path: String, reason: String },
 
+    /// Rewards so large that adding them up over an episode overflows.
+    #[error("{what} is {value:e}, more than {limit:e} in magnitude")]
+    #[diagnostic(
+        code(porl::reward_too_large),
+        help("values add up rewards over many steps, and would overflow to infinity; scale the rewards down")
+    )]
+    RewardTooLarge {
+        what: String,
+        value: f64,
+        limit: f64,
+        #[label("too large")]
+        span: Option<SourceSpan>,
+    },
+
     /// A state space too large for a command that enumerates it.
     #[error("the state space has {size} states, more than the limit of {limit}")]
     #[diagnostic(

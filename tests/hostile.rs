@@ -349,6 +349,14 @@ fn non_finite_numbers_are_refused() {
     );
     let reward = "domain d\nvar x : 0..1\naction a -> x := 1 reward 1e308 * 1e308\n";
     refused("reward.dom", reward, &[], "porl::non_finite");
+    // Finite, but values adding it up would overflow.
+    let step = "domain d\nconst r = 1\nvar x : 0..1\naction a -> x := 1\nreward -r per step\n";
+    refused(
+        "step.dom",
+        step,
+        &["--set", "r=1e308"],
+        "porl::reward_too_large",
+    );
 }
 
 /// Class 8: too large to enumerate is said as it is; 10^5 variables are

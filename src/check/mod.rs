@@ -47,6 +47,11 @@ pub const MAX_ENCODING: u128 = 1 << 24;
 /// times the nodes of the object's expressions): a second or two.
 pub const MAX_ENCODING_WORK: u128 = 40_000_000;
 
+/// The largest reward one step may earn, in magnitude: values add rewards
+/// over episodes of up to billions of steps, and 10^100 leaves room for
+/// 10^200 of them before a value overflows to infinity.
+pub const MAX_REWARD: f64 = 1e100;
+
 /// The most cells of all grids together: each costs about 60 bytes (its
 /// moves and landmark), and a cell variable's labels one string per cell.
 pub const MAX_CELLS: u64 = 2_000_000;
@@ -269,11 +274,18 @@ impl<'a> Lowerer<'a> {
             + largest(&mut effects.map(|e| e.reward))
             + self.exit_reward.map_or(0.0, |r| r.0.abs())
             + largest(&mut self.goals.iter().map(|g| g.reward));
+        let what = "the largest reward of one step (step, outcome, exit and goal rewards added)";
         if !total.is_finite() {
             self.errors.push(Error::NonFinite {
-                what: "the largest reward of one step (step, outcome, exit and goal rewards added)"
-                    .to_string(),
+                what: what.to_string(),
                 value: total,
+                span: self.step_reward.map(|r| r.1),
+            });
+        } else if total > MAX_REWARD {
+            self.errors.push(Error::RewardTooLarge {
+                what: what.to_string(),
+                value: total,
+                limit: MAX_REWARD,
                 span: self.step_reward.map(|r| r.1),
             });
         }
