@@ -464,6 +464,18 @@ pub enum Error {
         span: SourceSpan,
     },
 
+    /// The parser stopped at one of its own limits, such as the stack.
+    #[error("the parser stopped: {message}")]
+    #[diagnostic(
+        code(porl::parser_limit),
+        help("the thread parsing this file has too little stack for its nesting; nest less, or parse on a thread with more stack (2 MiB is enough for the nesting limit)")
+    )]
+    ParserLimit {
+        message: String,
+        #[label("here")]
+        span: SourceSpan,
+    },
+
     /// A domain without state variables.
     #[error("domain `{domain}` declares no variables")]
     #[diagnostic(

@@ -220,6 +220,33 @@ fn degenerate_domains_are_refused() {
     }
 }
 
+/// Class 3, in-process: when pest stops at its own stack limit (a thread
+/// with 64 KiB of stack), the report says so and renders.
+#[test]
+fn the_parser_stack_limit_is_a_diagnostic() {
+    let src = with_const(&format!(
+        "{}1{}",
+        "if 1 < 2 then ".repeat(100),
+        " else 2".repeat(100)
+    ));
+    let rendered = std::thread::Builder::new()
+        .stack_size(64 << 10)
+        .spawn(move || {
+            let errors = porl::syntax::parse(&src).expect_err("the stack is too small");
+            let report = porl::diagnostics::Report::new("deep.dom", &src, errors);
+            let mut out = String::new();
+            miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+                .render_report(&mut out, &report)
+                .expect("rendering into a String cannot fail");
+            out
+        })
+        .expect("a thread starts")
+        .join()
+        .expect("no panic");
+    assert!(rendered.contains("porl::parser_limit"), "{rendered}");
+    assert!(rendered.contains("1 error"), "{rendered}");
+}
+
 /// Class 4: sizes the representation cannot hold.
 #[test]
 fn sizes_past_the_representation_are_refused() {

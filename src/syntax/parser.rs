@@ -61,7 +61,10 @@ pub fn parse(src: &str) -> Result<File, Vec<Error>> {
             let file = pairs.next().ok_or_else(|| vec![internal(span_at(0, 0))])?;
             build_file(file).map_err(|e| vec![e])
         }
-        Err(first) => Err(collect_syntax_errors(src, first)),
+        Err(first) => match parser_limit(&first, src, 0) {
+            Some(e) => Err(vec![e]),
+            None => Err(collect_syntax_errors(src, first)),
+        },
     }
 }
 
@@ -192,6 +195,23 @@ fn is_keyword(word: &str) -> bool {
     RESERVED.contains(&word) || ["per", "step", "in", "exit", "slip", "on"].contains(&word)
 }
 
+/// pest's own limits ("stack limit reached" when the thread's stack runs
+/// low, "call limit reached"): not a syntax error, and the rest of the file
+/// would hit them again.
+fn parser_limit(e: &pest::error::Error<Rule>, src: &str, offset: usize) -> Option<Error> {
+    let ErrorVariant::CustomError { message } = &e.variant else {
+        return None;
+    };
+    if !message.ends_with("limit reached") {
+        return None;
+    }
+    let (span, _) = found_at(src, offset + error_pos(e));
+    Some(Error::ParserLimit {
+        message: message.clone(),
+        span,
+    })
+}
+
 /// Converts the first error, then resumes at later statements for more.
 fn collect_syntax_errors(src: &str, first: pest::error::Error<Rule>) -> Vec<Error> {
     let mut errors = Vec::new();
@@ -222,6 +242,10 @@ fn collect_syntax_errors(src: &str, first: pest::error::Error<Rule>) -> Vec<Erro
         match PorlParser::parse(Rule::statements, rest) {
             Ok(_) => break,
             Err(e) => {
+                if let Some(limit) = parser_limit(&e, src, start) {
+                    errors.push(limit);
+                    break;
+                }
                 pos = start + error_pos(&e);
                 errors.push(syntax_error(e, src, start));
             }
