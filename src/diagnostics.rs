@@ -464,6 +464,18 @@ pub enum Error {
         span: SourceSpan,
     },
 
+    /// The parser stopped at one of its own limits, such as the stack.
+    #[error("the parser stopped: {message}")]
+    #[diagnostic(
+        code(porl::parser_limit),
+        help("the thread parsing this file has too little stack for its nesting; nest less, or parse on a thread with more stack (2 MiB is enough for the nesting limit)")
+    )]
+    ParserLimit {
+        message: String,
+        #[label("here")]
+        span: SourceSpan,
+    },
+
     /// A domain without state variables.
     #[error("domain `{domain}` declares no variables")]
     #[diagnostic(
@@ -570,6 +582,20 @@ pub enum Error {
         help("a domain is a UTF-8 text file; check the path and its permissions")
     )]
     Unreadable { path: String, reason: String },
+
+    /// Rewards so large that adding them up over an episode overflows.
+    #[error("{what} is {value:e}, more than {limit:e} in magnitude")]
+    #[diagnostic(
+        code(porl::reward_too_large),
+        help("values add up rewards over many steps, and would overflow to infinity; scale the rewards down")
+    )]
+    RewardTooLarge {
+        what: String,
+        value: f64,
+        limit: f64,
+        #[label("too large")]
+        span: Option<SourceSpan>,
+    },
 
     /// A state space too large for a command that enumerates it.
     #[error("the state space has {size} states, more than the limit of {limit}")]
