@@ -232,7 +232,7 @@ fn the_parser_stack_limit_is_a_diagnostic() {
     let rendered = std::thread::Builder::new()
         .stack_size(64 << 10)
         .spawn(move || {
-            let errors = porl::syntax::parse(&src).expect_err("the stack is too small");
+            let errors = porl::parse(&src).expect_err("the stack is too small");
             let report = porl::diagnostics::Report::new("deep.dom", &src, errors);
             let mut out = String::new();
             miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
