@@ -128,7 +128,7 @@ fn po_hrl_discovers_maze_a_and_learns_its_root() {
 #[test]
 fn subtask_policies_reach_their_targets_in_one_room() {
     let cm = load("one_room");
-    let (agent, _) = porl::learn::pohrl::prepare(&cm, 1, &opts(0, 0.0, 20_000)).unwrap();
+    let (agent, _) = porl::learn::pohrl::prepare(&cm, 1, &opts(0, 0.0, 20_000), &|_| {}).unwrap();
     assert_eq!(agent.solved_subtasks, 2);
     assert_eq!(agent.policy.subtasks.len(), 2);
     for st in 0..100 {

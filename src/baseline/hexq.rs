@@ -794,7 +794,7 @@ fn hexq_ordered(
         Some(p) => p.clone(),
         None => {
             // Not given: compute it.
-            let ev = crate::decompose::discover_exact(cm, limit)?;
+            let ev = crate::decompose::discover_exact(cm, limit, &|_| {})?;
             crate::decompose::project(&ev, &ev.present[first], first)
         }
     };
@@ -978,7 +978,7 @@ mod tests {
     }
 
     fn projections(cm: &Compiled) -> Vec<Projection> {
-        let ev = discover_exact(cm, DEFAULT_STATE_LIMIT).unwrap();
+        let ev = discover_exact(cm, DEFAULT_STATE_LIMIT, &|_| {}).unwrap();
         let present = present_values(cm);
         (0..cm.num_vars())
             .map(|i| project(&ev, &present[i], i))

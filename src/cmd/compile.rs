@@ -2,7 +2,6 @@
 
 use miette::Result;
 use porl::baseline::hexq::hexq;
-use porl::decompose::decompose;
 use porl::render::{render_dot, render_json, render_text};
 
 use crate::args::{CompileArgs, HierarchyFormat};
@@ -12,7 +11,7 @@ pub fn run(a: CompileArgs) -> Result<()> {
     let cm = super::load_domain(&a.domain)?;
     let choice = super::choice(&cm, &a.discovery);
     let limit = a.domain.max_states;
-    let h = decompose(&cm, choice, limit)?;
+    let h = super::decompose(&cm, choice, limit)?;
     // HEXQ is a baseline: computed only when asked for.
     let hq = if a.hexq {
         Some(hexq(&cm, &h.projections, limit)?)

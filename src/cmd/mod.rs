@@ -60,3 +60,35 @@ pub fn choice(cm: &Compiled, d: &DiscoveryArgs) -> Choice {
         DiscoveryArg::Sample => Choice::Sample(opts),
     }
 }
+
+/// A progress bar with an ETA on standard error when it is a terminal;
+/// hidden (drawing nothing) otherwise, so piped output stays clean.
+pub fn bar(total: u64, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    let target = if std::io::stderr().is_terminal() {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::hidden()
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(total), target);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:>12} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} ({per_sec}, eta {eta})",
+        )
+        .expect("a valid template"),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// Decompose with a progress bar for the discovery.
+pub fn decompose(
+    cm: &Compiled,
+    choice: porl::decompose::Choice,
+    limit: u64,
+) -> Result<porl::decompose::Hierarchy> {
+    let b = bar(porl::decompose::work(cm, choice, limit), "discovery");
+    let h = porl::decompose::decompose_with_progress(cm, choice, limit, &|n| b.inc(n));
+    b.finish_and_clear();
+    Ok(h?)
+}

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use miette::Result;
-use porl::decompose::{decompose, Choice};
+use porl::decompose::Choice;
 use porl::episode::End;
 use porl::solve::policy::evaluate;
 use porl::solve::{solve_flat, solve_hierarchical, SolveOptions};
@@ -41,7 +41,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
     };
     // The hierarchy, from the exact model.
     let t0 = Instant::now();
-    let h = decompose(&cm, Choice::Exact, limit)?;
+    let h = super::decompose(&cm, Choice::Exact, limit)?;
     let decompose_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let hs = solve_hierarchical(&cm, &h, &opts, limit)?;

@@ -2,7 +2,7 @@
 
 use miette::Result;
 use porl::baseline::hexq::hexq;
-use porl::decompose::{decompose, Stats};
+use porl::decompose::Stats;
 use serde::Serialize;
 
 use crate::args::{StatsArgs, StatsFormat};
@@ -26,7 +26,7 @@ pub fn run(a: StatsArgs) -> Result<()> {
         let mut cm = super::load(file, &a.set)?;
         cm.memory_budget = a.max_memory;
         let choice = super::choice(&cm, &a.discovery);
-        let h = decompose(&cm, choice, a.max_states)?;
+        let h = super::decompose(&cm, choice, a.max_states)?;
         let hq = if cm.check_limit(a.max_states).is_ok() {
             Some(hexq(&cm, &h.projections, a.max_states)?)
         } else {

@@ -160,7 +160,11 @@ pub(crate) fn pair_tables(cm: &Compiled, per_pair: usize) -> u128 {
 }
 
 /// Run the exact analysis over every valid, non-terminal state.
-pub fn discover_exact(cm: &Compiled, limit: u64) -> Result<Evidence, Error> {
+pub fn discover_exact(
+    cm: &Compiled,
+    limit: u64,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Evidence, Error> {
     cm.check_limit(limit)?;
     let per_pair = std::mem::size_of::<PairEvidence>() + std::mem::size_of::<Option<Dist>>();
     Error::check_memory(
@@ -199,6 +203,7 @@ pub fn discover_exact(cm: &Compiled, limit: u64) -> Result<Evidence, Error> {
                         acc.read += 1;
                     }
                 }
+                progress(hi - lo);
             }
             acc
         })

@@ -544,10 +544,31 @@ pub enum Choice {
 
 /// Discover the evidence by the chosen path and build the hierarchy.
 pub fn decompose(cm: &Compiled, choice: Choice, limit: u64) -> Result<Hierarchy, Error> {
+    decompose_with_progress(cm, choice, limit, &|_| {})
+}
+
+/// What [`decompose_with_progress`] reports for `choice`: the states the
+/// exact pass reads, or the steps the sampled one takes.
+pub fn work(cm: &Compiled, choice: Choice, limit: u64) -> u64 {
+    match choice {
+        Choice::Sample(o) => o.steps,
+        Choice::Auto(o) if cm.check_limit(limit).is_err() => o.steps,
+        _ => u64::try_from(cm.space.len()).unwrap_or(u64::MAX),
+    }
+}
+
+/// [`decompose`], telling `progress` of the states read (exact) or the
+/// steps taken (sampled), in batches.
+pub fn decompose_with_progress(
+    cm: &Compiled,
+    choice: Choice,
+    limit: u64,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Hierarchy, Error> {
     let fits = cm.check_limit(limit).is_ok();
     let ev = match choice {
-        Choice::Exact => discover_exact(cm, limit)?,
-        Choice::Auto(_) if fits => discover_exact(cm, limit)?,
+        Choice::Exact => discover_exact(cm, limit, progress)?,
+        Choice::Auto(_) if fits => discover_exact(cm, limit, progress)?,
         // A long exploration only when asked for.
         Choice::Auto(opts) => {
             return Err(Error::TooLargeToEnumerate {
@@ -556,7 +577,7 @@ pub fn decompose(cm: &Compiled, choice: Choice, limit: u64) -> Result<Hierarchy,
                 steps: opts.steps,
             })
         }
-        Choice::Sample(opts) => discover_sampled(cm, &opts)?,
+        Choice::Sample(opts) => discover_sampled_with_models(cm, &opts, progress)?.0,
     };
     Ok(build(cm, &ev))
 }

@@ -28,6 +28,7 @@ use smallvec::SmallVec;
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
+use crate::episode::PROGRESS_EVERY;
 use crate::error::Error;
 use crate::model::{rng, Compiled, Value};
 use crate::numeric::{binomial_cdf, binomial_sf, derive_seed, SeedUse};
@@ -337,7 +338,7 @@ fn depends_on_context(rows: &[&[u32]], symbols: usize, opts: &SampleOptions) -> 
 
 /// Explore with the sampler, then derive the evidence.
 pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence, Error> {
-    discover_sampled_with_models(cm, opts).map(|(ev, _)| ev)
+    discover_sampled_with_models(cm, opts, &|_| {}).map(|(ev, _)| ev)
 }
 
 /// The estimated model of one projected pair `(v, a)` of one variable,
@@ -376,6 +377,7 @@ impl VarModels {
 pub fn discover_sampled_with_models(
     cm: &Compiled,
     opts: &SampleOptions,
+    progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Evidence, VarModels), Error> {
     let per_stream = opts.steps / STREAMS;
     let extra = opts.steps % STREAMS;
@@ -425,12 +427,16 @@ pub fn discover_sampled_with_models(
                     };
                     done += 1;
                     len += 1;
+                    if done.is_multiple_of(PROGRESS_EVERY) {
+                        progress(PROGRESS_EVERY);
+                    }
                     match (t.terminal, t.next) {
                         (false, Some(nx)) => s = nx,
                         _ => break,
                     }
                 }
             }
+            progress(done % PROGRESS_EVERY);
             Ok(tally)
         })
         .collect::<Result<Vec<Tally>, Error>>()?

@@ -283,14 +283,16 @@ impl Controller for Learner<'_> {
     }
 }
 
-/// Explore and build the agent (steps 1–3); returns it with notes.
+/// Explore and build the agent (steps 1–3), telling `progress` of the
+/// exploration steps; returns it with notes.
 pub fn prepare(
     cm: &Compiled,
     seed: u64,
     opts: &LearnOptions,
+    progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Agent, Vec<String>), Error> {
     let sample = SampleOptions::new(opts.explore_steps, seed);
-    let (ev, models) = discover_sampled_with_models(cm, &sample)?;
+    let (ev, models) = discover_sampled_with_models(cm, &sample, progress)?;
     let agent = Agent::new(cm, &ev, &models, opts.strict_subtasks)?;
     let st = &agent.hierarchy.stats;
     let notes = vec![format!(
@@ -317,8 +319,7 @@ pub fn run(
         explore_steps: explore,
         ..*opts
     };
-    let (mut agent, mut notes) = prepare(cm, seed, &explore_opts)?;
-    progress(explore);
+    let (mut agent, mut notes) = prepare(cm, seed, &explore_opts, progress)?;
     let mut g = rng(derive_seed(seed, SeedUse::Learning, 0));
     let mut episodes = Vec::new();
     let mut learner = Learner {
