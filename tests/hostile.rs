@@ -6,6 +6,14 @@
 //! and runs `check`, `compile`, `stats`, `solve`, `simulate`, `export` and
 //! `learn` on it.
 
+/// Class 1 and 7: output files and closed pipes.
+#[path = "hostile/files.rs"]
+mod files;
+/// Past the front end: the memory budget, a large grid's regions, positive
+/// cycles, zero sweeps and spaces too large to enumerate (classes 2, 5, 6, 8).
+#[path = "hostile/runtime.rs"]
+mod runtime;
+
 use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::time::{Duration, Instant};
