@@ -596,14 +596,6 @@ pub enum Error {
         #[label("too large")]
         span: Option<SourceSpan>,
     },
-
-    /// A state space too large for a command that enumerates it.
-    #[error("the state space has {size} states, more than the limit of {limit}")]
-    #[diagnostic(
-        code(porl::state_limit),
-        help("raise the limit with `--max-states N` (memory grows with the number of states)")
-    )]
-    StateLimit { size: u128, limit: u64 },
 }
 
 /// All the problems of one file, rendered together under the file's name.
