@@ -9,5 +9,5 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     porl_fuzz::one_thread();
     let src = String::from_utf8_lossy(data);
-    let _ = porl_fuzz::front_end(&src);
+    let _ = porl_fuzz::front_end(&src, &[]);
 });

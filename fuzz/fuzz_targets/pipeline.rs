@@ -21,11 +21,15 @@ fuzz_target!(|data: &[u8]| {
     let Ok(src) = porl_fuzz::domain(&mut u) else {
         return;
     };
+    // Drawn last, from what the domain left over: none in short inputs.
+    let Ok(set) = porl_fuzz::overrides(&mut u) else {
+        return;
+    };
     let show = std::env::var_os("PORL_FUZZ_SHOW").is_some();
     if show {
-        eprintln!("---- generated domain (seed {seed}) ----\n{src}----");
+        eprintln!("---- generated domain (seed {seed}, --set {set:?}) ----\n{src}----");
     }
-    match porl_fuzz::front_end(&src) {
+    match porl_fuzz::front_end(&src, &set) {
         Ok(cm) => {
             if show {
                 eprintln!("compiles: {} states", cm.space.len());

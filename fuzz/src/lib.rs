@@ -28,8 +28,8 @@ pub fn render_report(report: &dyn miette::Diagnostic) -> String {
 
 /// Parse, check and compile `src` as `porl compile` does, drawing the
 /// errors or warnings it reports: the model, or the drawn errors.
-pub fn front_end(src: &str) -> std::result::Result<Compiled, String> {
-    match porl::compile("fuzz.dom", src, &[]) {
+pub fn front_end(src: &str, overrides: &[(String, f64)]) -> std::result::Result<Compiled, String> {
+    match porl::compile("fuzz.dom", src, overrides) {
         Ok(cm) => {
             if let Some(w) = &cm.warnings {
                 render_report(w);
@@ -38,6 +38,30 @@ pub fn front_end(src: &str) -> std::result::Result<Compiled, String> {
         }
         Err(report) => Err(render_report(&report)),
     }
+}
+
+/// `--set` overrides drawn from `u`: none mostly; else `slip` or `big`
+/// (or a const that does not exist) set to a value that may be out of
+/// range or not finite.
+pub fn overrides(u: &mut Unstructured) -> Result<Vec<(String, f64)>> {
+    let mut out = Vec::new();
+    if u.ratio(3, 4)? {
+        return Ok(out);
+    }
+    let name = *u.choose(&["slip", "big", "nothing"])?;
+    let value = *u.choose(&[
+        0.0,
+        0.5,
+        1.0,
+        1.5,
+        -0.5,
+        3.0,
+        1e308,
+        f64::NAN,
+        f64::INFINITY,
+    ])?;
+    out.push((name.to_string(), value));
+    Ok(out)
 }
 
 /// rayon's global pool with one thread: a fuzzer process uses one core.
@@ -276,7 +300,13 @@ impl Gen<'_, '_> {
         }
         if self.chance(1, 3)? {
             let k = self.u.int_in_range(1..=5)?;
-            self.line(&format!("const big = {k}"));
+            if self.chance(1, 3)? {
+                self.line(&format!(
+                    "const big = if {k} < 3 then {k} * 2 else -(-{k}) % 4 + 1"
+                ));
+            } else {
+                self.line(&format!("const big = {k}"));
+            }
             self.has_big = true;
         }
         let ngrids = if self.chance(2, 3)? {
@@ -454,7 +484,11 @@ impl Gen<'_, '_> {
             let y = self.u.int_in_range(0..=h - 1)?;
             if !grid.landmarks.iter().any(|l| (l.1, l.2) == (x, y)) {
                 let lm = format!("l{i}p");
-                self.line(&format!("cell {lm} = {name} ({x}, {y})"));
+                if i == 0 && self.chance(1, 2)? {
+                    self.line(&format!("cell {lm} = ({x}, {y})"));
+                } else {
+                    self.line(&format!("cell {lm} = {name} ({x}, {y})"));
+                }
                 grid.landmarks.push((lm, x, y));
             }
         }
