@@ -319,7 +319,7 @@ impl Gen<'_, '_> {
             0
         };
         for i in 0..ngrids {
-            self.grid(i)?;
+            self.grid(i, ngrids > 1)?;
         }
         let mut movers = Vec::new();
         for gi in 0..self.grids.len() {
@@ -394,7 +394,9 @@ impl Gen<'_, '_> {
     }
 
     /// `grid gI W x H`, with a map most of the time, and its landmarks.
-    fn grid(&mut self, i: usize) -> Result<()> {
+    /// With `several` grids, a landmark names its grid (else it is
+    /// `porl::which_grid`), except now and then.
+    fn grid(&mut self, i: usize, several: bool) -> Result<()> {
         let w = self.u.int_in_range(1..=4)?;
         let h = self.u.int_in_range(1..=4)?;
         let name = format!("g{i}");
@@ -472,10 +474,15 @@ impl Gen<'_, '_> {
         self.line("}");
         for (letter, x, y) in marks {
             let lm = format!("l{i}{}", letter.to_ascii_lowercase());
-            if i > 0 || self.chance(1, 2)? {
-                self.line(&format!("cell {lm} = {name} {letter}"));
+            let bare = if several {
+                self.rare(30)?
             } else {
+                self.chance(1, 2)?
+            };
+            if bare {
                 self.line(&format!("cell {lm} = {letter}"));
+            } else {
+                self.line(&format!("cell {lm} = {name} {letter}"));
             }
             grid.landmarks.push((lm, x, y));
         }
@@ -484,7 +491,12 @@ impl Gen<'_, '_> {
             let y = self.u.int_in_range(0..=h - 1)?;
             if !grid.landmarks.iter().any(|l| (l.1, l.2) == (x, y)) {
                 let lm = format!("l{i}p");
-                if i == 0 && self.chance(1, 2)? {
+                let bare = if several {
+                    self.rare(30)?
+                } else {
+                    self.chance(1, 2)?
+                };
+                if bare {
                     self.line(&format!("cell {lm} = ({x}, {y})"));
                 } else {
                     self.line(&format!("cell {lm} = {name} ({x}, {y})"));
