@@ -4,6 +4,7 @@ use std::fmt::Write;
 
 use miette::Result;
 use porl::decompose::valid_count;
+use porl::group;
 
 use crate::args::CheckArgs;
 
@@ -49,17 +50,4 @@ pub fn run(a: CheckArgs) -> Result<()> {
         .map_or_else(|| "more than 2^128".to_string(), group);
     let _ = writeln!(out, "flat |S|×|A|       {flat}");
     super::emit(None, &out)
-}
-
-/// `13130000` as `13,130,000`.
-pub fn group(n: u128) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (k, c) in s.chars().enumerate() {
-        if k > 0 && (s.len() - k).is_multiple_of(3) {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
 }

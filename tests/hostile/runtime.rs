@@ -2,35 +2,11 @@
 //! tables, values or searches would crash, hang or eat the machine. Every
 //! case ends with a `porl::` code and exit status 1, in bounded time.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use assert_cmd::Command;
-
-/// How long one command may run before the test kills it.
-const LIMIT: Duration = Duration::from_secs(60);
-
-/// Runs `porl ARGS…`, killed after [`LIMIT`].
-fn run(args: &[&str], file: &Path, extra: &[&str]) -> Output {
-    let mut cmd = Command::cargo_bin("porl").expect("the porl binary is built");
-    cmd.env("NO_COLOR", "1").env_remove("RUST_BACKTRACE");
-    cmd.args(args).arg(file).args(extra).timeout(LIMIT);
-    let t0 = Instant::now();
-    let out = cmd.output().expect("porl runs");
-    assert!(
-        t0.elapsed() < LIMIT,
-        "porl {args:?} ran for {:?}",
-        t0.elapsed()
-    );
-    out
-}
-
-fn write(dir: &tempfile::TempDir, name: &str, src: &str) -> PathBuf {
-    let path = dir.path().join(name);
-    std::fs::write(&path, src).expect("the temporary file is written");
-    path
-}
+use super::{run, write};
 
 /// Exit status 1 with `code` on standard error, and no panic.
 fn assert_refused(out: &Output, what: &str, code: &str) {
