@@ -223,14 +223,15 @@ fn dot_output_names_the_multi_tasking_action() {
 
 #[test]
 fn simulate_reports_rates_and_returns() {
-    let out = stdout_of(&[
+    const ARGS: [&str; 6] = [
         "simulate",
         "domains/one_room.dom",
         "--steps",
         "200000",
         "--seed",
         "5",
-    ]);
+    ];
+    let out = stdout_of(&ARGS);
     let field = |out: &str, key: &str| -> f64 {
         let line = out
             .lines()
@@ -248,31 +249,8 @@ fn simulate_reports_rates_and_returns() {
     assert!(episodes >= 10.0, "{out}");
     assert!((ret + len).abs() < 1e-3, "{out}");
     assert!(episodes * len <= 200_000.0 + 1e-6, "{out}");
-    // The seed fixes everything but the speed.
-    let again = stdout_of(&[
-        "simulate",
-        "domains/one_room.dom",
-        "--steps",
-        "200000",
-        "--seed",
-        "5",
-    ]);
-    let strip = |s: &str| {
-        s.lines()
-            .filter(|l| !l.starts_with("steps per second"))
-            .collect::<Vec<_>>()
-            .join("\n")
-    };
-    assert_eq!(strip(&out), strip(&again));
-    // The same seed gives the same episodes.
-    let again = stdout_of(&[
-        "simulate",
-        "domains/one_room.dom",
-        "--steps",
-        "200000",
-        "--seed",
-        "5",
-    ]);
+    // The same seed gives the same episodes; only the speed differs.
+    let again = stdout_of(&ARGS);
     let stable = |s: &str| {
         s.lines()
             .filter(|l| !l.starts_with("steps per second"))
