@@ -134,12 +134,14 @@ pub enum HierarchyFormat {
 /// Discovery paths.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DiscoveryArg {
-    /// Exact when the state space fits `--max-states`, an error otherwise.
+    /// From the rules (the same as `structure`): never a long run.
     Auto,
-    /// Read the compiled model.
+    /// Read every state of the compiled model (the reference; bounded by `--max-states`).
     Exact,
-    /// Random exploration through the sampler.
+    /// Random exploration through the sampler (model-free, as in the paper).
     Sample,
+    /// From the compiled rules, by decision diagrams: exactly what `exact` finds.
+    Structure,
 }
 
 /// Options of the discovery.
@@ -267,8 +269,9 @@ pub struct SolveArgs {
     pub no_flat: bool,
     /// Also run the hierarchical policy for this many episodes with the
     /// sampler and report its mean return with a 95% confidence interval.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    pub episodes: u64,
+    /// Default: none, or 1000 when the flat model is too large to solve.
+    #[arg(long, value_name = "N")]
+    pub episodes: Option<u64>,
     /// Seed of those episodes.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

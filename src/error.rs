@@ -18,14 +18,6 @@ pub enum Error {
     )]
     StateLimit { size: u128, limit: u64 },
 
-    /// Automatic discovery on a space too large to enumerate.
-    #[error("the state space has {size} states, more than the limit of {limit}, so exact discovery cannot run")]
-    #[diagnostic(
-        code(porl::too_large_to_enumerate),
-        help("`--discovery sample` explores instead ({steps} steps by default, which can take long); `--max-states N` raises the limit")
-    )]
-    TooLargeToEnumerate { size: u128, limit: u64, steps: u64 },
-
     /// A table that would not fit the memory budget.
     #[error("{what} would need {}, more than the memory budget of {}", bytes(*needed), bytes(*budget as u128))]
     #[diagnostic(
@@ -120,6 +112,16 @@ pub enum Error {
     #[diagnostic(code(porl::generate), help("{help}"))]
     Generate { what: String, help: String },
 
+    /// An effect of a rule can give an encoded object a code that names no
+    /// cell: found by discovery from the rules, on a domain too large for
+    /// the front end's state checks.
+    #[error("effect {effect} of action `{action}` can leave an encoded object on no cell")]
+    #[diagnostic(
+        code(porl::invalid_next_state),
+        help("assign encoded variables only where the new code is a cell of the grid, or guard the clause so that it is")
+    )]
+    InvalidNextState { action: String, effect: usize },
+
     /// Writing an output failed.
     #[error("cannot write {what}: {source}")]
     #[diagnostic(
@@ -191,8 +193,8 @@ mod tests {
             Error::PolicyMismatch { .. } => 8,
             Error::Generate { .. } => 9,
             Error::Write { .. } => 10,
-            Error::TooLargeToEnumerate { .. } => 11,
-            Error::MemoryBudget { .. } => 12,
+            Error::MemoryBudget { .. } => 11,
+            Error::InvalidNextState { .. } => 12,
         }
     }
 
@@ -235,15 +237,14 @@ mod tests {
                 what: "x.json".into(),
                 source: std::io::Error::other("disk full"),
             },
-            Error::TooLargeToEnumerate {
-                size: 1 << 40,
-                limit: 1,
-                steps: 4_000_000_000,
-            },
             Error::MemoryBudget {
                 what: "the flat Q table".into(),
                 needed: 8 << 30,
                 budget: 1 << 30,
+            },
+            Error::InvalidNextState {
+                action: "jump".into(),
+                effect: 1,
             },
         ]
     }

@@ -199,17 +199,20 @@ fn compile_says_which_discovery_it_used() {
         sampled.contains("discovery  sampled (200000 exploration steps, seed 3)"),
         "{sampled}"
     );
-    // Past the enumeration limit the default refuses, and names the
-    // sampled alternative with its budget: no long run starts unasked.
+    // Past the enumeration limit the default still decomposes, from the
+    // rules; exact discovery refuses, and no long run starts unasked.
+    let small = stdout_of(&["compile", "domains/one_room.dom", "--max-states", "10"]);
+    assert!(
+        small.contains("discovery  structure (from the rules"),
+        "{small}"
+    );
     porl()
         .args(["compile", "domains/one_room.dom", "--max-states", "10"])
-        .args(["--explore-steps", "200000"])
+        .args(["--discovery", "exact"])
         .assert()
         .code(1)
         .stdout("")
-        .stderr(predicate::str::contains("porl::too_large_to_enumerate"))
-        .stderr(predicate::str::contains("--discovery sample"))
-        .stderr(predicate::str::contains("200000 steps"));
+        .stderr(predicate::str::contains("porl::state_limit"));
     let strip = |s: &str| s.lines().skip(2).collect::<Vec<_>>().join("\n");
     assert_eq!(strip(&exact), strip(&sampled));
 }

@@ -20,7 +20,7 @@ fn tol(tolerance: f64) -> SolveOptions {
 }
 
 fn solve_h(cm: &Compiled, h: &Hierarchy, tolerance: f64) -> HierarchicalSolution {
-    solve_hierarchical(cm, h, &tol(tolerance), LIMIT).expect("fits")
+    solve_hierarchical(cm, h, &tol(tolerance)).expect("fits")
 }
 
 /// One greedy episode of `p` from `start`, cut after `cap` steps.

@@ -55,9 +55,10 @@ pub fn choice(cm: &Compiled, d: &DiscoveryArgs) -> Choice {
         .unwrap_or_else(|| porl::decompose::default_explore_steps(cm));
     let opts = SampleOptions::new(steps, d.seed);
     match d.discovery {
-        DiscoveryArg::Auto => Choice::Auto(opts),
+        DiscoveryArg::Auto => Choice::Auto,
         DiscoveryArg::Exact => Choice::Exact,
         DiscoveryArg::Sample => Choice::Sample(opts),
+        DiscoveryArg::Structure => Choice::Structure,
     }
 }
 

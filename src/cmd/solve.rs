@@ -8,7 +8,7 @@ use miette::Result;
 use porl::decompose::Choice;
 use porl::episode::End;
 use porl::solve::policy::evaluate;
-use porl::solve::{solve_flat, solve_hierarchical, SolveOptions};
+use porl::solve::{solve_flat, solve_hierarchical, FlatModel, SolveOptions};
 
 use crate::args::SolveArgs;
 use crate::cmd::error::CliError;
@@ -39,12 +39,12 @@ pub fn run(a: SolveArgs) -> Result<()> {
         max_sweeps: a.max_sweeps,
         policy: true,
     };
-    // The hierarchy, from the exact model.
+    // The hierarchy, from the rules.
     let t0 = Instant::now();
-    let h = super::decompose(&cm, Choice::Exact, limit)?;
+    let h = super::decompose(&cm, Choice::Auto, limit)?;
     let decompose_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let hs = solve_hierarchical(&cm, &h, &opts, limit)?;
+    let hs = solve_hierarchical(&cm, &h, &opts)?;
     let hier_secs = t1.elapsed().as_secs_f64();
     if !hs.converged {
         return Err(porl::Error::NotConverged {
@@ -57,7 +57,25 @@ pub fn run(a: SolveArgs) -> Result<()> {
     let hier_value = hs.policy.mean_value(&cm, &h, &start);
     let (root_entries, sub_entries) = hs.policy.entries(cm.num_actions());
 
-    let flat = if a.no_flat {
+    // Flat value iteration only where its model fits: at scale it is
+    // refused with what it would need, and the policy runs instead.
+    let needed = FlatModel::bytes_needed(&cm);
+    let refused = (!a.no_flat
+        && (cm.check_limit(limit).is_err() || needed > cm.memory_budget as u128))
+        .then(|| {
+            format!(
+                "refused: {} states x {} actions would need {} of arrays (state limit {}, memory budget {})",
+                cm.space.len(),
+                cm.num_actions(),
+                porl::error::bytes(needed),
+                limit,
+                porl::error::bytes(cm.memory_budget as u128)
+            )
+        });
+    let episodes = a
+        .episodes
+        .unwrap_or(if refused.is_some() { 1000 } else { 0 });
+    let flat = if a.no_flat || refused.is_some() {
         None
     } else {
         let t2 = Instant::now();
@@ -171,6 +189,9 @@ pub fn run(a: SolveArgs) -> Result<()> {
             ),
         );
     } else {
+        if let Some(why) = refused {
+            line("flat optimum", why);
+        }
         line("hierarchical value", format!("{hier_value:.9}"));
         hier_lines(
             &mut line,
@@ -182,9 +203,9 @@ pub fn run(a: SolveArgs) -> Result<()> {
             sub_entries,
         );
     }
-    if a.episodes > 0 {
+    if episodes > 0 {
         let mut g = porl::model::rng(a.seed);
-        let eps = evaluate(&cm, &h, &hs.policy, a.episodes, a.episode_cap, &mut g)?;
+        let eps = evaluate(&cm, &h, &hs.policy, episodes, a.episode_cap, &mut g)?;
         let n = eps.len() as f64;
         let mean = eps.iter().map(|e| e.ret).sum::<f64>() / n;
         let var = eps.iter().map(|e| (e.ret - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);

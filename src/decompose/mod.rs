@@ -7,8 +7,10 @@
 
 mod evidence;
 mod exact;
+mod regions;
 mod sample;
 pub(crate) mod scc;
+mod structure;
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -17,8 +19,10 @@ use smallvec::SmallVec;
 
 pub use evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 pub use exact::discover_exact;
+pub use regions::{Slot, SubtaskRules};
 pub use sample::{default_explore_steps, discover_sampled, SampleOptions};
 pub use sample::{discover_sampled_with_models, PairModel, VarModels};
+pub use structure::{discover_structure, Rules};
 
 use crate::error::Error;
 use crate::model::{Compiled, Placement, State, Value};
@@ -31,6 +35,9 @@ pub enum Discovery {
     Exact { pairs: u64 },
     /// From random exploration of this many primitive steps.
     Sampled { steps: u64, seed: u64 },
+    /// From the compiled rules, asking this many questions of their
+    /// decision diagrams.
+    Structure { queries: u64 },
 }
 
 impl std::fmt::Display for Discovery {
@@ -39,6 +46,9 @@ impl std::fmt::Display for Discovery {
             Discovery::Exact { pairs } => write!(f, "exact ({pairs} state-action pairs)"),
             Discovery::Sampled { steps, seed } => {
                 write!(f, "sampled ({steps} exploration steps, seed {seed})")
+            }
+            Discovery::Structure { queries } => {
+                write!(f, "structure (from the rules, {queries} queries)")
             }
         }
     }
@@ -355,54 +365,14 @@ fn abstract_tuples(cm: &Compiled, projections: &[Projection]) -> Vec<Vec<usize>>
     }
     tuples.sort();
     if !cm.model.goals.is_empty() {
-        tuples.retain(|t| acts_somewhere(cm, projections, t));
+        // Goal states act on nothing (spec §1, §5): a tuple needs a valid
+        // non-terminal state, which the rules' decision diagrams answer
+        // without reading the tuple's states.
+        let rules = Rules::new(cm);
+        let mut cache = std::collections::HashMap::new();
+        tuples.retain(|t| rules.tuple_acts(projections, t, &mut cache));
     }
     tuples
-}
-
-/// The most states of one region tuple that [`acts_somewhere`] reads.
-const TUPLE_SCAN_LIMIT: u128 = crate::model::DEFAULT_STATE_LIMIT as u128;
-
-/// Whether the tuple of regions holds a valid state that is not a goal
-/// state (spec §1, §5: goal states act on nothing). It reads the tuple's
-/// states until it finds one; a tuple of more than [`TUPLE_SCAN_LIMIT`]
-/// states is taken to act (only sampled discovery of a space that large
-/// meets one).
-fn acts_somewhere(cm: &Compiled, projections: &[Projection], tuple: &[usize]) -> bool {
-    let lists: Vec<&[Value]> = tuple
-        .iter()
-        .enumerate()
-        .map(|(i, &r)| projections[i].regions[r].values.as_slice())
-        .collect();
-    let size = lists
-        .iter()
-        .try_fold(1u128, |z, l| z.checked_mul(l.len() as u128));
-    if size.is_none_or(|z| z > TUPLE_SCAN_LIMIT) {
-        return true;
-    }
-    let n = lists.len();
-    let mut idx = vec![0usize; n];
-    let mut values: Vec<Value> = lists.iter().map(|l| l[0]).collect();
-    loop {
-        let s = cm.space.encode(&values);
-        if cm.is_valid(s) && !cm.is_terminal(s) {
-            return true;
-        }
-        let mut i = n;
-        loop {
-            if i == 0 {
-                return false;
-            }
-            i -= 1;
-            idx[i] += 1;
-            if idx[i] < lists[i].len() {
-                values[i] = lists[i][idx[i]];
-                break;
-            }
-            idx[i] = 0;
-            values[i] = lists[i][0];
-        }
-    }
 }
 
 /// The multi-tasking actions of one abstract state (spec §6).
@@ -535,11 +505,17 @@ pub fn build(cm: &Compiled, ev: &Evidence) -> Hierarchy {
 /// Which discovery path to take.
 #[derive(Clone, Copy, Debug)]
 pub enum Choice {
-    /// Exact when the state space fits the limit; otherwise an error that
-    /// names the sampled alternative and its budget.
-    Auto(SampleOptions),
+    /// The default: from the rules ([`Choice::Structure`]), which needs no
+    /// enumeration and no exploration, so it never starts a long run.
+    Auto,
+    /// Every valid non-terminal state-action pair of the compiled model:
+    /// the reference, bounded by the state limit.
     Exact,
+    /// Random exploration through the sampler: the paper's model-free path.
     Sample(SampleOptions),
+    /// From the compiled rules, exactly what [`Choice::Exact`] finds, at a
+    /// cost that grows with the description.
+    Structure,
 }
 
 /// Discover the evidence by the chosen path and build the hierarchy.
@@ -552,8 +528,8 @@ pub fn decompose(cm: &Compiled, choice: Choice, limit: u64) -> Result<Hierarchy,
 pub fn work(cm: &Compiled, choice: Choice, limit: u64) -> u64 {
     match choice {
         Choice::Sample(o) => o.steps,
-        Choice::Auto(o) if cm.check_limit(limit).is_err() => o.steps,
-        _ => u64::try_from(cm.space.len()).unwrap_or(u64::MAX),
+        Choice::Exact => u64::try_from(cm.space.len().min(limit as u128)).unwrap_or(u64::MAX),
+        Choice::Auto | Choice::Structure => cm.num_actions() as u64,
     }
 }
 
@@ -565,17 +541,12 @@ pub fn decompose_with_progress(
     limit: u64,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Hierarchy, Error> {
-    let fits = cm.check_limit(limit).is_ok();
     let ev = match choice {
         Choice::Exact => discover_exact(cm, limit, progress)?,
-        Choice::Auto(_) if fits => discover_exact(cm, limit, progress)?,
-        // A long exploration only when asked for.
-        Choice::Auto(opts) => {
-            return Err(Error::TooLargeToEnumerate {
-                size: cm.space.len(),
-                limit,
-                steps: opts.steps,
-            })
+        Choice::Auto | Choice::Structure => {
+            let ev = discover_structure(cm)?;
+            progress(cm.num_actions() as u64);
+            ev
         }
         Choice::Sample(opts) => discover_sampled_with_models(cm, &opts, progress)?.0,
     };

@@ -761,6 +761,16 @@ impl Compiled {
         (self.is_valid(s) && self.starts_in(s)).then_some(s)
     }
 
+    /// Where move `action` leads its object from `cell`: the merged
+    /// distribution over steps (`Step::Blocked` for staying put). Empty for
+    /// a rule action.
+    pub fn move_dist(&self, action: usize, cell: u32) -> SmallVec<[(f64, Step); 4]> {
+        match &self.moves[action] {
+            Some(mv) => mv.dist_at(&self.model.grids[mv.grid], cell),
+            None => SmallVec::new(),
+        }
+    }
+
     /// A readable rendering of a state: `(x=2, y=9)`.
     pub fn show(&self, state: State) -> String {
         let parts: Vec<String> = (0..self.num_vars())

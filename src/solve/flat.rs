@@ -32,19 +32,22 @@ pub struct FlatModel {
 const NONE: u32 = u32::MAX;
 
 impl FlatModel {
+    /// The bytes the flat model of `cm` takes: the index (4 bytes a
+    /// state), the state lists (8 + 8) and the arrays: a pattern id and
+    /// about four successors per pair, two offsets per state. Breakfast
+    /// holds 3.4 successors a pair.
+    pub fn bytes_needed(cm: &Compiled) -> u128 {
+        let product = cm.space.len();
+        let pairs = product.saturating_mul(cm.num_actions() as u128);
+        product
+            .saturating_mul(4 + 16 + 16)
+            .saturating_add(pairs.saturating_mul(4 + 16))
+    }
+
     /// Read every valid, non-terminal (state, action) of `cm`.
     pub fn build(cm: &Compiled, limit: u64) -> Result<FlatModel, Error> {
         cm.check_limit(limit)?;
-        let product = cm.space.len();
-        let pairs = product * cm.num_actions() as u128;
-        // The index (4 bytes a state), the state lists (8 + 8) and the
-        // arrays: a pattern id and about four successors per pair, two
-        // offsets per state. Breakfast holds 3.4 successors a pair.
-        Error::check_memory(
-            cm,
-            "the flat model's arrays",
-            product * (4 + 16 + 16) + pairs * (4 + 16),
-        )?;
+        Error::check_memory(cm, "the flat model's arrays", FlatModel::bytes_needed(cm))?;
         let valid = cm.valid_states(limit)?;
         let states: Vec<State> = valid
             .par_iter()

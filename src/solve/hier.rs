@@ -67,61 +67,10 @@ use smallvec::SmallVec;
 
 use super::policy::{HierarchicalPolicy, SubtaskPolicy};
 use super::ssp::{solve, SolveOptions, SspBuilder, GOAL};
-use crate::decompose::Hierarchy;
+use crate::decompose::{Hierarchy, Rules, Slot, SubtaskRules};
 use crate::error::Error;
 use crate::model::{Compiled, Delta, State, Value};
-use crate::numeric::{same_dist, CHUNK, SAME};
-
-/// What is known of one projected pair `(u, a)` of variable `i` at an
-/// abstract state.
-#[derive(Clone, Debug, PartialEq)]
-enum Slot {
-    /// No context seen.
-    Unseen,
-    /// Allowed so far, with this expected reward and projected distribution.
-    Allowed {
-        reward: f64,
-        dist: SmallVec<[(Value, f64); 4]>,
-    },
-    /// Not allowed: changes another variable, terminates or leaves the
-    /// region in some context.
-    Barred,
-    /// Not allowed: otherwise fine, but what it does depends on the context.
-    Varies,
-}
-
-impl Slot {
-    fn merge(self, other: Slot) -> Slot {
-        match (self, other) {
-            (Slot::Barred, _) | (_, Slot::Barred) => Slot::Barred,
-            (Slot::Varies, _) | (_, Slot::Varies) => Slot::Varies,
-            (Slot::Unseen, x) | (x, Slot::Unseen) => x,
-            (
-                Slot::Allowed {
-                    reward: r1,
-                    dist: d1,
-                },
-                Slot::Allowed {
-                    reward: r2,
-                    dist: d2,
-                },
-            ) => {
-                if same(r1, &d1, r2, &d2) {
-                    Slot::Allowed {
-                        reward: r1,
-                        dist: d1,
-                    }
-                } else {
-                    Slot::Varies
-                }
-            }
-        }
-    }
-}
-
-fn same(r1: f64, d1: &[(Value, f64)], r2: f64, d2: &[(Value, f64)]) -> bool {
-    (r1 - r2).abs() <= SAME && same_dist(d1, d2)
-}
+use crate::numeric::CHUNK;
 
 /// The region MDPs of every needed subtask `(A, i, target)`: which actions
 /// are allowed at each value of the region, and what they do.
@@ -147,12 +96,9 @@ impl RegionModels {
         }
     }
 
-    /// Read every valid, non-terminal (state, action) once, in parallel, for
-    /// the subtasks that some multi-tasking action of `h` uses.
-    pub fn analyse(cm: &Compiled, h: &Hierarchy, limit: u64) -> Result<RegionModels, Error> {
-        cm.check_limit(limit)?;
-        let n = cm.num_vars();
-        let actions = cm.num_actions();
+    /// The subtasks that some multi-tasking action of `h` uses, and where
+    /// each one's slots start.
+    fn layout(h: &Hierarchy, actions: usize) -> RegionModels {
         let mut needed: Vec<(usize, usize, Value)> = Vec::new();
         for (a, st) in h.abstract_states.iter().enumerate() {
             for m in &st.actions {
@@ -164,7 +110,7 @@ impl RegionModels {
         needed.sort_unstable();
         needed.dedup();
         let keys = needed;
-        let mut pos = Vec::with_capacity(n);
+        let mut pos = Vec::with_capacity(h.projections.len());
         for p in &h.projections {
             let mut v = vec![usize::MAX; p.region_of.len()];
             for r in &p.regions {
@@ -175,13 +121,67 @@ impl RegionModels {
             pos.push(v);
         }
         let mut base = Vec::with_capacity(keys.len());
-        let mut subs_of: Vec<Vec<usize>> = vec![Vec::new(); h.abstract_states.len()];
         let mut total = 0usize;
-        for (t, &(a, i, _)) in keys.iter().enumerate() {
+        for &(a, i, _) in &keys {
             base.push(total);
-            subs_of[a].push(t);
             let r = h.abstract_states[a].regions[i];
             total += h.projections[i].regions[r].values.len() * actions;
+        }
+        RegionModels {
+            actions,
+            keys,
+            base,
+            pos,
+            slots: vec![Slot::Unseen; total],
+        }
+    }
+
+    /// The region models from the rules (see [`SubtaskRules`]): per
+    /// subtask, value and action, a few questions to the rules' decision
+    /// diagrams over all its contexts at once, and no pass over the joint
+    /// space.
+    pub fn from_rules(cm: &Compiled, h: &Hierarchy) -> Result<RegionModels, Error> {
+        let actions = cm.num_actions();
+        let mut rm = RegionModels::layout(h, actions);
+        Error::check_memory(
+            cm,
+            "the subtasks' region models",
+            rm.slots.len() as u128 * std::mem::size_of::<Slot>() as u128,
+        )?;
+        let rules = Rules::new(cm);
+        let mut judge = SubtaskRules::new(&rules);
+        for (t, &(a, i, target)) in rm.keys.iter().enumerate() {
+            let region = h.abstract_states[a].regions[i];
+            for (k, &u) in h.projections[i].regions[region].values.iter().enumerate() {
+                let c = judge.contexts(h, (a, i, target), u);
+                for act in 0..actions {
+                    rm.slots[rm.base[t] + k * actions + act] =
+                        judge.judge(h, &c, i, u, region, act);
+                }
+            }
+        }
+        Ok(rm)
+    }
+
+    /// The reference: read every valid, non-terminal (state, action) once,
+    /// in parallel, for the subtasks that some multi-tasking action of `h`
+    /// uses. [`RegionModels::from_rules`] computes the same without the
+    /// pass; the tests compare the two.
+    pub fn analyse(cm: &Compiled, h: &Hierarchy, limit: u64) -> Result<RegionModels, Error> {
+        cm.check_limit(limit)?;
+        let n = cm.num_vars();
+        let actions = cm.num_actions();
+        let RegionModels {
+            keys,
+            base,
+            pos,
+            slots: empty,
+            ..
+        } = RegionModels::layout(h, actions);
+        let total = empty.len();
+        let mut subs_of: Vec<Vec<usize>> = vec![Vec::new(); h.abstract_states.len()];
+        for (t, &(a, _, _)) in keys.iter().enumerate() {
+            subs_of[a].push(t);
         }
         let threads = rayon::current_num_threads();
         Error::check_memory(
@@ -189,7 +189,6 @@ impl RegionModels {
             "the subtasks' region models",
             (2 * threads as u128 + 1) * total as u128 * std::mem::size_of::<Slot>() as u128,
         )?;
-        let empty = vec![Slot::Unseen; total];
         let size = cm.space.len() as u64;
         let chunks: Vec<(u64, u64)> = (0..size)
             .step_by(CHUNK as usize)
@@ -222,7 +221,8 @@ impl RegionModels {
                         live.clear();
                         for &t in &subs_of[a] {
                             let (_, i, v) = keys[t];
-                            if v == values[i] || !cm.is_terminal(cm.space.set(s, i, v)) {
+                            let set = cm.space.set(s, i, v);
+                            if v == values[i] || !(cm.is_valid(set) && cm.is_terminal(set)) {
                                 live.push(t);
                             }
                         }
@@ -268,6 +268,12 @@ impl RegionModels {
             pos,
             slots,
         })
+    }
+
+    /// Every slot: per subtask (in `keys` order), per value of its region
+    /// (ascending), per action.
+    pub fn slots(&self) -> &[Slot] {
+        &self.slots
     }
 
     /// Counts of (value, action) slots over all region MDPs: allowed,
@@ -354,10 +360,9 @@ pub fn solve_hierarchical(
     cm: &Compiled,
     h: &Hierarchy,
     opts: &SolveOptions,
-    limit: u64,
 ) -> Result<HierarchicalSolution, Error> {
     let t0 = Instant::now();
-    let rm = RegionModels::analyse(cm, h, limit)?;
+    let rm = RegionModels::from_rules(cm, h)?;
     let analyse_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let actions = cm.num_actions();

@@ -217,7 +217,8 @@ impl HierarchicalPolicy {
             }
             total += v;
             let next = cm.space.set(s, i, t);
-            if next != s && cm.is_terminal(next) {
+            // Goal states are valid states (spec §1).
+            if next != s && cm.is_valid(next) && cm.is_terminal(next) {
                 return f64::NEG_INFINITY;
             }
             s = next;

@@ -127,16 +127,28 @@ fn zero_sweeps_print_no_value() {
     assert!(out.stdout.is_empty());
 }
 
-/// Class 8: a space too large to enumerate is refused by the automatic
-/// discovery, which names the sampled alternative, instead of starting a
-/// long exploration in silence.
+/// Class 8: a space too large to enumerate is decomposed from the rules at
+/// once, instead of starting a long exploration in silence; asking for
+/// exact discovery is refused with the size.
 #[test]
-fn too_large_to_enumerate_is_said_at_once() {
+fn too_large_to_enumerate_is_decomposed_from_the_rules() {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/breakfast.dom");
     let t0 = Instant::now();
     let out = run(&["compile"], &file, &["--max-states", "1000"]);
-    assert_refused(&out, "compile", "porl::too_large_to_enumerate");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(t0.elapsed() < Duration::from_secs(10));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("structure (from the rules"), "{stdout}");
+    let out = run(
+        &["compile"],
+        &file,
+        &["--max-states", "1000", "--discovery", "exact"],
+    );
+    assert_refused(&out, "compile --discovery exact", "porl::state_limit");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("1010000 states"), "{stderr}");
 }

@@ -1,0 +1,328 @@
+//! The §9 analysis from the rules: which actions each subtask may use at
+//! each value of its region, and what they do there, judged over every
+//! context at once by the rules' decision diagrams.
+//!
+//! A subtask `(A, i, target)` is judged at value `u` over its *contexts*:
+//! the valid non-terminal states with `s^i = u`, every other variable in
+//! its region of `A`, and (when `u ≠ target`) in which putting
+//! `s^i = target` does not enter a goal state. These are exactly the states
+//! that the reference reading ([`crate::solve::RegionModels::analyse`])
+//! visits, as one decision diagram `C`. An action is then judged per
+//! *case* of its rules, never per state:
+//!
+//! - a move of another factor's object is allowed only if, at every cell
+//!   that the object holds in `C`, every outcome stays put;
+//! - a move of `i`'s own factor is judged at each of its cells in `C` (a
+//!   cell variable has one, an encoded object the cells on the line
+//!   `s^i = u`);
+//! - a rule is judged per clause that holds somewhere in `C` (and the case
+//!   where none holds): an effect that changes another variable anywhere in
+//!   `C ∧ case` bars it, as does one that ends the episode outside a goal.
+//!
+//! Rewards are the step reward and the effect's reward: a step into a goal
+//! state is tolerated without the goal's reward (see [`crate::solve`]'s
+//! hierarchical module docs), so the goal never changes what a slot holds.
+
+use std::collections::HashMap;
+
+use biodivine_lib_bdd::Bdd;
+use smallvec::SmallVec;
+
+use super::structure::Rules;
+use super::Hierarchy;
+use crate::model::{ActionKind, Step, Value};
+use crate::numeric::{same_dist, SAME};
+
+/// What is known of one projected pair `(u, a)` of variable `i` at an
+/// abstract state (spec §9).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Slot {
+    /// No context seen.
+    Unseen,
+    /// Allowed so far, with this expected reward and projected distribution.
+    Allowed {
+        reward: f64,
+        dist: SmallVec<[(Value, f64); 4]>,
+    },
+    /// Not allowed: changes another variable, terminates or leaves the
+    /// region in some context.
+    Barred,
+    /// Not allowed: otherwise fine, but what it does depends on the context.
+    Varies,
+}
+
+impl Slot {
+    /// The slot of two sets of contexts together.
+    pub fn merge(self, other: Slot) -> Slot {
+        match (self, other) {
+            (Slot::Barred, _) | (_, Slot::Barred) => Slot::Barred,
+            (Slot::Varies, _) | (_, Slot::Varies) => Slot::Varies,
+            (Slot::Unseen, x) | (x, Slot::Unseen) => x,
+            (
+                Slot::Allowed {
+                    reward: r1,
+                    dist: d1,
+                },
+                Slot::Allowed {
+                    reward: r2,
+                    dist: d2,
+                },
+            ) => {
+                if (r1 - r2).abs() <= SAME && same_dist(&d1, &d2) {
+                    Slot::Allowed {
+                        reward: r1,
+                        dist: d1,
+                    }
+                } else {
+                    Slot::Varies
+                }
+            }
+        }
+    }
+
+    /// Allowed, staying at `u` with reward `reward`.
+    fn stay(u: Value, reward: f64) -> Slot {
+        Slot::Allowed {
+            reward,
+            dist: smallvec::smallvec![(u, 1.0)],
+        }
+    }
+}
+
+/// Add `p` to the weight of `w` in `dist`.
+fn add(dist: &mut SmallVec<[(Value, f64); 4]>, w: Value, p: f64) {
+    match dist.iter_mut().find(|e| e.0 == w) {
+        Some(e) => e.1 += p,
+        None => dist.push((w, p)),
+    }
+}
+
+/// The decision diagrams one subtask analysis reuses.
+pub struct SubtaskRules<'r, 'a> {
+    rules: &'r Rules<'a>,
+    /// Per rule action: the case of each clause, then "none holds".
+    cases: Vec<Option<Vec<Bdd>>>,
+    /// Per move action: the cells of its object where every outcome stays.
+    stays: Vec<Option<Bdd>>,
+    /// `(var, value)`: the states where `var ≠ value`.
+    differs: HashMap<(usize, Value), Bdd>,
+}
+
+impl<'r, 'a> SubtaskRules<'r, 'a> {
+    /// Prepare the per-action diagrams of `rules`.
+    pub fn new(rules: &'r Rules<'a>) -> SubtaskRules<'r, 'a> {
+        let cm = rules.compiled();
+        let mut cases = Vec::with_capacity(cm.num_actions());
+        let mut stays = Vec::with_capacity(cm.num_actions());
+        for (a, action) in cm.model.actions.iter().enumerate() {
+            match &action.kind {
+                ActionKind::Rule { clauses } => {
+                    let guards: Vec<Bdd> = clauses.iter().map(|c| rules.cond(&c.guard)).collect();
+                    cases.push(Some(super::structure::cases(rules.vars(), &guards)));
+                    stays.push(None);
+                }
+                ActionKind::Move { object, .. } => {
+                    let f = rules.object_factor(*object);
+                    let cells = cm.model.grids[cm.model.objects[*object].grid].cells();
+                    let encoded = rules.factor_is_encoded(f);
+                    let inset: Vec<bool> = (0..rules.factor_size(f))
+                        .map(|x| {
+                            let cell = if encoded {
+                                Some(x)
+                            } else {
+                                (x < cells).then_some(x)
+                            };
+                            cell.is_none_or(|c| {
+                                cm.move_dist(a, c).iter().all(|&(_, to)| match to {
+                                    Step::Blocked => true,
+                                    Step::Cell(to) => to == c,
+                                    Step::Door => false,
+                                })
+                            })
+                        })
+                        .collect();
+                    stays.push(Some(rules.set_bdd(f, &inset)));
+                    cases.push(None);
+                }
+            }
+        }
+        SubtaskRules {
+            rules,
+            cases,
+            stays,
+            differs: HashMap::new(),
+        }
+    }
+
+    fn differs(&mut self, var: usize, value: Value) -> Bdd {
+        let rules = self.rules;
+        self.differs
+            .entry((var, value))
+            .or_insert_with(|| rules.var_is(var, value).not())
+            .clone()
+    }
+
+    /// The contexts of subtask `(a, i, target)` at value `u` (see the module
+    /// docs).
+    pub fn contexts(&self, h: &Hierarchy, key: (usize, usize, Value), u: Value) -> Bdd {
+        let (a, i, target) = key;
+        let rules = self.rules;
+        let regions = &h.abstract_states[a].regions;
+        let mut c = rules.nt().clone();
+        for f in 0..rules.num_factors() {
+            let vars = rules.factor_vars(f);
+            let inset: Vec<bool> = (0..rules.factor_size(f))
+                .map(|x| {
+                    vars.iter().all(|&j| {
+                        let w = rules.var_value(j, x);
+                        if j == i {
+                            w == u
+                        } else {
+                            h.projections[j].region_of[w as usize] == Some(regions[j])
+                        }
+                    })
+                })
+                .collect();
+            if inset.iter().all(|&b| b) {
+                continue;
+            }
+            c = c.and(&rules.set_bdd(f, &inset));
+        }
+        if u != target && !c.is_false() {
+            // Putting `s^i = target` must not enter a goal state.
+            c = c.and_not(&rules.goal_after_set(&c, i, target));
+        }
+        c
+    }
+
+    /// The slot of action `act` for variable `i` in region `region` over
+    /// the contexts `c` (all with `s^i = u`).
+    pub fn judge(
+        &mut self,
+        h: &Hierarchy,
+        c: &Bdd,
+        i: usize,
+        u: Value,
+        region: usize,
+        act: usize,
+    ) -> Slot {
+        let rules = self.rules;
+        let cm = rules.compiled();
+        rules.ask();
+        if c.is_false() {
+            return Slot::Unseen;
+        }
+        let region_of = &h.projections[i].region_of;
+        let in_region = |w: Value| region_of[w as usize] == Some(region);
+        let step = cm.model.step_reward;
+        match &cm.model.actions[act].kind {
+            ActionKind::Move { object, .. } => {
+                let f = rules.object_factor(*object);
+                if !rules.factor_vars(f).contains(&i) {
+                    // Another object: allowed only where it cannot move.
+                    let stays = self.stays[act].as_ref().expect("a move");
+                    rules.ask();
+                    return if c.and_not(stays).is_false() {
+                        Slot::stay(u, step)
+                    } else {
+                        Slot::Barred
+                    };
+                }
+                let encoded = rules.factor_is_encoded(f);
+                let cells = cm.model.grids[cm.model.objects[*object].grid].cells();
+                let mut slot = Slot::Unseen;
+                for x in rules.factor_values(c, f) {
+                    let here = match (encoded, x < cells) {
+                        (false, false) => Slot::stay(u, step),
+                        _ => {
+                            let mut dist = SmallVec::new();
+                            let mut barred = false;
+                            for (p, to) in cm.move_dist(act, x) {
+                                match to {
+                                    Step::Blocked => add(&mut dist, u, p),
+                                    Step::Door => barred = true,
+                                    Step::Cell(to) => {
+                                        let others_change = rules.factor_vars(f).iter().any(|&j| {
+                                            j != i
+                                                && rules.var_value(j, x) != rules.var_value(j, to)
+                                        });
+                                        let w = rules.var_value(i, to);
+                                        if others_change || !in_region(w) {
+                                            barred = true;
+                                        }
+                                        add(&mut dist, w, p);
+                                    }
+                                }
+                            }
+                            if barred {
+                                return Slot::Barred;
+                            }
+                            dist.sort_unstable_by_key(|e| e.0);
+                            Slot::Allowed { reward: step, dist }
+                        }
+                    };
+                    slot = slot.merge(here);
+                }
+                slot
+            }
+            ActionKind::Rule { clauses } => {
+                let cases = self.cases[act].clone().expect("a rule");
+                let mut slot = Slot::Unseen;
+                for (k, case) in cases.iter().enumerate() {
+                    let cc = c.and(case);
+                    rules.ask();
+                    if cc.is_false() {
+                        continue;
+                    }
+                    let Some(clause) = clauses.get(k) else {
+                        slot = slot.merge(Slot::stay(u, step));
+                        continue;
+                    };
+                    let mut reward = 0.0;
+                    let mut dist = SmallVec::new();
+                    for e in clause.effects.iter().filter(|e| e.p > 0.0) {
+                        // The assignment, last one winning.
+                        let mut assign: SmallVec<[(usize, Value); 4]> = SmallVec::new();
+                        for &(var, val) in &e.assign {
+                            match assign.iter_mut().find(|x| x.0 == var) {
+                                Some(x) => x.1 = val,
+                                None => assign.push((var, val)),
+                            }
+                        }
+                        let mut w = u;
+                        for &(j, val) in &assign {
+                            if j == i {
+                                w = val;
+                                continue;
+                            }
+                            rules.ask();
+                            if !cc.and(&self.differs(j, val)).is_false() {
+                                return Slot::Barred;
+                            }
+                        }
+                        if !in_region(w) {
+                            return Slot::Barred;
+                        }
+                        if e.terminate {
+                            // Ends the episode: tolerated only into a goal.
+                            let into_goal = if w == u {
+                                rules.mk_false()
+                            } else {
+                                rules.goal_after_set(&cc, i, w)
+                            };
+                            rules.ask();
+                            if !cc.and_not(&into_goal).is_false() {
+                                return Slot::Barred;
+                            }
+                        }
+                        reward += e.p * (step + e.reward);
+                        add(&mut dist, w, e.p);
+                    }
+                    dist.sort_unstable_by_key(|e| e.0);
+                    slot = slot.merge(Slot::Allowed { reward, dist });
+                }
+                slot
+            }
+        }
+    }
+}
