@@ -178,13 +178,24 @@ fn a_failing_compile_leaves_no_output_file() {
     assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 0);
 }
 
+/// The output without its first two lines (domain and discovery).
+fn strip_discovery(s: &str) -> String {
+    s.lines().skip(2).collect::<Vec<_>>().join("\n")
+}
+
 #[test]
 fn compile_says_which_discovery_it_used() {
-    let exact = stdout_of(&["compile", "domains/one_room.dom"]);
+    let auto = stdout_of(&["compile", "domains/one_room.dom"]);
+    assert!(
+        auto.contains("discovery  structure (from the rules, 4 queries)"),
+        "{auto}"
+    );
+    let exact = stdout_of(&["compile", "domains/one_room.dom", "--discovery", "exact"]);
     assert!(
         exact.contains("discovery  exact (400 state-action pairs)"),
         "{exact}"
     );
+    assert_eq!(strip_discovery(&auto), strip_discovery(&exact));
     let sampled = stdout_of(&[
         "compile",
         "domains/one_room.dom",
@@ -213,8 +224,7 @@ fn compile_says_which_discovery_it_used() {
         .code(1)
         .stdout("")
         .stderr(predicate::str::contains("porl::state_limit"));
-    let strip = |s: &str| s.lines().skip(2).collect::<Vec<_>>().join("\n");
-    assert_eq!(strip(&exact), strip(&sampled));
+    assert_eq!(strip_discovery(&exact), strip_discovery(&sampled));
 }
 
 #[test]

@@ -4,66 +4,11 @@
 
 mod common;
 
-use porl::decompose::{decompose, discover_exact, discover_structure, Choice, Evidence, Slot};
+use common::compare;
+use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
 use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
 use porl::render::render_json;
 use porl::solve::RegionModels;
-
-/// The first difference between two evidences, if any: seen, stationarity
-/// (where seen), next values, exit sets and change sets, as sets.
-pub fn evidence_difference(cm: &Compiled, a: &Evidence, b: &Evidence) -> Option<String> {
-    for i in 0..cm.num_vars() {
-        for v in 0..cm.space.radix(i) as u32 {
-            for act in 0..cm.num_actions() {
-                let (x, y) = (a.pair(i, v, act), b.pair(i, v, act));
-                let name = format!(
-                    "{}={} {}",
-                    cm.model.vars[i].name,
-                    cm.model.label(i, v),
-                    cm.model.actions[act].name
-                );
-                if x.seen != y.seen {
-                    return Some(format!("{name}: seen {} vs {}", x.seen, y.seen));
-                }
-                if !x.seen {
-                    continue;
-                }
-                if x.stationary != y.stationary {
-                    return Some(format!(
-                        "{name}: stationary {} vs {}",
-                        x.stationary, y.stationary
-                    ));
-                }
-                let sorted = |s: &[u32]| {
-                    let mut s = s.to_vec();
-                    s.sort();
-                    s
-                };
-                if sorted(&x.next) != sorted(&y.next) {
-                    return Some(format!("{name}: next {:?} vs {:?}", x.next, y.next));
-                }
-                let sets = |s: &[porl::decompose::ChangedSet]| {
-                    let mut s: Vec<u64> = s.iter().map(|c| c.0).collect();
-                    s.sort();
-                    s
-                };
-                if sets(&x.exit_sets) != sets(&y.exit_sets) {
-                    return Some(format!(
-                        "{name}: exit sets {:?} vs {:?}",
-                        x.exit_sets, y.exit_sets
-                    ));
-                }
-                if sets(&x.change_sets) != sets(&y.change_sets) {
-                    return Some(format!(
-                        "{name}: change sets {:?} vs {:?}",
-                        x.change_sets, y.change_sets
-                    ));
-                }
-            }
-        }
-    }
-    None
-}
 
 /// The hierarchy JSON without the line that says how it was found.
 fn json_without_discovery(cm: &Compiled, choice: Choice) -> serde_json::Value {
@@ -77,7 +22,7 @@ fn json_without_discovery(cm: &Compiled, choice: Choice) -> serde_json::Value {
 fn check(name: &str, cm: &Compiled) {
     let exact = discover_exact(cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("exact");
     let structure = discover_structure(cm).expect("structure");
-    if let Some(d) = evidence_difference(cm, &exact, &structure) {
+    if let Some(d) = compare::evidence_difference(cm, &exact, &structure) {
         panic!("{name}: exact and structure differ at {d}");
     }
     assert_eq!(
@@ -119,47 +64,6 @@ fn deterministic_breakfast_and_the_mazes_without_slips() {
     }
 }
 
-/// The first slot where the region models from the rules and from the
-/// reference reading differ.
-fn region_difference(cm: &Compiled, name: &str) -> Option<String> {
-    let h = decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("decomposes");
-    let reference = RegionModels::analyse(cm, &h, DEFAULT_STATE_LIMIT).expect("fits");
-    let rules = RegionModels::from_rules(cm, &h).expect("fits");
-    assert_eq!(reference.keys, rules.keys, "{name}: the same subtasks");
-    let (x, y) = (reference.slots(), rules.slots());
-    assert_eq!(x.len(), y.len());
-    for (k, (p, q)) in x.iter().zip(y).enumerate() {
-        let same = match (p, q) {
-            (
-                Slot::Allowed {
-                    reward: r1,
-                    dist: d1,
-                },
-                Slot::Allowed {
-                    reward: r2,
-                    dist: d2,
-                },
-            ) => {
-                (r1 - r2).abs() <= 1e-9
-                    && d1.len() == d2.len()
-                    && d1
-                        .iter()
-                        .zip(d2)
-                        .all(|(a, b)| a.0 == b.0 && (a.1 - b.1).abs() <= 1e-9)
-            }
-            _ => p == q,
-        };
-        if !same {
-            let a = cm.num_actions();
-            return Some(format!(
-                "{name}: slot {k} (action {}): reference {p:?}, rules {q:?}",
-                cm.model.actions[k % a].name
-            ));
-        }
-    }
-    None
-}
-
 #[test]
 fn region_models_from_the_rules_equal_the_reference() {
     let mut domains: Vec<(String, Compiled)> = common::bundled()
@@ -185,8 +89,11 @@ fn region_models_from_the_rules_equal_the_reference() {
         domains.push((name, cm));
     }
     for (name, cm) in &domains {
-        if let Some(d) = region_difference(cm, name) {
-            panic!("{d}");
+        let h = decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("decomposes");
+        let reference = RegionModels::analyse(cm, &h, DEFAULT_STATE_LIMIT).expect("fits");
+        let rules = RegionModels::from_rules(cm, &h).expect("fits");
+        if let Some(d) = compare::slots_difference(cm, &reference, &rules) {
+            panic!("{name}: {d}");
         }
     }
 }

@@ -231,7 +231,13 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                 let encoded = rules.factor_is_encoded(f);
                 let cells = cm.model.grids[cm.model.objects[*object].grid].cells();
                 let mut slot = Slot::Unseen;
-                for x in rules.factor_values(c, f) {
+                // A plain variable is its own factor: `C` fixes it to `u`.
+                let xs = if encoded {
+                    rules.factor_values(c, f)
+                } else {
+                    vec![u]
+                };
+                for x in xs {
                     let here = match (encoded, x < cells) {
                         (false, false) => Slot::stay(u, step),
                         _ => {

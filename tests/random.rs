@@ -1,0 +1,67 @@
+//! Discovery from the rules equals exact discovery on seeded random
+//! domains (`porl::generate::random_domain`), which together use every
+//! construct of the language: the evidence pair by pair, the hierarchy JSON,
+//! and the §9 region models.
+
+mod common;
+
+use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
+use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::render::render_json;
+use porl::solve::RegionModels;
+
+use common::compare;
+
+/// The first seed in `seeds` where the two paths differ, with what differs.
+fn first_difference(seeds: impl Iterator<Item = u64>) -> Option<String> {
+    for seed in seeds {
+        let src = porl::generate::random_domain(seed);
+        let cm = porl::compile(&format!("random_{seed}.dom"), &src, &[])
+            .unwrap_or_else(|e| panic!("seed {seed} compiles: {e:?}\n{src}"));
+        if let Some(d) = differs(&cm) {
+            return Some(format!("seed {seed}: {d}\n{src}"));
+        }
+    }
+    None
+}
+
+fn differs(cm: &Compiled) -> Option<String> {
+    let exact = discover_exact(cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("exact");
+    let structure = match discover_structure(cm) {
+        Ok(ev) => ev,
+        Err(e) => return Some(format!("structure failed: {e}")),
+    };
+    if let Some(d) = compare::evidence_difference(cm, &exact, &structure) {
+        return Some(format!("evidence differs at {d}"));
+    }
+    let he = decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact");
+    let hs = decompose(cm, Choice::Structure, DEFAULT_STATE_LIMIT).expect("structure");
+    let json = |h| {
+        let mut j: serde_json::Value =
+            serde_json::from_str(&render_json(cm, h, None)).expect("JSON");
+        j.as_object_mut().expect("object").remove("discovery");
+        j
+    };
+    if json(&he) != json(&hs) {
+        return Some("the hierarchy JSON differs".into());
+    }
+    let reference = RegionModels::analyse(cm, &he, DEFAULT_STATE_LIMIT).expect("fits");
+    let rules = RegionModels::from_rules(cm, &he).expect("fits");
+    compare::slots_difference(cm, &reference, &rules)
+}
+
+#[test]
+fn structure_equals_exact_on_300_random_domains() {
+    if let Some(d) = first_difference(0..300) {
+        panic!("{d}");
+    }
+}
+
+/// Run with `cargo test --release --test random -- --ignored`.
+#[test]
+#[ignore = "5,000 domains: about a minute in release"]
+fn structure_equals_exact_on_5000_random_domains() {
+    if let Some(d) = first_difference(0..5000) {
+        panic!("{d}");
+    }
+}
