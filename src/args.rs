@@ -282,6 +282,10 @@ pub struct SolveArgs {
 pub enum Family {
     /// n rooms of 5x5 in the (room, position) representation.
     Rooms,
+    /// Breakfast with n objects to put away (n = 3 is breakfast).
+    Tidy,
+    /// A small random domain; n is the seed.
+    Random,
 }
 
 /// `porl generate`.
@@ -289,8 +293,9 @@ pub enum Family {
 pub struct GenerateArgs {
     #[arg(value_enum)]
     pub family: Family,
-    /// The family member's size (for `rooms`, the number of rooms).
-    pub n: u32,
+    /// The family member: the number of rooms (`rooms`), of objects
+    /// (`tidy`), or the seed (`random`).
+    pub n: u64,
     /// Write here (whole or not at all) instead of standard output.
     #[arg(short, long)]
     pub output: Option<PathBuf>,

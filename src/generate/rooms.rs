@@ -1,6 +1,3 @@
-//! Generated domain families: `.dom` text for sizes too large to write by
-//! hand.
-//!
 //! The n-room family (Hengst's §4.1: "n rooms of size 5 by 5", `100n` flat
 //! against `400 + 8n` decomposed) is written in the (room, position)
 //! representation of maze (e).

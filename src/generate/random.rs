@@ -1,0 +1,1603 @@
+//! Small random domains, one per seed, for testing discovery.
+//!
+//! [`random_domain`] draws a domain of at most [`RandomOptions::max_states`]
+//! states (the product of the domains, invalid encodings included), so that
+//! exact discovery reads it in milliseconds. The same seed gives the same
+//! text (ChaCha8 seeded from the seed). Across seeds the domains use every
+//! construct of the language:
+//!
+//! - grids with and without a map, inner walls and doors in the outer wall;
+//!   landmarks by letter and by coordinates, with and without the grid's
+//!   name;
+//! - cell variables with and without extra values; encoded objects in four
+//!   encodings: `x = col, y = row` (with spare values), one index
+//!   `col + W * row`, maze (e)'s position and room (`%`, `/`), maze (f)'s
+//!   halves (`if`), and shifted or flipped coordinates (negative ranges);
+//! - range variables (offset, negative, bounded by a const) and named
+//!   variables, and variables with a single value;
+//! - `move` of one or several objects, with direction words and their
+//!   synonyms, `slip stay P`, `slip others P`, `slip none` or no slip;
+//! - rule actions with one or several guarded clauses (guards never
+//!   overlap), one to three outcomes with probabilities (even, extreme such
+//!   as 0.999 / 0.001, zero, or from a const as `p` and `1 - p`), effects
+//!   that assign one or two variables, teleport an encoded object, `stay`,
+//!   `terminate` or assign and terminate, with and without rewards;
+//! - `const`s, plain and computed (`+ - * /`, `if`), used in sizes, bounds,
+//!   probabilities and rewards; a step reward or none; zero to three goals
+//!   with and without rewards, and `goal exit`;
+//! - every start form: none (the default), `start uniform`,
+//!   `start uniform when C`, `start C` and a fixed state.
+//!
+//! It also draws the cases that are hard for sampled discovery: a variable
+//! with a single value used as a context, outcomes that put almost all the
+//! probability on one value, guards that depend on two variables jointly
+//! (`(y = 0 & z = 0) | (y = 1 & z = 1)`), goal states inside the space, and
+//! clauses whose guard never holds (`false`, `v = a & v != a`, `v < lo`, an
+//! encoded object's code that no cell has).
+//!
+//! Every domain compiles: the generator picks one valid state first, makes
+//! every goal false there and every start condition true, splits each
+//! action's clauses on disjoint sets of values, and only ever gives an
+//! encoded object the whole code of one of its cells.
+
+use std::collections::BTreeSet;
+use std::fmt::Write;
+
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// How large the random domains may be.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RandomOptions {
+    /// The most states (the product of the variables' domains). Values
+    /// below [`MIN_STATES`] are read as [`MIN_STATES`].
+    pub max_states: u64,
+}
+
+impl Default for RandomOptions {
+    fn default() -> Self {
+        RandomOptions { max_states: 4096 }
+    }
+}
+
+/// The smallest state budget [`random_domain_with`] works with.
+pub const MIN_STATES: u64 = 16;
+
+/// The `.dom` text of the random domain of `seed`, within the default
+/// [`RandomOptions`] (at most 4,096 states).
+pub fn random_domain(seed: u64) -> String {
+    random_domain_with(seed, &RandomOptions::default())
+}
+
+/// The `.dom` text of the random domain of `seed`, within `opts`.
+pub fn random_domain_with(seed: u64, opts: &RandomOptions) -> String {
+    let mut g = Gen {
+        rng: ChaCha8Rng::seed_from_u64(seed),
+        budget: opts.max_states.max(MIN_STATES),
+        product: 1,
+        names: BTreeSet::new(),
+        consts: Vec::new(),
+        grids: Vec::new(),
+        vars: Vec::new(),
+        encs: Vec::new(),
+        s0: Vec::new(),
+    };
+    g.draw();
+    g.write(seed)
+}
+
+// ------------------------------------------------------------------ model
+
+/// A const the generator declared.
+struct Const {
+    name: String,
+    text: String,
+    /// Its value, when it is an integer the generator may write in its place.
+    int: Option<i64>,
+}
+
+/// The walls of a drawn map. `true` is a wall.
+struct Walls {
+    /// East of `(x, y)`, at `y * w + x`; at `x = w - 1` the outer wall.
+    east: Vec<bool>,
+    /// North of `(x, y)`, at `y * w + x`; at `y = h - 1` the outer wall.
+    north: Vec<bool>,
+    /// South of `(x, 0)`.
+    south: Vec<bool>,
+    /// West of `(0, y)`.
+    west: Vec<bool>,
+}
+
+impl Walls {
+    fn has_door(&self, w: u32, h: u32) -> bool {
+        let (w, h) = (w as usize, h as usize);
+        (0..h).any(|y| !self.east[y * w + w - 1] || !self.west[y])
+            || (0..w).any(|x| !self.north[(h - 1) * w + x] || !self.south[x])
+    }
+}
+
+/// A landmark and how its `cell` statement names the cell.
+struct Mark {
+    name: String,
+    cell: u32,
+    letter: Option<char>,
+    /// Whether the statement names the grid.
+    qualified: bool,
+}
+
+struct Grid {
+    name: String,
+    w: u32,
+    h: u32,
+    /// The const that gives the width, if the width is written as one.
+    w_const: Option<String>,
+    walls: Option<Walls>,
+    marks: Vec<Mark>,
+}
+
+impl Grid {
+    fn cells(&self) -> u32 {
+        self.w * self.h
+    }
+
+    fn has_door(&self) -> bool {
+        self.walls
+            .as_ref()
+            .is_some_and(|m| m.has_door(self.w, self.h))
+    }
+}
+
+enum Kind {
+    /// `lo..lo + n - 1`; `hi` is the upper bound as written.
+    Range {
+        lo: i64,
+        n: u32,
+        hi: String,
+    },
+    Named(Vec<String>),
+    Cell {
+        grid: usize,
+        extras: Vec<String>,
+    },
+}
+
+struct Var {
+    name: String,
+    kind: Kind,
+    /// The encoded object this range variable belongs to.
+    enc: Option<usize>,
+}
+
+/// An object whose cell is encoded in range variables.
+struct Enc {
+    name: String,
+    grid: usize,
+    /// Its variables, with the expression of each.
+    fields: Vec<(usize, String)>,
+    /// Per cell, the value index of each field.
+    codes: Vec<Vec<u32>>,
+}
+
+/// A comparison as written.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Op {
+    Eq,
+    EqEq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+impl Op {
+    fn text(self) -> &'static str {
+        match self {
+            Op::Eq => "=",
+            Op::EqEq => "==",
+            Op::Ne => "!=",
+            Op::Lt => "<",
+            Op::Le => "<=",
+            Op::Gt => ">",
+            Op::Ge => ">=",
+        }
+    }
+
+    fn holds(self, a: u32, b: u32) -> bool {
+        match self {
+            Op::Eq | Op::EqEq => a == b,
+            Op::Ne => a != b,
+            Op::Lt => a < b,
+            Op::Le => a <= b,
+            Op::Gt => a > b,
+            Op::Ge => a >= b,
+        }
+    }
+
+    fn negated(self) -> Op {
+        match self {
+            Op::Eq | Op::EqEq => Op::Ne,
+            Op::Ne => Op::Eq,
+            Op::Lt => Op::Ge,
+            Op::Le => Op::Gt,
+            Op::Gt => Op::Le,
+            Op::Ge => Op::Lt,
+        }
+    }
+}
+
+/// A condition, on value indices.
+#[derive(Clone, Debug)]
+enum C {
+    True,
+    False,
+    Cmp(usize, Op, u32),
+    In(usize, Vec<u32>),
+    /// An encoded object on (`true`) or off a cell.
+    At(usize, u32, bool),
+    And(Vec<C>),
+    Or(Vec<C>),
+    Not(Box<C>),
+}
+
+// ------------------------------------------------------------- generator
+
+struct Gen {
+    rng: ChaCha8Rng,
+    budget: u64,
+    /// The product of the domains declared so far.
+    product: u64,
+    names: BTreeSet<String>,
+    consts: Vec<Const>,
+    grids: Vec<Grid>,
+    vars: Vec<Var>,
+    encs: Vec<Enc>,
+    /// One valid state: a value index per variable. Goals are false here and
+    /// start conditions true.
+    s0: Vec<u32>,
+}
+
+/// Words for names, drawn without repeats so that no two things share one.
+const THINGS: &[&str] = &[
+    "table", "sink", "desk", "shelf", "dock", "gate", "lamp", "well", "bench", "chest", "hatch",
+    "vent", "pad", "post", "altar", "forge",
+];
+const EXTRAS: &[&str] = &["bag", "pocket", "bin", "stomach", "hand", "vault", "cloud"];
+const VALUES: &[&str] = &[
+    "red", "green", "blue", "low", "mid", "high", "open", "shut", "idle", "busy", "hot", "cold",
+    "wet", "dry", "full", "empty", "calm", "windy", "ready", "done", "only",
+];
+const RANGES: &[&str] = &[
+    "level", "fuel", "count", "stage", "depth", "charge", "score",
+];
+const NAMED: &[&str] = &["light", "valve", "mode", "phase", "weather", "signal"];
+const CELL_OBJECTS: &[&str] = &["box", "ball", "key", "cart", "coin", "crate"];
+const ENC_OBJECTS: &[&str] = &["agent", "robot", "mouse", "rover"];
+const GRIDS: &[&str] = &["room", "yard", "hall", "field"];
+const RULES: &[&str] = &[
+    "push", "pull", "flip", "press", "toggle", "kick", "grab", "drop", "tap", "ring", "nudge",
+];
+/// The words of each direction, canonical first, in the order
+/// north, east, south, west.
+const DIRS: [[&str; 2]; 4] = [
+    ["north", "up"],
+    ["east", "right"],
+    ["south", "down"],
+    ["west", "left"],
+];
+
+impl Gen {
+    fn chance(&mut self, p: f64) -> bool {
+        self.rng.gen_bool(p)
+    }
+
+    /// A name from `pool` not used yet (with a number if all are taken).
+    fn fresh(&mut self, pool: &[&str]) -> String {
+        self.fresh_where(pool, |_| true)
+    }
+
+    /// The first value of a named variable: like [`Gen::fresh`], but never a
+    /// name one typo away from a grid's, which the checker reads as a
+    /// misspelt grid (`var light : full | calm` beside `grid hall`).
+    fn first_value(&mut self) -> String {
+        let grids: Vec<String> = self.grids.iter().map(|g| g.name.clone()).collect();
+        self.fresh_where(VALUES, |n| !grids.iter().any(|g| typo_away(n, g)))
+    }
+
+    /// A name from `pool` that `keep` accepts and is not used yet (with a
+    /// number if all are taken).
+    fn fresh_where(&mut self, pool: &[&str], keep: impl Fn(&str) -> bool) -> String {
+        let free: Vec<&str> = pool
+            .iter()
+            .copied()
+            .filter(|n| !self.names.contains(*n) && keep(n))
+            .collect();
+        let name = match free.choose(&mut self.rng) {
+            Some(n) => n.to_string(),
+            None => {
+                let base = pool[0];
+                (2..)
+                    .map(|k| format!("{base}{k}"))
+                    .find(|n| !self.names.contains(n) && keep(n))
+                    .expect("an unused number far from every grid exists")
+            }
+        };
+        self.names.insert(name.clone());
+        name
+    }
+
+    fn fits(&self, size: u64) -> bool {
+        self.product.saturating_mul(size) <= self.budget
+    }
+
+    fn add_var(&mut self, var: Var) -> usize {
+        self.product *= u64::from(self.size(&var));
+        self.vars.push(var);
+        self.vars.len() - 1
+    }
+
+    /// The number of values of `var`.
+    fn size(&self, var: &Var) -> u32 {
+        match &var.kind {
+            Kind::Range { n, .. } => *n,
+            Kind::Named(v) => v.len() as u32,
+            Kind::Cell { grid, extras } => self.grids[*grid].cells() + extras.len() as u32,
+        }
+    }
+
+    fn var_size(&self, v: usize) -> u32 {
+        self.size(&self.vars[v])
+    }
+
+    fn is_range(&self, v: usize) -> bool {
+        matches!(self.vars[v].kind, Kind::Range { .. })
+    }
+
+    /// An integer const, declared now.
+    fn int_const(&mut self, pool: &[&str], value: i64) -> String {
+        let name = self.fresh(pool);
+        self.consts.push(Const {
+            name: name.clone(),
+            text: value.to_string(),
+            int: Some(value),
+        });
+        name
+    }
+
+    // ------------------------------------------------------------ drawing
+
+    fn draw(&mut self) {
+        self.draw_consts();
+        let grids = match self.rng.gen_range(0..20) {
+            0..=2 => 0,
+            3..=16 => 1,
+            _ => 2,
+        };
+        for _ in 0..grids {
+            self.draw_grid();
+        }
+        for g in 0..self.grids.len() {
+            self.draw_objects(g);
+        }
+        self.draw_plain_vars();
+        self.draw_start_state();
+    }
+
+    /// `slip`, a probability `p` and a reward `bonus`, each now and then,
+    /// some computed from others.
+    fn draw_consts(&mut self) {
+        if self.chance(0.5) {
+            let v = *[0.2, 0.1, 0.05, 0.5, 0.01]
+                .choose(&mut self.rng)
+                .expect("nonempty");
+            self.names.insert("slip".to_string());
+            self.consts.push(Const {
+                name: "slip".to_string(),
+                text: v.to_string(),
+                int: None,
+            });
+        }
+        if self.chance(0.4) {
+            let name = self.fresh(&["p", "q"]);
+            let text = match self.rng.gen_range(0..4) {
+                0 => "0.3".to_string(),
+                1 => "0.95".to_string(),
+                2 => "1 / 4".to_string(),
+                _ => "if 2 > 1 then 0.6 else 0.4".to_string(),
+            };
+            self.consts.push(Const {
+                name,
+                text,
+                int: None,
+            });
+        }
+        if self.chance(0.4) {
+            let value = self.rng.gen_range(1..=10);
+            let base = self.int_const(&["bonus", "prize"], value);
+            if self.chance(0.5) {
+                let name = self.fresh(&["double", "twice"]);
+                self.consts.push(Const {
+                    name,
+                    text: format!("{base} * 2 - 1"),
+                    int: None,
+                });
+            }
+        }
+    }
+
+    fn draw_grid(&mut self) {
+        let name = self.fresh(GRIDS);
+        let w = self.rng.gen_range(1..=4);
+        let h = self.rng.gen_range(1..=4);
+        let w_const = if self.chance(0.15) {
+            Some(self.int_const(&["width", "wide"], i64::from(w)))
+        } else {
+            None
+        };
+        let walls = if self.chance(0.75) {
+            let n = (w * h) as usize;
+            let inner = *[0.0, 0.2, 0.4].choose(&mut self.rng).expect("nonempty");
+            let door = *[0.0, 0.0, 0.1, 0.3]
+                .choose(&mut self.rng)
+                .expect("nonempty");
+            let mut m = Walls {
+                east: vec![false; n],
+                north: vec![false; n],
+                south: vec![true; w as usize],
+                west: vec![true; h as usize],
+            };
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y * w + x) as usize;
+                    m.east[i] = if x + 1 == w {
+                        !self.chance(door)
+                    } else {
+                        self.chance(inner)
+                    };
+                    m.north[i] = if y + 1 == h {
+                        !self.chance(door)
+                    } else {
+                        self.chance(inner)
+                    };
+                }
+            }
+            for k in 0..w as usize {
+                m.south[k] = !self.chance(door);
+            }
+            for k in 0..h as usize {
+                m.west[k] = !self.chance(door);
+            }
+            Some(m)
+        } else {
+            None
+        };
+        let mut grid = Grid {
+            name,
+            w,
+            h,
+            w_const,
+            walls,
+            marks: Vec::new(),
+        };
+        // Landmarks: up to three distinct cells.
+        let mut cells: Vec<u32> = (0..grid.cells()).collect();
+        cells.shuffle(&mut self.rng);
+        let count = self.rng.gen_range(0..=3usize).min(cells.len());
+        let letters: &[u8] = if self.grids.is_empty() {
+            b"ABCDEFGHIJKLM"
+        } else {
+            b"NOPQRSTUVWXYZ"
+        };
+        for (k, &cell) in cells.iter().take(count).enumerate() {
+            let name = self.fresh(THINGS);
+            let letter = (grid.walls.is_some() && self.chance(0.6)).then(|| letters[k] as char);
+            let qualified = self.chance(0.3);
+            grid.marks.push(Mark {
+                name,
+                cell,
+                letter,
+                qualified,
+            });
+        }
+        self.grids.push(grid);
+    }
+
+    /// Objects on grid `g`: an encoded one now and then, and cell variables.
+    fn draw_objects(&mut self, g: usize) {
+        if self.chance(0.6) {
+            self.draw_encoded(g);
+        }
+        let count = self.rng.gen_range(0..=2);
+        for _ in 0..count {
+            let extras = match self.rng.gen_range(0..10) {
+                0..=5 => 0,
+                6..=8 => 1,
+                _ => 2,
+            };
+            let size = u64::from(self.grids[g].cells()) + extras;
+            if !self.fits(size) {
+                continue;
+            }
+            let name = self.fresh(CELL_OBJECTS);
+            let extras = (0..extras).map(|_| self.fresh(EXTRAS)).collect();
+            self.add_var(Var {
+                name,
+                kind: Kind::Cell { grid: g, extras },
+                enc: None,
+            });
+        }
+    }
+
+    /// An encoded object on grid `g`, in one of five encodings.
+    fn draw_encoded(&mut self, g: usize) {
+        let (w, h) = (self.grids[g].w as i64, self.grids[g].h as i64);
+        let cells: Vec<(i64, i64)> = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
+        // Each field: a suffix, the expression, and its value per cell.
+        type Field = (&'static str, String, Box<dyn Fn(i64, i64) -> i64>);
+        let pick = self.rng.gen_range(0..5);
+        let fields: Vec<Field> = match pick {
+            0 => vec![
+                ("x", "col".into(), Box::new(|c, _| c)),
+                ("y", "row".into(), Box::new(|_, r| r)),
+            ],
+            1 => vec![(
+                "cell",
+                format!("col + {w} * row"),
+                Box::new(move |c, r| c + w * r),
+            )],
+            2 => {
+                let k = 2;
+                let across = (w + k - 1) / k;
+                vec![
+                    (
+                        "pos",
+                        format!("col % {k} + {k} * (row % {k})"),
+                        Box::new(move |c, r| c % k + k * (r % k)),
+                    ),
+                    (
+                        "room",
+                        format!("col / {k} + {across} * (row / {k})"),
+                        Box::new(move |c, r| c / k + across * (r / k)),
+                    ),
+                ]
+            }
+            3 if w >= 2 => {
+                let m = self.rng.gen_range(1..w);
+                vec![
+                    (
+                        "a",
+                        format!("if col < {m} then col else {m} + row"),
+                        Box::new(move |c, r| if c < m { c } else { m + r }),
+                    ),
+                    (
+                        "b",
+                        format!("if col < {m} then row else col - {m}"),
+                        Box::new(move |c, r| if c < m { r } else { c - m }),
+                    ),
+                ]
+            }
+            _ => vec![
+                ("x", "col - 1".into(), Box::new(|c, _| c - 1)),
+                (
+                    "y",
+                    format!("{} - row", h - 1),
+                    Box::new(move |_, r| h - 1 - r),
+                ),
+            ],
+        };
+        let mut ranges = Vec::new();
+        let mut size = 1u64;
+        for f in &fields {
+            let vals: Vec<i64> = cells.iter().map(|&(c, r)| (f.2)(c, r)).collect();
+            let lo = *vals.iter().min().expect("a grid has a cell");
+            let hi = *vals.iter().max().expect("a grid has a cell");
+            let spare = i64::from(self.chance(0.3));
+            ranges.push((lo, hi + spare, vals));
+            size *= (hi + spare - lo + 1) as u64;
+        }
+        if !self.fits(size) {
+            return;
+        }
+        let name = self.fresh(ENC_OBJECTS);
+        let e = self.encs.len();
+        let mut out = Vec::new();
+        let mut codes = vec![Vec::new(); cells.len()];
+        for ((suffix, expr, _), (lo, hi, vals)) in fields.into_iter().zip(ranges) {
+            let vname = format!("{name}_{suffix}");
+            self.names.insert(vname.clone());
+            let v = self.add_var(Var {
+                name: vname,
+                kind: Kind::Range {
+                    lo,
+                    n: (hi - lo + 1) as u32,
+                    hi: hi.to_string(),
+                },
+                enc: Some(e),
+            });
+            for (cell, val) in vals.iter().enumerate() {
+                codes[cell].push((val - lo) as u32);
+            }
+            out.push((v, expr));
+        }
+        self.encs.push(Enc {
+            name,
+            grid: g,
+            fields: out,
+            codes,
+        });
+    }
+
+    /// Range and named variables; at least one variable in all.
+    fn draw_plain_vars(&mut self) {
+        if self.chance(0.2) {
+            // A single value: a context that never varies.
+            let name = self.fresh(RANGES);
+            let kind = if self.chance(0.5) {
+                Kind::Range {
+                    lo: 0,
+                    n: 1,
+                    hi: "0".into(),
+                }
+            } else {
+                Kind::Named(vec![self.first_value()])
+            };
+            self.add_var(Var {
+                name,
+                kind,
+                enc: None,
+            });
+        }
+        let count = self.rng.gen_range(0..=3);
+        for _ in 0..count {
+            if self.chance(0.55) {
+                let n = self.rng.gen_range(2..=5u32);
+                if !self.fits(u64::from(n)) {
+                    continue;
+                }
+                let lo = *[0, 0, 0, 1, -1, -2]
+                    .choose(&mut self.rng)
+                    .expect("nonempty");
+                let hi_value = lo + i64::from(n) - 1;
+                let hi = if self.chance(0.2) {
+                    self.int_const(&["top", "cap"], hi_value)
+                } else {
+                    hi_value.to_string()
+                };
+                let name = self.fresh(RANGES);
+                self.add_var(Var {
+                    name,
+                    kind: Kind::Range { lo, n, hi },
+                    enc: None,
+                });
+            } else {
+                let n = self.rng.gen_range(2..=4);
+                if !self.fits(n) {
+                    continue;
+                }
+                let name = self.fresh(NAMED);
+                let first = self.first_value();
+                let values = std::iter::once(first)
+                    .chain((1..n).map(|_| self.fresh(VALUES)))
+                    .collect();
+                self.add_var(Var {
+                    name,
+                    kind: Kind::Named(values),
+                    enc: None,
+                });
+            }
+        }
+        if self.vars.is_empty() {
+            let name = self.fresh(RANGES);
+            self.add_var(Var {
+                name,
+                kind: Kind::Range {
+                    lo: 0,
+                    n: 2,
+                    hi: "1".into(),
+                },
+                enc: None,
+            });
+        }
+    }
+
+    /// The anchor state: every encoded object on some cell, every other
+    /// variable on any value.
+    fn draw_start_state(&mut self) {
+        self.s0 = vec![0; self.vars.len()];
+        for v in 0..self.vars.len() {
+            if self.vars[v].enc.is_none() {
+                self.s0[v] = self.rng.gen_range(0..self.var_size(v));
+            }
+        }
+        for e in 0..self.encs.len() {
+            let cell = self.rng.gen_range(0..self.encs[e].codes.len());
+            for (k, &(v, _)) in self.encs[e].fields.iter().enumerate() {
+                self.s0[v] = self.encs[e].codes[cell][k];
+            }
+        }
+    }
+
+    // --------------------------------------------------------- conditions
+
+    /// The cell of encoded object `e` in the state `st`, if its code is one.
+    fn cell_of(&self, e: usize, st: &[u32]) -> Option<u32> {
+        let enc = &self.encs[e];
+        enc.codes
+            .iter()
+            .position(|code| code.iter().zip(&enc.fields).all(|(&c, &(v, _))| st[v] == c))
+            .map(|c| c as u32)
+    }
+
+    fn eval(&self, c: &C, st: &[u32]) -> bool {
+        match c {
+            C::True => true,
+            C::False => false,
+            C::Cmp(v, op, x) => op.holds(st[*v], *x),
+            C::In(v, xs) => xs.contains(&st[*v]),
+            C::At(e, cell, on) => (self.cell_of(*e, st) == Some(*cell)) == *on,
+            C::And(cs) => cs.iter().all(|c| self.eval(c, st)),
+            C::Or(cs) => cs.iter().any(|c| self.eval(c, st)),
+            C::Not(c) => !self.eval(c, st),
+        }
+    }
+
+    /// A random atom over any variable or encoded object.
+    fn atom(&mut self) -> C {
+        if !self.encs.is_empty() && self.chance(0.15) {
+            let e = self.rng.gen_range(0..self.encs.len());
+            let cell = self.rng.gen_range(0..self.encs[e].codes.len() as u32);
+            return C::At(e, cell, self.chance(0.7));
+        }
+        let v = self.rng.gen_range(0..self.vars.len());
+        let n = self.var_size(v);
+        let x = self.rng.gen_range(0..n);
+        let range = self.is_range(v);
+        match self.rng.gen_range(0..10) {
+            0..=3 => C::Cmp(v, if self.chance(0.1) { Op::EqEq } else { Op::Eq }, x),
+            4 => C::Cmp(v, Op::Ne, x),
+            5..=7 if range => {
+                let op = *[Op::Lt, Op::Le, Op::Gt, Op::Ge]
+                    .choose(&mut self.rng)
+                    .expect("nonempty");
+                C::Cmp(v, op, x)
+            }
+            _ if n >= 3 => {
+                let mut xs: Vec<u32> = (0..n).collect();
+                xs.shuffle(&mut self.rng);
+                xs.truncate(self.rng.gen_range(2..n as usize));
+                xs.sort_unstable();
+                C::In(v, xs)
+            }
+            _ => C::Cmp(v, Op::Eq, x),
+        }
+    }
+
+    /// The negation of `c`, written without `!` where an operator can say it.
+    fn negate(&mut self, c: C) -> C {
+        match c {
+            C::True => C::False,
+            C::False => C::True,
+            C::Cmp(v, op, x) if self.chance(0.7) => C::Cmp(v, op.negated(), x),
+            C::At(e, cell, on) if self.chance(0.7) => C::At(e, cell, !on),
+            other => C::Not(Box::new(other)),
+        }
+    }
+
+    /// An atom that holds in the anchor state (`want`) or does not.
+    fn atom_with(&mut self, want: bool) -> C {
+        let a = self.atom();
+        if self.eval(&a, &self.s0.clone()) == want {
+            a
+        } else {
+            self.negate(a)
+        }
+    }
+
+    /// A small condition that holds in the anchor state (`want`) or not.
+    fn cond_with(&mut self, want: bool, depth: u32) -> C {
+        if depth == 0 {
+            return self.atom_with(want);
+        }
+        match self.rng.gen_range(0..10) {
+            0..=4 => self.atom_with(want),
+            5..=6 => {
+                // An `&`: all hold, or one fails.
+                let (a, b) = if want {
+                    (true, true)
+                } else {
+                    (false, self.chance(0.5))
+                };
+                let mut parts = vec![self.cond_with(a, depth - 1), self.cond_with(b, depth - 1)];
+                parts.shuffle(&mut self.rng);
+                C::And(parts)
+            }
+            7..=8 => {
+                let (a, b) = if want {
+                    (true, self.chance(0.5))
+                } else {
+                    (false, false)
+                };
+                let mut parts = vec![self.cond_with(a, depth - 1), self.cond_with(b, depth - 1)];
+                parts.shuffle(&mut self.rng);
+                C::Or(parts)
+            }
+            _ => C::Not(Box::new(self.cond_with(!want, depth - 1))),
+        }
+    }
+
+    /// A condition that holds exactly for the values `set` (sorted, neither
+    /// empty nor every value) of variable `v`.
+    fn set_cond(&mut self, v: usize, set: &[u32]) -> C {
+        let n = self.var_size(v);
+        let range = self.is_range(v);
+        let (first, last) = (set[0], set[set.len() - 1]);
+        let contiguous = last - first + 1 == set.len() as u32;
+        if set.len() == 1 {
+            return C::Cmp(v, Op::Eq, first);
+        }
+        if set.len() as u32 == n - 1 && self.chance(0.5) {
+            let missing = (0..n).find(|x| !set.contains(x)).expect("one is missing");
+            return C::Cmp(v, Op::Ne, missing);
+        }
+        if range && contiguous {
+            if first == 0 {
+                return if self.chance(0.5) {
+                    C::Cmp(v, Op::Lt, last + 1)
+                } else {
+                    C::Cmp(v, Op::Le, last)
+                };
+            }
+            if last == n - 1 {
+                return if self.chance(0.5) {
+                    C::Cmp(v, Op::Gt, first - 1)
+                } else {
+                    C::Cmp(v, Op::Ge, first)
+                };
+            }
+            return C::And(vec![C::Cmp(v, Op::Ge, first), C::Cmp(v, Op::Le, last)]);
+        }
+        match self.rng.gen_range(0..3) {
+            0 => C::Or(set.iter().map(|&x| C::Cmp(v, Op::Eq, x)).collect()),
+            1 => {
+                let rest: Vec<u32> = (0..n).filter(|x| !set.contains(x)).collect();
+                C::Not(Box::new(C::In(v, rest)))
+            }
+            _ => C::In(v, set.to_vec()),
+        }
+    }
+
+    /// A guard that no valid state satisfies.
+    fn never(&mut self) -> C {
+        let v = self.rng.gen_range(0..self.vars.len());
+        let x = self.rng.gen_range(0..self.var_size(v));
+        let n = self.var_size(v);
+        match self.rng.gen_range(0..5) {
+            0 => C::False,
+            1 => C::And(vec![C::Cmp(v, Op::Eq, x), C::Cmp(v, Op::Ne, x)]),
+            2 if self.is_range(v) => {
+                if self.chance(0.5) {
+                    C::Cmp(v, Op::Lt, 0)
+                } else {
+                    C::Cmp(v, Op::Gt, n - 1)
+                }
+            }
+            3 => self.spare_code().unwrap_or(C::Not(Box::new(C::True))),
+            _ => C::Not(Box::new(C::True)),
+        }
+    }
+
+    /// The code of an encoded object that no cell has (a combination of
+    /// its variables' values that is never a valid state), if one exists.
+    fn spare_code(&self) -> Option<C> {
+        self.encs.iter().find_map(|enc| {
+            let sizes: Vec<u32> = enc.fields.iter().map(|&(v, _)| self.var_size(v)).collect();
+            let total: u32 = sizes.iter().product();
+            (0..total).find_map(|index| {
+                // Mixed radix, the last field fastest.
+                let mut rest = index;
+                let mut tuple = vec![0; sizes.len()];
+                for (k, &size) in sizes.iter().enumerate().rev() {
+                    tuple[k] = rest % size;
+                    rest /= size;
+                }
+                (!enc.codes.contains(&tuple)).then(|| {
+                    C::And(
+                        enc.fields
+                            .iter()
+                            .zip(&tuple)
+                            .map(|(&(v, _), &t)| C::Cmp(v, Op::Eq, t))
+                            .collect(),
+                    )
+                })
+            })
+        })
+    }
+
+    /// The guards of an action's clauses: disjoint, some maybe never true.
+    fn guards(&mut self, clauses: usize) -> Vec<Option<C>> {
+        if clauses == 1 {
+            return vec![match self.rng.gen_range(0..10) {
+                0..=2 => None,
+                3 => Some(self.never()),
+                _ => {
+                    let want = self.chance(0.5);
+                    Some(self.cond_with(want, 2))
+                }
+            }];
+        }
+        let keyed: Vec<usize> = (0..self.vars.len())
+            .filter(|&v| self.var_size(v) >= 2)
+            .collect();
+        let small: Vec<usize> = keyed
+            .iter()
+            .copied()
+            .filter(|&v| self.var_size(v) <= 5)
+            .collect();
+        let mut out: Vec<Option<C>> = if small.len() >= 2 && self.chance(0.4) {
+            // Two variables jointly: each clause a set of value pairs.
+            let mut pair = small.clone();
+            pair.shuffle(&mut self.rng);
+            let (y, z) = (pair[0], pair[1]);
+            let (ny, nz) = (self.var_size(y), self.var_size(z));
+            let style = self.rng.gen_range(0..3);
+            let mut sets: Vec<Vec<(u32, u32)>> = vec![Vec::new(); clauses];
+            for i in 0..ny {
+                for j in 0..nz {
+                    let k = match style {
+                        // The diagonal and the rest.
+                        0 => Some(if i == j { 0 } else { 1 }),
+                        // Parity: (y + z) mod the number of clauses.
+                        1 => Some(((i + j) as usize) % clauses),
+                        _ => {
+                            let k = self.rng.gen_range(0..=clauses);
+                            (k < clauses).then_some(k)
+                        }
+                    };
+                    if let Some(k) = k {
+                        sets[k].push((i, j));
+                    }
+                }
+            }
+            sets.into_iter()
+                .map(|set| Some(self.pairs_cond(y, z, &set)))
+                .collect()
+        } else if let Some(&v) = keyed.choose(&mut self.rng) {
+            // One variable: a partition of its values.
+            let n = self.var_size(v);
+            let mut sets: Vec<Vec<u32>> = vec![Vec::new(); clauses];
+            let mut values: Vec<u32> = (0..n).collect();
+            values.shuffle(&mut self.rng);
+            for (i, x) in values.into_iter().enumerate() {
+                // Every clause gets a value first, then any, or none.
+                let k = if i < clauses {
+                    i
+                } else {
+                    self.rng.gen_range(0..=clauses)
+                };
+                if k < clauses {
+                    sets[k].push(x);
+                }
+            }
+            sets.into_iter()
+                .map(|mut set| {
+                    set.sort_unstable();
+                    Some(if set.is_empty() {
+                        self.never()
+                    } else if set.len() as u32 == n {
+                        C::True
+                    } else {
+                        self.set_cond(v, &set)
+                    })
+                })
+                .collect()
+        } else {
+            // Nothing to split on: one clause may hold, the others never.
+            (0..clauses)
+                .map(|k| Some(if k == 0 { C::True } else { self.never() }))
+                .collect()
+        };
+        // Narrow some clauses further: they stay disjoint.
+        for g in out.iter_mut() {
+            if self.chance(0.3) {
+                let extra = self.atom();
+                let guard = g.take().expect("every clause has a guard");
+                *g = Some(C::And(vec![guard, extra]));
+            }
+        }
+        if self.chance(0.2) {
+            let k = self.rng.gen_range(0..clauses);
+            out[k] = Some(self.never());
+        }
+        out
+    }
+
+    /// The pairs `set` of values of `y` and `z`, grouped by `y`.
+    fn pairs_cond(&mut self, y: usize, z: usize, set: &[(u32, u32)]) -> C {
+        if set.is_empty() {
+            return self.never();
+        }
+        let nz = self.var_size(z);
+        let mut parts = Vec::new();
+        let ys: BTreeSet<u32> = set.iter().map(|p| p.0).collect();
+        for a in ys {
+            let zs: Vec<u32> = set.iter().filter(|p| p.0 == a).map(|p| p.1).collect();
+            let head = C::Cmp(y, Op::Eq, a);
+            if zs.len() as u32 == nz {
+                parts.push(head);
+            } else {
+                let tail = self.set_cond(z, &zs);
+                parts.push(C::And(vec![head, tail]));
+            }
+        }
+        if parts.len() == 1 {
+            parts.pop().expect("one part")
+        } else {
+            C::Or(parts)
+        }
+    }
+
+    // ------------------------------------------------------------ writing
+
+    /// The text of value `x` of variable `v`.
+    fn value(&mut self, v: usize, x: u32) -> String {
+        match &self.vars[v].kind {
+            Kind::Range { lo, .. } => {
+                let value = lo + i64::from(x);
+                let named = self
+                    .consts
+                    .iter()
+                    .find(|c| c.int == Some(value))
+                    .map(|c| c.name.clone());
+                match named {
+                    Some(name) if self.rng.gen_bool(0.5) => name,
+                    _ => value.to_string(),
+                }
+            }
+            Kind::Named(values) => values[x as usize].clone(),
+            Kind::Cell { grid, extras } => {
+                let grid = *grid;
+                let cells = self.grids[grid].cells();
+                if x >= cells {
+                    extras[(x - cells) as usize].clone()
+                } else {
+                    self.cell_text(grid, x)
+                }
+            }
+        }
+    }
+
+    /// A cell of grid `g`: its landmark's name or its coordinates.
+    fn cell_text(&mut self, g: usize, cell: u32) -> String {
+        let grid = &self.grids[g];
+        let (x, y) = (cell % grid.w, cell / grid.w);
+        let mark = grid
+            .marks
+            .iter()
+            .find(|m| m.cell == cell)
+            .map(|m| m.name.clone());
+        match mark {
+            Some(name) if self.rng.gen_bool(0.8) => name,
+            _ => format!("({x}, {y})"),
+        }
+    }
+
+    fn cond_text(&mut self, c: &C) -> String {
+        match c {
+            C::True => "true".into(),
+            C::False => "false".into(),
+            C::Cmp(v, op, x) => {
+                let value = self.value(*v, *x);
+                format!("{} {} {value}", self.vars[*v].name, op.text())
+            }
+            C::In(v, xs) => {
+                let values: Vec<String> = xs.iter().map(|&x| self.value(*v, x)).collect();
+                format!("{} in {{{}}}", self.vars[*v].name, values.join(", "))
+            }
+            C::At(e, cell, on) => {
+                let g = self.encs[*e].grid;
+                let text = self.cell_text(g, *cell);
+                let op = if *on { "=" } else { "!=" };
+                format!("{} {op} {text}", self.encs[*e].name)
+            }
+            C::And(cs) => cs
+                .iter()
+                .map(|c| match c {
+                    C::Or(_) => format!("({})", self.cond_text(c)),
+                    _ => self.cond_text(c),
+                })
+                .collect::<Vec<_>>()
+                .join(" & "),
+            C::Or(cs) => cs
+                .iter()
+                .map(|c| self.cond_text(c))
+                .collect::<Vec<_>>()
+                .join(" | "),
+            C::Not(c) => match **c {
+                C::And(_) | C::Or(_) => format!("!({})", self.cond_text(c)),
+                _ => format!("!{}", self.cond_text(c)),
+            },
+        }
+    }
+
+    /// A number written as a literal or with a const.
+    fn probability_text(&self, thousandths: u32) -> String {
+        if thousandths == 1000 {
+            "1".into()
+        } else {
+            (f64::from(thousandths) / 1000.0).to_string()
+        }
+    }
+
+    fn reward_text(&mut self) -> String {
+        let ints: Vec<String> = self
+            .consts
+            .iter()
+            .filter(|c| c.int.is_some())
+            .map(|c| c.name.clone())
+            .collect();
+        match ints.choose(&mut self.rng) {
+            Some(name) if self.rng.gen_bool(0.4) => {
+                let name = name.clone();
+                match self.rng.gen_range(0..3) {
+                    0 => name,
+                    1 => format!("-{name}"),
+                    _ => format!("{name} * 2"),
+                }
+            }
+            _ => self.rng.gen_range(-5..=10).to_string(),
+        }
+    }
+
+    fn slip_text(&mut self) -> String {
+        let p = if self.consts.iter().any(|c| c.name == "slip") && self.chance(0.5) {
+            "slip".to_string()
+        } else {
+            [0.2, 0.1, 0.01, 0.5, 0.0, 1.0]
+                .choose(&mut self.rng)
+                .expect("nonempty")
+                .to_string()
+        };
+        match self.rng.gen_range(0..20) {
+            0..=4 => String::new(),
+            5..=6 => " slip none".into(),
+            7..=13 => format!(" slip stay {p}"),
+            _ => format!(" slip others {p}"),
+        }
+    }
+
+    fn write(&mut self, seed: u64) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "# A random domain (generated by `porl generate random {seed}`).\n\
+             # {} states in the product of the domains.",
+            crate::group(u128::from(self.product))
+        );
+        let _ = writeln!(s, "domain random_{seed}\n");
+        for c in &self.consts {
+            let _ = writeln!(s, "const {} = {}", c.name, c.text);
+        }
+        if !self.consts.is_empty() {
+            s.push('\n');
+        }
+        self.write_grids(&mut s);
+        self.write_vars(&mut s);
+        let moved = self.write_moves(&mut s);
+        self.write_rules(&mut s, moved);
+        self.write_rewards_goals_start(&mut s);
+        s
+    }
+
+    fn write_grids(&mut self, s: &mut String) {
+        let several = self.grids.len() > 1;
+        for g in &self.grids {
+            let w = g.w_const.clone().unwrap_or_else(|| g.w.to_string());
+            let _ = write!(s, "grid {} {w} x {}", g.name, g.h);
+            if let Some(m) = &g.walls {
+                s.push_str(" {\n");
+                s.push_str(&map_text(g, m));
+                s.push('}');
+            }
+            s.push('\n');
+            for m in &g.marks {
+                let grid = if m.qualified || (several && m.letter.is_none()) {
+                    format!("{} ", g.name)
+                } else {
+                    String::new()
+                };
+                let at = match m.letter {
+                    Some(l) => l.to_string(),
+                    None => format!("({}, {})", m.cell % g.w, m.cell / g.w),
+                };
+                let _ = writeln!(s, "cell {} = {grid}{at}", m.name);
+            }
+            s.push('\n');
+        }
+    }
+
+    fn write_vars(&mut self, s: &mut String) {
+        for v in &self.vars {
+            let domain = match &v.kind {
+                Kind::Range { lo, hi, .. } => format!("{lo}..{hi}"),
+                Kind::Named(values) => values.join(" | "),
+                Kind::Cell { grid, extras } => {
+                    let mut parts = vec![self.grids[*grid].name.clone()];
+                    parts.extend(extras.iter().cloned());
+                    parts.join(" | ")
+                }
+            };
+            let _ = writeln!(s, "var {} : {domain}", v.name);
+        }
+        for e in &self.encs {
+            let fields: Vec<String> = e
+                .fields
+                .iter()
+                .map(|(v, expr)| format!("{} = {expr}", self.vars[*v].name))
+                .collect();
+            let _ = writeln!(
+                s,
+                "object {} on {} : {}",
+                e.name,
+                self.grids[e.grid].name,
+                fields.join(", ")
+            );
+        }
+        s.push('\n');
+    }
+
+    /// The move statements; returns how many actions they declare.
+    fn write_moves(&mut self, s: &mut String) -> usize {
+        // Every object: cell variables by name, encoded objects by theirs.
+        let mut objects: Vec<String> = self
+            .vars
+            .iter()
+            .filter(|v| matches!(v.kind, Kind::Cell { .. }))
+            .map(|v| v.name.clone())
+            .chain(self.encs.iter().map(|e| e.name.clone()))
+            .collect();
+        objects.retain(|_| self.rng.gen_bool(0.85));
+        objects.shuffle(&mut self.rng);
+        let mut used: BTreeSet<&str> = BTreeSet::new();
+        let mut actions = 0;
+        let mut rest = objects.as_slice();
+        while !rest.is_empty() {
+            let take = self.rng.gen_range(1..=rest.len().min(3));
+            let (group, tail) = rest.split_at(take);
+            rest = tail;
+            let mut dirs: Vec<usize> = (0..4).filter(|_| self.rng.gen_bool(0.7)).collect();
+            if dirs.is_empty() {
+                dirs.push(self.rng.gen_range(0..4));
+            }
+            dirs.shuffle(&mut self.rng);
+            let mut words = Vec::new();
+            for d in dirs {
+                let mut choice: Vec<&str> = DIRS[d].to_vec();
+                choice.shuffle(&mut self.rng);
+                // One object's actions are named by the words: keep them unique.
+                let word = choice
+                    .into_iter()
+                    .find(|w| group.len() > 1 || !used.contains(w));
+                if let Some(w) = word {
+                    if group.len() == 1 {
+                        used.insert(w);
+                    }
+                    words.push(w);
+                }
+            }
+            if words.is_empty() {
+                continue;
+            }
+            actions += words.len() * group.len();
+            let slip = self.slip_text();
+            let _ = writeln!(s, "move {} : {}{slip}", group.join(", "), words.join(" "));
+        }
+        if actions > 0 {
+            s.push('\n');
+        }
+        actions
+    }
+
+    /// The rule actions: at least one when no move declared any.
+    fn write_rules(&mut self, s: &mut String, moved: usize) {
+        let count = self.rng.gen_range(usize::from(moved == 0)..=4);
+        for _ in 0..count {
+            let name = self.fresh(RULES);
+            let clauses = match self.rng.gen_range(0..10) {
+                0..=4 => 1,
+                5..=7 => 2,
+                _ => 3,
+            };
+            let guards = self.guards(clauses);
+            let _ = write!(s, "action {name}");
+            let multiline = clauses > 1;
+            for guard in guards {
+                s.push_str(if multiline { "\n  " } else { " " });
+                if let Some(g) = guard {
+                    let text = self.cond_text(&g);
+                    let _ = write!(s, "when {text} ");
+                }
+                let outcomes = self.outcomes();
+                let _ = write!(s, "-> {outcomes}");
+            }
+            s.push_str("\n\n");
+        }
+    }
+
+    /// One clause's outcomes, `P : EFFECTS [reward R] | …`.
+    fn outcomes(&mut self) -> String {
+        let n = match self.rng.gen_range(0..20) {
+            0..=8 => 1,
+            9..=15 => 2,
+            _ => 3,
+        };
+        let const_p = self
+            .consts
+            .iter()
+            .find(|c| c.name == "p" || c.name == "q")
+            .map(|c| c.name.clone());
+        let probs: Vec<String> = if n == 1 {
+            if self.chance(0.8) {
+                vec![String::new()]
+            } else {
+                vec!["1".into()]
+            }
+        } else {
+            let style = self.rng.gen_range(0..10);
+            if n == 2 && style < 2 && const_p.is_some() {
+                let p = const_p.expect("checked");
+                vec![p.clone(), format!("1 - {p}")]
+            } else {
+                let mut parts: Vec<u32> = match style {
+                    // Almost everything on one outcome.
+                    2..=3 => {
+                        let small = *[1, 10].choose(&mut self.rng).expect("nonempty");
+                        let mut v = vec![small; n];
+                        v[0] = 1000 - small * (n as u32 - 1);
+                        v
+                    }
+                    // One outcome that never happens.
+                    4 => {
+                        let mut v = vec![0; n];
+                        let k = self.rng.gen_range(1..1000);
+                        v[1] = k;
+                        v[0] = 1000 - k;
+                        if n == 3 {
+                            v.swap(1, 2);
+                        }
+                        v
+                    }
+                    5..=6 => vec![1000 / n as u32; n],
+                    _ => {
+                        let mut cuts: Vec<u32> =
+                            (0..n - 1).map(|_| self.rng.gen_range(1..1000)).collect();
+                        cuts.sort_unstable();
+                        cuts.dedup();
+                        let mut v = Vec::new();
+                        let mut last = 0;
+                        for c in cuts {
+                            v.push(c - last);
+                            last = c;
+                        }
+                        v.push(1000 - last);
+                        v
+                    }
+                };
+                // 1000 / 3 leaves a remainder: the first outcome takes it.
+                let total: u32 = parts.iter().sum();
+                parts[0] += 1000 - total;
+                parts.shuffle(&mut self.rng);
+                parts.iter().map(|&t| self.probability_text(t)).collect()
+            }
+        };
+        let mut out = Vec::new();
+        for p in probs {
+            let effects = self.effects();
+            let reward = if self.chance(0.3) {
+                format!(" reward {}", self.reward_text())
+            } else {
+                String::new()
+            };
+            let prefix = if p.is_empty() {
+                String::new()
+            } else {
+                format!("{p} : ")
+            };
+            out.push(format!("{prefix}{effects}{reward}"));
+        }
+        out.join(" | ")
+    }
+
+    /// One outcome's effects.
+    fn effects(&mut self) -> String {
+        let plain: Vec<usize> = (0..self.vars.len())
+            .filter(|&v| self.vars[v].enc.is_none())
+            .collect();
+        let roll = self.rng.gen_range(0..100);
+        if roll < 10 || (plain.is_empty() && self.encs.is_empty()) {
+            return "stay".into();
+        }
+        if roll < 16 {
+            return "terminate".into();
+        }
+        let mut parts = Vec::new();
+        if !self.encs.is_empty() && (plain.is_empty() || roll < 28) {
+            // Teleport an encoded object: the whole code of one cell.
+            let e = self.rng.gen_range(0..self.encs.len());
+            let cell = self.rng.gen_range(0..self.encs[e].codes.len());
+            for k in 0..self.encs[e].fields.len() {
+                let (v, x) = (self.encs[e].fields[k].0, self.encs[e].codes[cell][k]);
+                let value = self.value(v, x);
+                parts.push(format!("{} := {value}", self.vars[v].name));
+            }
+        } else {
+            let mut targets = plain;
+            targets.shuffle(&mut self.rng);
+            let take = if targets.len() >= 2 && self.chance(0.3) {
+                2
+            } else {
+                1
+            };
+            for &v in targets.iter().take(take) {
+                let x = self.rng.gen_range(0..self.var_size(v));
+                let value = self.value(v, x);
+                parts.push(format!("{} := {value}", self.vars[v].name));
+            }
+        }
+        if self.chance(0.07) {
+            parts.push("terminate".into());
+        }
+        parts.join(", ")
+    }
+
+    fn write_rewards_goals_start(&mut self, s: &mut String) {
+        match self.rng.gen_range(0..10) {
+            0..=1 => {}
+            2..=7 => s.push_str("reward -1 per step\n"),
+            8 => s.push_str("reward -0.5 per step\n"),
+            _ => {
+                let r = self.reward_text();
+                let _ = writeln!(s, "reward {r} per step");
+            }
+        }
+        let goals = match self.rng.gen_range(0..10) {
+            0..=2 => 0,
+            3..=6 => 1,
+            7..=8 => 2,
+            _ => 3,
+        };
+        for _ in 0..goals {
+            let c = if self.chance(0.7) {
+                // A conjunction: one part fails in the anchor state.
+                let mut parts = vec![self.atom_with(false)];
+                if self.chance(0.5) {
+                    parts.push(self.atom());
+                }
+                parts.shuffle(&mut self.rng);
+                if parts.len() == 1 {
+                    parts.pop().expect("one part")
+                } else {
+                    C::And(parts)
+                }
+            } else {
+                self.cond_with(false, 2)
+            };
+            let text = self.cond_text(&c);
+            let _ = write!(s, "goal when {text}");
+            if self.chance(0.7) {
+                let r = self.reward_text();
+                let _ = write!(s, " reward {r}");
+            }
+            s.push('\n');
+        }
+        let doors = self.grids.iter().any(Grid::has_door);
+        if self.chance(if doors { 0.6 } else { 0.1 }) {
+            let r = self.reward_text();
+            let _ = writeln!(s, "goal exit reward {r}");
+        }
+        s.push('\n');
+        match self.rng.gen_range(0..20) {
+            0..=2 => {}
+            3..=5 => s.push_str("start uniform\n"),
+            6..=9 => {
+                let c = self.cond_with(true, 2);
+                let text = self.cond_text(&c);
+                let _ = writeln!(s, "start uniform when {text}");
+            }
+            10..=13 => {
+                let c = self.cond_with(true, 2);
+                let text = self.cond_text(&c);
+                let _ = writeln!(s, "start {text}");
+            }
+            _ => {
+                // A fixed state: every variable pinned to the anchor.
+                let mut parts = Vec::new();
+                for e in 0..self.encs.len() {
+                    if self.chance(0.5) {
+                        let cell = self.cell_of(e, &self.s0.clone()).expect("s0 is valid");
+                        parts.push(C::At(e, cell, true));
+                    } else {
+                        for k in 0..self.encs[e].fields.len() {
+                            let v = self.encs[e].fields[k].0;
+                            parts.push(C::Cmp(v, Op::Eq, self.s0[v]));
+                        }
+                    }
+                }
+                for v in 0..self.vars.len() {
+                    if self.vars[v].enc.is_none() {
+                        parts.push(C::Cmp(v, Op::Eq, self.s0[v]));
+                    }
+                }
+                let c = if parts.len() == 1 {
+                    parts.pop().expect("one part")
+                } else {
+                    C::And(parts)
+                };
+                let text = self.cond_text(&c);
+                let _ = writeln!(s, "start {text}");
+            }
+        }
+    }
+}
+
+/// The map of grid `g` in the language's wall notation.
+fn map_text(g: &Grid, m: &Walls) -> String {
+    let (w, h) = (g.w as usize, g.h as usize);
+    let mut out = String::new();
+    let border = |out: &mut String, walls: &dyn Fn(usize) -> bool| {
+        out.push_str("  +");
+        for x in 0..w {
+            out.push(if walls(x) { '-' } else { ' ' });
+            out.push('+');
+        }
+        out.push('\n');
+    };
+    border(&mut out, &|x| m.north[(h - 1) * w + x]);
+    for y in (0..h).rev() {
+        out.push_str("  ");
+        out.push(if m.west[y] { '|' } else { ' ' });
+        for x in 0..w {
+            let cell = (y * w + x) as u32;
+            let mark = g
+                .marks
+                .iter()
+                .find(|k| k.cell == cell)
+                .and_then(|k| k.letter)
+                .unwrap_or('.');
+            out.push(mark);
+            out.push(if m.east[y * w + x] { '|' } else { ' ' });
+        }
+        out.push('\n');
+        if y > 0 {
+            border(&mut out, &|x| m.north[(y - 1) * w + x]);
+        } else {
+            border(&mut out, &|x| m.south[x]);
+        }
+    }
+    out
+}
+
+/// Whether `name` is within the checker's typo distance of `other`: at most
+/// a third of `name`'s length (rounded up) in Levenshtein distance.
+fn typo_away(name: &str, other: &str) -> bool {
+    let limit = name.chars().count().div_ceil(3);
+    let (a, b): (Vec<char>, Vec<char>) = (name.chars().collect(), other.chars().collect());
+    if a.len().abs_diff(b.len()) > limit {
+        return false;
+    }
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, &ca) in a.iter().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = if ca == cb {
+                prev
+            } else {
+                1 + prev.min(cur).min(row[j])
+            };
+            prev = cur;
+        }
+    }
+    row[b.len()] <= limit
+}
