@@ -27,7 +27,7 @@ fn stdout_of(args: &[&str]) -> String {
 #[test]
 fn check_summarises_every_bundled_domain() {
     common::with_snapshots(|| {
-        for name in common::bundled() {
+        for name in common::bundled_all() {
             let path = format!("domains/{name}.dom");
             insta::assert_snapshot!(format!("check@{name}"), stdout_of(&["check", &path]));
         }

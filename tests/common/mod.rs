@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use porl::model::Compiled;
+use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
 
 /// Runs `f` with snapshots stored in the top-level `snapshots/` folder.
 pub fn with_snapshots(f: impl FnOnce()) {
@@ -22,8 +22,19 @@ pub fn domain_path(name: &str) -> PathBuf {
         .join(format!("{name}.dom"))
 }
 
-/// Every bundled domain, by file stem, sorted.
+/// Every bundled domain whose state space can be enumerated (at most
+/// [`DEFAULT_STATE_LIMIT`] states), by file stem, sorted: the ones the exact
+/// pass, the flat solvers and per-state tests can walk. `tidy_5` (10^10
+/// states) is left out.
 pub fn bundled() -> Vec<String> {
+    bundled_all()
+        .into_iter()
+        .filter(|n| load(n).check_limit(DEFAULT_STATE_LIMIT).is_ok())
+        .collect()
+}
+
+/// Every bundled domain, by file stem, sorted.
+pub fn bundled_all() -> Vec<String> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains");
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .expect("domains/ exists")

@@ -1,0 +1,357 @@
+//! Generated domains: the tidy family (breakfast with K objects, K = 3
+//! being breakfast itself, `domains/tidy_5.dom` bundled) and the seeded
+//! random domains that the discovery tests read.
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use assert_cmd::Command;
+use miette::Diagnostic;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde_json::Value as Json;
+
+use porl::decompose::{decompose, Choice};
+use porl::generate::{random_domain, random_domain_with, tidy_domain, RandomOptions};
+use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::render::render_json;
+
+fn porl() -> Command {
+    let mut cmd = Command::cargo_bin("porl").expect("the porl binary is built");
+    cmd.env("NO_COLOR", "1").env_remove("RUST_BACKTRACE");
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"));
+    cmd
+}
+
+fn compile(name: &str, src: &str) -> Compiled {
+    porl::compile(name, src, &[]).unwrap_or_else(|e| panic!("{name} compiles: {e:?}\n{src}"))
+}
+
+/// The porl:: codes of the errors compiling `src` gives.
+fn error_codes(src: &str) -> Vec<String> {
+    match porl::compile("t.dom", src, &[]) {
+        Ok(_) => Vec::new(),
+        Err(report) => report
+            .errors()
+            .iter()
+            .filter_map(|e| e.code().map(|c| c.to_string()))
+            .collect(),
+    }
+}
+
+// ------------------------------------------------------------------ tidy
+
+/// The hierarchy JSON of `cm`, without the domain's name.
+fn hierarchy_json(cm: &Compiled) -> Json {
+    let h = decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition");
+    let mut json: Json = serde_json::from_str(&render_json(cm, &h, None)).expect("JSON");
+    json.as_object_mut()
+        .expect("an object")
+        .remove("domain")
+        .expect("a domain name");
+    json
+}
+
+#[test]
+fn tidy_3_is_breakfast() {
+    let tidy = compile("tidy_3.dom", &tidy_domain(3).expect("tidy 3"));
+    let breakfast = common::load("breakfast");
+    assert_eq!(tidy.space.len(), 1_010_000);
+    assert_eq!(tidy.space.len(), breakfast.space.len());
+    assert_eq!(tidy.num_actions(), breakfast.num_actions());
+    assert_eq!(tidy.pinned_start(), breakfast.pinned_start());
+    let (t, b) = (hierarchy_json(&tidy), hierarchy_json(&breakfast));
+    assert_eq!(t["stats"]["total_entries"], 11_730, "{t:#}");
+    assert_eq!(t, b);
+}
+
+#[test]
+fn the_bundled_tidy_5_is_the_generators() {
+    let bundled =
+        std::fs::read_to_string(common::domain_path("tidy_5")).expect("domains/tidy_5.dom");
+    assert_eq!(
+        bundled,
+        tidy_domain(5).expect("tidy 5"),
+        "regenerate with `porl generate tidy 5 -o domains/tidy_5.dom`"
+    );
+}
+
+/// Every member compiles with `101 · 100^(K−1)` states, four moves per
+/// object and `eat`; K = 5 has about 10^10 states, K = 8 about 10^16.
+#[test]
+fn tidy_members_have_the_familys_sizes() {
+    for k in 1..=9u32 {
+        let cm = compile(
+            &format!("tidy_{k}.dom"),
+            &tidy_domain(k.into()).expect("member"),
+        );
+        let states = 101 * 100u128.pow(k - 1);
+        assert_eq!(cm.space.len(), states, "tidy {k}");
+        assert_eq!(cm.num_vars(), k as usize, "tidy {k}");
+        assert_eq!(cm.num_actions(), 4 * k as usize + 1, "tidy {k}");
+        assert_eq!(cm.model.actions.last().expect("eat").name, "eat");
+    }
+    let size = |k| {
+        compile("t.dom", &tidy_domain(k).expect("member"))
+            .space
+            .len()
+    };
+    assert_eq!(size(5), 10_100_000_000);
+    assert_eq!(size(8), 10_100_000_000_000_000);
+}
+
+/// Tidy 8 (10^16 states) runs on u64 state indices: its start decodes to
+/// every object on its start fixture, the last index is a valid state, and
+/// steps stay valid.
+#[test]
+fn tidy_8_state_indices_hold() {
+    let cm = compile("tidy_8.dom", &tidy_domain(8).expect("tidy 8"));
+    let last = u64::try_from(cm.space.len() - 1).expect("tidy 8 fits a u64 index");
+    assert!(cm.is_valid(last));
+    for i in 0..8 {
+        let top = if i == 2 { 100 } else { 99 };
+        assert_eq!(cm.space.get(last, i), top, "{}", cm.show(last));
+    }
+    assert_eq!(cm.model.label(2, 100), "stomach");
+    let start = cm.pinned_start().expect("tidy starts in one state");
+    assert_eq!(
+        cm.show(start),
+        "(bowl=cupboard, milk=fridge, cereal=pantry, plate=rack, cup=drainer, spoon=tray, \
+         jug=counter, pan=stove)"
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut s = start;
+    for t in 0..2000 {
+        let step = cm.step(s, t % cm.num_actions(), &mut rng);
+        assert!(!step.terminal, "tidy 8 ended after {t} steps");
+        s = step.next.expect("a next state");
+        assert!(cm.is_valid(s));
+    }
+}
+
+/// Past what a state index holds: the generator refuses with the size, and
+/// a hand-written tenth object is refused by the checker.
+#[test]
+fn tidy_beyond_the_index_is_a_diagnostic() {
+    for k in [0, 10, 12, u64::MAX] {
+        let err = tidy_domain(k).expect_err("not a member");
+        assert_eq!(
+            err.code().map(|c| c.to_string()).as_deref(),
+            Some("porl::generate")
+        );
+    }
+    let twelve = tidy_domain(12).expect_err("tidy 12").to_string();
+    assert!(twelve.contains("1.01e24 states"), "{twelve}");
+    let nine = tidy_domain(9).expect("tidy 9");
+    let ten = nine.replace(
+        "var kettle : kitchen\n",
+        "var kettle : kitchen\nvar teapot : kitchen\n",
+    );
+    assert_ne!(ten, nine);
+    assert_eq!(error_codes(&ten), ["porl::state_space_too_large"]);
+    porl()
+        .args(["generate", "tidy", "12"])
+        .assert()
+        .code(1)
+        .stdout("")
+        .stderr(predicates::str::contains("porl::generate"));
+}
+
+#[test]
+fn generate_writes_what_the_library_generates() {
+    let out = porl()
+        .args(["generate", "tidy", "4"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap(),
+        tidy_domain(4).unwrap()
+    );
+    let out = porl()
+        .args(["generate", "random", "42"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), random_domain(42));
+}
+
+// ---------------------------------------------------------------- random
+
+/// The seeds every default run compiles.
+const SEEDS: u64 = 2000;
+
+#[test]
+fn every_random_domain_compiles_within_its_budget() {
+    for seed in 0..SEEDS {
+        let src = random_domain(seed);
+        let cm = compile(&format!("random_{seed}.dom"), &src);
+        assert!(cm.space.len() <= 4096, "seed {seed}: {}", cm.space.len());
+        assert!(
+            cm.valid_states(4096)
+                .expect("small")
+                .iter()
+                .any(|&s| cm.starts_in(s)),
+            "seed {seed}: no start state\n{src}"
+        );
+    }
+}
+
+#[test]
+fn random_domains_keep_to_a_smaller_budget() {
+    let opts = RandomOptions { max_states: 64 };
+    for seed in 0..300 {
+        let src = random_domain_with(seed, &opts);
+        let cm = compile(&format!("random_{seed}.dom"), &src);
+        assert!(cm.space.len() <= 64, "seed {seed}: {}", cm.space.len());
+    }
+}
+
+#[test]
+fn random_domains_are_deterministic_and_differ_by_seed() {
+    let a: Vec<String> = (0..50).map(random_domain).collect();
+    let b: Vec<String> = (0..50).map(random_domain).collect();
+    assert_eq!(a, b);
+    let mut distinct = a.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), a.len());
+    // The text is fixed by the seed alone: a change in the generator (or in
+    // its PRNG) shows here first.
+    assert!(a[0].starts_with("# A random domain (generated by `porl generate random 0`)."));
+}
+
+/// Across the seeds every construct of the language occurs, many times.
+#[test]
+fn random_domains_cover_the_language() {
+    let mut seen: BTreeMap<&str, u32> = BTreeMap::new();
+    let markers: &[(&str, fn(&str) -> bool)] = &[
+        ("a grid with a map", |s| {
+            s.contains("grid ") && s.contains("{\n  +")
+        }),
+        ("a grid without a map", |s| {
+            s.lines()
+                .any(|l| l.starts_with("grid ") && !l.ends_with('{'))
+        }),
+        ("an inner wall", |s| {
+            map_lines(s).any(|l| l.trim().trim_matches('|').contains('|'))
+        }),
+        ("a door in the outer wall", |s| {
+            map_lines(s).any(|l| l.starts_with("   ") || !l.trim_end().ends_with('|'))
+        }),
+        ("a landmark by letter", |s| {
+            s.lines()
+                .any(|l| l.starts_with("cell ") && !l.ends_with(')'))
+        }),
+        ("a landmark by coordinates", |s| {
+            s.lines()
+                .any(|l| l.starts_with("cell ") && l.ends_with(')'))
+        }),
+        ("an encoded object", |s| s.contains("\nobject ")),
+        ("an encoding with % and /", |s| s.contains("% 2")),
+        ("an encoding with if", |s| s.contains("= if col <")),
+        ("a cell variable with extra values", |s| {
+            s.lines()
+                .any(|l| l.starts_with("var ") && l.contains(" | ") && !l.contains(".."))
+        }),
+        ("a range variable", |s| {
+            s.contains("var ") && s.contains("..")
+        }),
+        ("a negative range", |s| s.contains(": -")),
+        ("a move", |s| s.contains("\nmove ")),
+        ("a move of several objects", |s| {
+            s.lines()
+                .any(|l| l.starts_with("move ") && l.contains(", "))
+        }),
+        ("slip stay", |s| s.contains("slip stay")),
+        ("slip others", |s| s.contains("slip others")),
+        ("slip none", |s| s.contains("slip none")),
+        ("a rule action", |s| s.contains("\naction ")),
+        ("guarded clauses", |s| s.contains("\n  when ")),
+        ("a stochastic outcome", |s| s.contains(" | 0.")),
+        ("an outcome from a const", |s| s.contains(" | 1 - ")),
+        ("terminate", |s| s.contains("terminate")),
+        ("stay", |s| s.contains("-> stay") || s.contains(": stay")),
+        ("an outcome reward", |s| {
+            s.lines().any(|l| {
+                !l.starts_with("goal") && l.contains(" reward ") && !l.contains("per step")
+            })
+        }),
+        ("a step reward", |s| s.contains("per step")),
+        ("a goal", |s| s.contains("\ngoal when ")),
+        ("goal exit", |s| s.contains("goal exit")),
+        ("const", |s| s.contains("\nconst ")),
+        ("a computed const", |s| {
+            s.contains("\nconst ") && s.contains(" * 2 - 1")
+        }),
+        ("`in`", |s| s.contains(" in {")),
+        ("`!`", |s| s.contains('!')),
+        ("an order comparison", |s| {
+            s.contains(" <= ") || s.contains(" >= ")
+        }),
+        ("`false`", |s| s.contains("false")),
+        ("start (default)", |s| !s.contains("\nstart ")),
+        ("start uniform", |s| s.contains("\nstart uniform\n")),
+        ("start uniform when", |s| {
+            s.contains("\nstart uniform when ")
+        }),
+        ("start C", |s| {
+            s.lines()
+                .any(|l| l.starts_with("start ") && !l.starts_with("start uniform"))
+        }),
+    ];
+    for seed in 0..SEEDS {
+        let src = random_domain(seed);
+        for (name, has) in markers {
+            if has(&src) {
+                *seen.entry(name).or_default() += 1;
+            }
+        }
+    }
+    for (name, _) in markers {
+        let n = seen.get(name).copied().unwrap_or(0);
+        assert!(n >= 10, "{name}: in {n} of {SEEDS} random domains");
+    }
+}
+
+/// The lines of the maps of `src`.
+fn map_lines(src: &str) -> impl Iterator<Item = &str> {
+    let mut inside = false;
+    src.lines().filter(move |l| {
+        if l.starts_with("grid ") && l.ends_with('{') {
+            inside = true;
+            return false;
+        }
+        if *l == "}" {
+            inside = false;
+        }
+        inside && l.contains(['.', '|']) && !l.trim_start().starts_with('+')
+    })
+}
+
+/// Exact discovery runs on the random domains, and finds structure in
+/// them: several variables, stationary and not, abstract states and
+/// subtasks.
+#[test]
+fn exact_discovery_reads_random_domains() {
+    let (mut several, mut subtasks, mut abstract_states) = (0, 0, 0);
+    let n = 300;
+    for seed in 0..n {
+        let cm = compile(&format!("random_{seed}.dom"), &random_domain(seed));
+        let h = decompose(&cm, Choice::Exact, DEFAULT_STATE_LIMIT)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e:?}"));
+        several += u32::from(cm.num_vars() >= 2);
+        subtasks += u32::from(!h.subtasks.is_empty());
+        abstract_states += u32::from(h.abstract_states.len() >= 2);
+    }
+    assert!(
+        several >= n as u32 / 2,
+        "{several} of {n} with two variables or more"
+    );
+    assert!(subtasks >= n as u32 / 4, "{subtasks} of {n} with subtasks");
+    assert!(
+        abstract_states >= n as u32 / 4,
+        "{abstract_states} of {n} with two abstract states or more"
+    );
+}
