@@ -5,17 +5,17 @@
 mod common;
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use assert_cmd::Command;
 use miette::Diagnostic;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde_json::Value as Json;
 
 use porl::decompose::{decompose, Choice};
 use porl::generate::{random_domain, random_domain_with, tidy_domain, RandomOptions};
 use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
-use porl::render::render_json;
+use porl::render::render_text;
 
 fn porl() -> Command {
     let mut cmd = Command::cargo_bin("porl").expect("the porl binary is built");
@@ -42,17 +42,10 @@ fn error_codes(src: &str) -> Vec<String> {
 
 // ------------------------------------------------------------------ tidy
 
-/// The hierarchy JSON of `cm`, without the domain's name.
-fn hierarchy_json(cm: &Compiled) -> Json {
-    let h = decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition");
-    let mut json: Json = serde_json::from_str(&render_json(cm, &h, None)).expect("JSON");
-    json.as_object_mut()
-        .expect("an object")
-        .remove("domain")
-        .expect("a domain name");
-    json
-}
-
+/// Tidy 3 has breakfast's hierarchy: its text rendering is breakfast's
+/// snapshot (`snapshots/compile_text@breakfast.snap`, which
+/// `tests/hierarchy.rs` checks against breakfast's own decomposition) but
+/// for the domain's name, and without HEXQ's line. One exact pass, not two.
 #[test]
 fn tidy_3_is_breakfast() {
     let tidy = compile("tidy_3.dom", &tidy_domain(3).expect("tidy 3"));
@@ -61,9 +54,23 @@ fn tidy_3_is_breakfast() {
     assert_eq!(tidy.space.len(), breakfast.space.len());
     assert_eq!(tidy.num_actions(), breakfast.num_actions());
     assert_eq!(tidy.pinned_start(), breakfast.pinned_start());
-    let (t, b) = (hierarchy_json(&tidy), hierarchy_json(&breakfast));
-    assert_eq!(t["stats"]["total_entries"], 11_730, "{t:#}");
-    assert_eq!(t, b);
+    let h = decompose(&tidy, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition");
+    assert_eq!(h.stats.total_entries, 11_730);
+    let snapshot = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("snapshots/compile_text@breakfast.snap"),
+    )
+    .expect("breakfast's snapshot");
+    let body = snapshot
+        .splitn(3, "---\n")
+        .nth(2)
+        .expect("an insta snapshot");
+    let expected: String = body
+        .replace("domain     breakfast\n", "domain     tidy_3\n")
+        .lines()
+        .filter(|l| !l.starts_with("  HEXQ"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_eq!(render_text(&tidy, &h, None).trim_end(), expected.trim_end());
 }
 
 #[test]
@@ -200,12 +207,42 @@ fn every_random_domain_compiles_within_its_budget() {
 
 #[test]
 fn random_domains_keep_to_a_smaller_budget() {
-    let opts = RandomOptions { max_states: 64 };
+    let opts = RandomOptions {
+        max_states: 64,
+        ..RandomOptions::default()
+    };
     for seed in 0..300 {
         let src = random_domain_with(seed, &opts);
         let cm = compile(&format!("random_{seed}.dom"), &src);
         assert!(cm.space.len() <= 64, "seed {seed}: {}", cm.space.len());
     }
+}
+
+/// With a floor on probabilities, no outcome of any state and action is
+/// rarer than it, while the default draws rare ones.
+#[test]
+fn random_domains_keep_to_a_probability_floor() {
+    let smallest = |opts: &RandomOptions, seeds: std::ops::Range<u64>| {
+        let mut least = 1.0f64;
+        let mut buf = Vec::new();
+        for seed in seeds {
+            let cm = compile("r.dom", &random_domain_with(seed, opts));
+            for s in cm.valid_states(4096).expect("small") {
+                for a in 0..cm.num_actions() {
+                    cm.outcomes_into(s, a, &mut buf);
+                    least = buf.iter().map(|o| o.p).fold(least, f64::min);
+                }
+            }
+        }
+        least
+    };
+    let floor = RandomOptions {
+        min_probability: 0.05,
+        ..RandomOptions::default()
+    };
+    let least = smallest(&floor, 0..300);
+    assert!(least >= 0.05 - 1e-9, "{least}");
+    assert!(smallest(&RandomOptions::default(), 0..300) < 0.01);
 }
 
 #[test]
@@ -291,6 +328,25 @@ fn random_domains_cover_the_language() {
             s.contains(" <= ") || s.contains(" >= ")
         }),
         ("`false`", |s| s.contains("false")),
+        ("`==`", |s| s.contains(" == ")),
+        ("a direction synonym", |s| {
+            s.lines()
+                .any(|l| l.starts_with("move ") && l.contains(" up"))
+        }),
+        ("a range bounded by a const", |s| {
+            s.contains("..top\n") || s.contains("..cap\n")
+        }),
+        ("an assignment that terminates", |s| {
+            s.contains(", terminate")
+        }),
+        ("a landmark named with its grid", |s| {
+            s.lines().any(|l| {
+                l.starts_with("cell ")
+                    && ["room", "yard", "hall", "field"]
+                        .iter()
+                        .any(|g| l.contains(&format!("= {g} ")))
+            })
+        }),
         ("start (default)", |s| !s.contains("\nstart ")),
         ("start uniform", |s| s.contains("\nstart uniform\n")),
         ("start uniform when", |s| {
@@ -331,8 +387,9 @@ fn map_lines(src: &str) -> impl Iterator<Item = &str> {
 }
 
 /// Exact discovery runs on the random domains, and finds structure in
-/// them: several variables, stationary and not, abstract states and
-/// subtasks.
+/// most of them: several variables, abstract states and subtasks (on seeds
+/// 0..300: 259 with two variables or more, 272 with subtasks, 250 with two
+/// abstract states or more).
 #[test]
 fn exact_discovery_reads_random_domains() {
     let (mut several, mut subtasks, mut abstract_states) = (0, 0, 0);
@@ -346,12 +403,15 @@ fn exact_discovery_reads_random_domains() {
         abstract_states += u32::from(h.abstract_states.len() >= 2);
     }
     assert!(
-        several >= n as u32 / 2,
+        several >= 2 * n as u32 / 3,
         "{several} of {n} with two variables or more"
     );
-    assert!(subtasks >= n as u32 / 4, "{subtasks} of {n} with subtasks");
     assert!(
-        abstract_states >= n as u32 / 4,
+        subtasks >= 2 * n as u32 / 3,
+        "{subtasks} of {n} with subtasks"
+    );
+    assert!(
+        abstract_states >= 2 * n as u32 / 3,
         "{abstract_states} of {n} with two abstract states or more"
     );
 }

@@ -35,10 +35,19 @@
 //! clauses whose guard never holds (`false`, `v = a & v != a`, `v < lo`, an
 //! encoded object's code that no cell has).
 //!
+//! [`RandomOptions::min_probability`] keeps every outcome at least that
+//! likely, for tests of sampled discovery, which needs many steps to see a
+//! rare outcome.
+//!
 //! Every domain compiles: the generator picks one valid state first, makes
 //! every goal false there and every start condition true, splits each
 //! action's clauses on disjoint sets of values, and only ever gives an
-//! encoded object the whole code of one of its cells.
+//! encoded object the whole code of one of its cells. `tests/generate.rs`
+//! compiles 2,000 seeds, runs exact discovery on 300, and checks that the
+//! constructs above occur.
+//!
+//! The text depends only on the seed and the options, through the ChaCha8
+//! stream: a change to the generator changes the domains of every seed.
 
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -47,19 +56,34 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// How large the random domains may be.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// How large the random domains may be, and how rare their outcomes.
+#[derive(Clone, Debug, PartialEq)]
 pub struct RandomOptions {
     /// The most states (the product of the variables' domains). Values
     /// below [`MIN_STATES`] are read as [`MIN_STATES`].
     pub max_states: u64,
+    /// The smallest nonzero probability a written outcome may have: a
+    /// clause's outcome, a move's intended direction, and each slip
+    /// outcome (`slip others P` gives each other direction P / 3). `0`
+    /// (the default) allows any, down to 0.001, which exact discovery must
+    /// see and sampled discovery rarely does; a test that compares sampled
+    /// discovery with exact can ask for 0.05. Read as at most
+    /// [`MAX_MIN_PROBABILITY`]; not a number reads as 0.
+    pub min_probability: f64,
 }
 
 impl Default for RandomOptions {
     fn default() -> Self {
-        RandomOptions { max_states: 4096 }
+        RandomOptions {
+            max_states: 4096,
+            min_probability: 0.0,
+        }
     }
 }
+
+/// The largest [`RandomOptions::min_probability`] honoured: below a third,
+/// so that three even outcomes always qualify.
+pub const MAX_MIN_PROBABILITY: f64 = 0.2;
 
 /// The smallest state budget [`random_domain_with`] works with.
 pub const MIN_STATES: u64 = 16;
@@ -75,6 +99,11 @@ pub fn random_domain_with(seed: u64, opts: &RandomOptions) -> String {
     let mut g = Gen {
         rng: ChaCha8Rng::seed_from_u64(seed),
         budget: opts.max_states.max(MIN_STATES),
+        min_p: if opts.min_probability.is_nan() {
+            0.0
+        } else {
+            opts.min_probability.clamp(0.0, MAX_MIN_PROBABILITY)
+        },
         product: 1,
         names: BTreeSet::new(),
         consts: Vec::new(),
@@ -95,6 +124,8 @@ struct Const {
     text: String,
     /// Its value, when it is an integer the generator may write in its place.
     int: Option<i64>,
+    /// Its value, when it is a probability (`slip`, `p`).
+    p: Option<f64>,
 }
 
 /// The walls of a drawn map. `true` is a wall.
@@ -246,6 +277,8 @@ enum C {
 struct Gen {
     rng: ChaCha8Rng,
     budget: u64,
+    /// [`RandomOptions::min_probability`], clamped.
+    min_p: f64,
     /// The product of the domains declared so far.
     product: u64,
     names: BTreeSet<String>,
@@ -290,6 +323,12 @@ const DIRS: [[&str; 2]; 4] = [
 impl Gen {
     fn chance(&mut self, p: f64) -> bool {
         self.rng.gen_bool(p)
+    }
+
+    /// Whether an outcome of probability `p` may be written: zero, or at
+    /// least the options' smallest probability.
+    fn allowed(&self, p: f64) -> bool {
+        p <= 0.0 || p >= self.min_p - 1e-9
     }
 
     /// A name from `pool` not used yet (with a number if all are taken).
@@ -361,6 +400,7 @@ impl Gen {
             name: name.clone(),
             text: value.to_string(),
             int: Some(value),
+            p: None,
         });
         name
     }
@@ -388,28 +428,34 @@ impl Gen {
     /// some computed from others.
     fn draw_consts(&mut self) {
         if self.chance(0.5) {
-            let v = *[0.2, 0.1, 0.05, 0.5, 0.01]
-                .choose(&mut self.rng)
-                .expect("nonempty");
-            self.names.insert("slip".to_string());
-            self.consts.push(Const {
-                name: "slip".to_string(),
-                text: v.to_string(),
-                int: None,
-            });
+            // A slip used as `slip stay slip` or `slip others slip`.
+            let options: Vec<f64> = [0.2, 0.1, 0.05, 0.5, 0.01]
+                .into_iter()
+                .filter(|&v| self.allowed(v) && self.allowed(1.0 - v) && self.allowed(v / 3.0))
+                .collect();
+            if let Some(&v) = options.choose(&mut self.rng) {
+                self.names.insert("slip".to_string());
+                self.consts.push(Const {
+                    name: "slip".to_string(),
+                    text: v.to_string(),
+                    int: None,
+                    p: Some(v),
+                });
+            }
         }
         if self.chance(0.4) {
             let name = self.fresh(&["p", "q"]);
-            let text = match self.rng.gen_range(0..4) {
-                0 => "0.3".to_string(),
-                1 => "0.95".to_string(),
-                2 => "1 / 4".to_string(),
-                _ => "if 2 > 1 then 0.6 else 0.4".to_string(),
+            let (text, p) = match self.rng.gen_range(0..4) {
+                0 => ("0.3", 0.3),
+                1 => ("0.95", 0.95),
+                2 => ("1 / 4", 0.25),
+                _ => ("if 2 > 1 then 0.6 else 0.4", 0.6),
             };
             self.consts.push(Const {
                 name,
-                text,
+                text: text.to_string(),
                 int: None,
+                p: Some(p),
             });
         }
         if self.chance(0.4) {
@@ -421,6 +467,7 @@ impl Gen {
                     name,
                     text: format!("{base} * 2 - 1"),
                     int: None,
+                    p: None,
                 });
             }
         }
@@ -1150,13 +1197,26 @@ impl Gen {
     }
 
     fn slip_text(&mut self) -> String {
-        let p = if self.consts.iter().any(|c| c.name == "slip") && self.chance(0.5) {
-            "slip".to_string()
-        } else {
-            [0.2, 0.1, 0.01, 0.5, 0.0, 1.0]
-                .choose(&mut self.rng)
-                .expect("nonempty")
-                .to_string()
+        // The outcomes of slip `p`: the intended move and the stay, or the
+        // intended move and each of the three others.
+        let fine = |g: &Gen, p: f64| g.allowed(1.0 - p) && g.allowed(p) && g.allowed(p / 3.0);
+        let slip = self
+            .consts
+            .iter()
+            .find(|c| c.name == "slip")
+            .and_then(|c| c.p);
+        let p = match slip {
+            Some(v) if fine(self, v) && self.chance(0.5) => "slip".to_string(),
+            _ => {
+                let options: Vec<f64> = [0.2, 0.1, 0.01, 0.5, 0.0, 1.0]
+                    .into_iter()
+                    .filter(|&v| fine(self, v))
+                    .collect();
+                options
+                    .choose(&mut self.rng)
+                    .expect("0 and 1 are always allowed")
+                    .to_string()
+            }
         };
         match self.rng.gen_range(0..20) {
             0..=4 => String::new(),
@@ -1335,6 +1395,9 @@ impl Gen {
             .consts
             .iter()
             .find(|c| c.name == "p" || c.name == "q")
+            .filter(|c| {
+                c.p.is_some_and(|p| self.allowed(p) && self.allowed(1.0 - p))
+            })
             .map(|c| c.name.clone());
         let probs: Vec<String> = if n == 1 {
             if self.chance(0.8) {
@@ -1383,6 +1446,11 @@ impl Gen {
                         v
                     }
                 };
+                // Rarer than the options allow: even outcomes instead.
+                let rare = |t: &u32| *t > 0 && f64::from(*t) < self.min_p * 1000.0 - 1e-6;
+                if parts.iter().any(rare) {
+                    parts = vec![1000 / n as u32; n];
+                }
                 // 1000 / 3 leaves a remainder: the first outcome takes it.
                 let total: u32 = parts.iter().sum();
                 parts[0] += 1000 - total;
