@@ -1407,9 +1407,9 @@ impl Gen {
             }
         } else {
             let style = self.rng.gen_range(0..10);
-            if n == 2 && style < 2 && const_p.is_some() {
-                let p = const_p.expect("checked");
-                vec![p.clone(), format!("1 - {p}")]
+            if let Some(p) = const_p.filter(|_| n == 2 && style < 2) {
+                let rest = format!("1 - {p}");
+                vec![p, rest]
             } else {
                 let mut parts: Vec<u32> = match style {
                     // Almost everything on one outcome.
