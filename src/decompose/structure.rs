@@ -465,6 +465,12 @@ impl<'a> Rules<'a> {
     /// Exact evidence for every variable, from the rules (spec §3).
     pub fn evidence(&self) -> Result<Evidence, Error> {
         let cm = self.cm;
+        let per_pair = std::mem::size_of::<PairEvidence>() + std::mem::size_of::<Option<Dist>>();
+        Error::check_memory(
+            cm,
+            "the evidence tables",
+            super::exact::pair_tables(cm, per_pair),
+        )?;
         let mut acc = Acc::new(cm);
         let seen = self.var_values(&self.nt);
         for (i, vs) in seen.iter().enumerate() {

@@ -5,9 +5,16 @@
 //! fixture and must end on its own home fixture (a landmark cell). The
 //! cereal is the exception, as in breakfast: its home is the extra value
 //! `stomach`, which only the action `eat` reaches, and `eat` is enabled
-//! only when the bowl, the milk and the cereal are together at the table.
-//! That is the family's ordering constraint: the bowl and the milk must
-//! visit the table before they go home.
+//! only when every object is at the table. That is the family's ordering
+//! constraint: everything is laid on the table before anything goes home.
+//!
+//! Why every object, and not only breakfast's three: an action that changes
+//! one variable is an exit (spec §4) of every other variable at each value
+//! where it can fire. If `eat` ignored the plate, it would be an exit of the
+//! plate at all 100 cells, and the root would need one multi-tasking action
+//! per combination of the ignored objects' cells (100^(K−3), spec §6): 10^4
+//! at K = 5, 10^10 at K = 8. Gating `eat` on every object keeps the root
+//! linear in K.
 //!
 //! | K | objects | states |
 //! |---|---|---|
@@ -223,14 +230,12 @@ pub fn tidy_domain(k: u64) -> Result<String, Error> {
          # breakfast (Hengst, \"Partial order hierarchical reinforcement learning\",\n\
          # section 4.2) with more things to put away. Every object starts on its own\n\
          # fixture and must end on its home fixture. The cereal ends in the stomach:\n\
-         # `eat` is possible only when {together}\n\
-         # at the table.\n\
+         # `eat` is possible only when every object is at the table.\n\
          # tidy 3 is domains/breakfast.dom. This one has {states} states.\n\
          #\n\
          # The kitchen, {SIDE} x {SIDE}, x east and y north. The fixtures:\n\
          #",
         plural = if k == 1 { "" } else { "s" },
-        together = together(&items),
         states = crate::group(u128::from(states)),
     );
     for f in &fixtures {
@@ -280,7 +285,6 @@ pub fn tidy_domain(k: u64) -> Result<String, Error> {
     );
     let at_table: Vec<String> = items
         .iter()
-        .filter(|i| [BOWL.name, MILK.name, CEREAL.name].contains(&i.name))
         .map(|i| format!("{} = table", i.name))
         .collect();
     let _ = writeln!(
@@ -304,20 +308,6 @@ pub fn tidy_domain(k: u64) -> Result<String, Error> {
         .collect();
     let _ = writeln!(s, "start {}", start.join(" & "));
     Ok(s)
-}
-
-/// "the bowl, the milk and the cereal are", for the objects `eat` needs.
-fn together(items: &[Item]) -> String {
-    let eaters: Vec<String> = items
-        .iter()
-        .filter(|i| [BOWL.name, MILK.name, CEREAL.name].contains(&i.name))
-        .map(|i| format!("the {}", i.name))
-        .collect();
-    match eaters.as_slice() {
-        [one] => format!("{one} is"),
-        [init @ .., last] => format!("{} and {last} are", init.join(", ")),
-        [] => unreachable!("every member has the cereal"),
-    }
 }
 
 /// The kitchen: no inner walls, a solid border, the fixtures' letters.

@@ -96,9 +96,9 @@ impl RegionModels {
         }
     }
 
-    /// The subtasks that some multi-tasking action of `h` uses, and where
-    /// each one's slots start.
-    fn layout(h: &Hierarchy, actions: usize) -> RegionModels {
+    /// The subtasks that some multi-tasking action of `h` uses, where each
+    /// one's slots start, and how many slots there are (not yet allocated).
+    fn layout(h: &Hierarchy, actions: usize) -> (RegionModels, usize) {
         let mut needed: Vec<(usize, usize, Value)> = Vec::new();
         for (a, st) in h.abstract_states.iter().enumerate() {
             for m in &st.actions {
@@ -127,13 +127,14 @@ impl RegionModels {
             let r = h.abstract_states[a].regions[i];
             total += h.projections[i].regions[r].values.len() * actions;
         }
-        RegionModels {
+        let rm = RegionModels {
             actions,
             keys,
             base,
             pos,
-            slots: vec![Slot::Unseen; total],
-        }
+            slots: Vec::new(),
+        };
+        (rm, total)
     }
 
     /// The region models from the rules (see [`SubtaskRules`]): per
@@ -142,12 +143,13 @@ impl RegionModels {
     /// space.
     pub fn from_rules(cm: &Compiled, h: &Hierarchy) -> Result<RegionModels, Error> {
         let actions = cm.num_actions();
-        let mut rm = RegionModels::layout(h, actions);
+        let (mut rm, total) = RegionModels::layout(h, actions);
         Error::check_memory(
             cm,
             "the subtasks' region models",
-            rm.slots.len() as u128 * std::mem::size_of::<Slot>() as u128,
+            total as u128 * std::mem::size_of::<Slot>() as u128,
         )?;
+        rm.slots = vec![Slot::Unseen; total];
         let rules = Rules::new(cm);
         let mut judge = SubtaskRules::new(&rules);
         for (t, &(a, i, target)) in rm.keys.iter().enumerate() {
@@ -171,14 +173,12 @@ impl RegionModels {
         cm.check_limit(limit)?;
         let n = cm.num_vars();
         let actions = cm.num_actions();
-        let RegionModels {
-            keys,
-            base,
-            pos,
-            slots: empty,
-            ..
-        } = RegionModels::layout(h, actions);
-        let total = empty.len();
+        let (
+            RegionModels {
+                keys, base, pos, ..
+            },
+            total,
+        ) = RegionModels::layout(h, actions);
         let mut subs_of: Vec<Vec<usize>> = vec![Vec::new(); h.abstract_states.len()];
         for (t, &(a, _, _)) in keys.iter().enumerate() {
             subs_of[a].push(t);
@@ -189,6 +189,7 @@ impl RegionModels {
             "the subtasks' region models",
             (2 * threads as u128 + 1) * total as u128 * std::mem::size_of::<Slot>() as u128,
         )?;
+        let empty = vec![Slot::Unseen; total];
         let size = cm.space.len() as u64;
         let chunks: Vec<(u64, u64)> = (0..size)
             .step_by(CHUNK as usize)
