@@ -7,7 +7,7 @@ use smallvec::SmallVec;
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
 use crate::error::Error;
-use crate::model::{Compiled, Delta, Value};
+use crate::model::{Compiled, Value};
 use crate::numeric::{same_dist, CHUNK};
 
 /// A projected next-value distribution, sorted by symbol.
@@ -15,6 +15,20 @@ type Dist = SmallVec<[(Value, f64); 4]>;
 
 fn same(a: &Dist, b: &Dist) -> bool {
     same_dist(a, b)
+}
+
+/// One outcome of a pair, as the exact pass keeps it: no copy of its
+/// changes (they sit in one buffer per pair), no reward.
+#[derive(Clone, Copy)]
+struct Out {
+    p: f64,
+    /// The variables it changes.
+    bits: u64,
+    /// Its changed set: `bits`, or `ALL` when it ends the episode.
+    changed: ChangedSet,
+    left: bool,
+    /// Its changes, as a range of the pair's buffer.
+    changes: (u32, u32),
 }
 
 /// One chunk's findings: evidence plus the first context's distribution of
@@ -43,26 +57,28 @@ impl Chunk {
         }
     }
 
-    fn observe(&mut self, values: &[Value], a: usize, deltas: &[Delta]) {
+    /// Fold the outcomes of one pair, in `outs` (their changes in `changes`),
+    /// into every variable's evidence at its value in `values`.
+    fn observe(&mut self, values: &[Value], a: usize, outs: &[Out], changes: &[(usize, Value)]) {
         let actions = self.actions;
-        // Changed set and "touches" mask of each outcome, computed once.
-        let mut changed: SmallVec<[ChangedSet; 8]> = SmallVec::new();
+        // What every variable's projection shares, computed once: the
+        // variables some outcome changes, whether one leaves, and the
+        // distinct changed sets.
         let mut touched = 0u64;
-        for d in deltas {
-            let bits = d.changes.iter().fold(0u64, |b, &(j, _)| b | 1 << j);
-            touched |= bits;
-            changed.push(if d.terminal || d.left {
-                ChangedSet::ALL
-            } else {
-                ChangedSet(bits)
-            });
+        let mut any_left = false;
+        let mut sets: SmallVec<[ChangedSet; 8]> = SmallVec::new();
+        for o in outs {
+            touched |= o.bits;
+            any_left |= o.left;
+            if !sets.contains(&o.changed) {
+                sets.push(o.changed);
+            }
         }
-        let any_left = deltas.iter().any(|d| d.left);
         for (i, &v) in values.iter().enumerate() {
             let idx = v as usize * actions + a;
             let ev = &mut self.pairs[i][idx];
             ev.seen = true;
-            for &c in &changed {
+            for &c in &sets {
                 if c.has_other_than(i) {
                     ev.add_exit(c);
                 }
@@ -84,24 +100,26 @@ impl Chunk {
                 continue;
             }
             let mut dist: Dist = SmallVec::new();
-            for (d, &c) in deltas.iter().zip(&changed) {
-                let sym = if d.left {
+            for o in outs {
+                let sym = if o.left {
                     LEFT
+                } else if o.bits & (1 << i) == 0 {
+                    v
                 } else {
-                    d.changes
+                    changes[o.changes.0 as usize..o.changes.1 as usize]
                         .iter()
                         .find(|&&(j, _)| j == i)
                         .map_or(v, |&(_, x)| x)
                 };
                 match dist.iter_mut().find(|(x, _)| *x == sym) {
-                    Some(e) => e.1 += d.p,
-                    None => dist.push((sym, d.p)),
+                    Some(e) => e.1 += o.p,
+                    None => dist.push((sym, o.p)),
                 }
                 if sym != v {
                     if sym != LEFT {
                         ev.add_next(sym);
                     }
-                    ev.add_change(c);
+                    ev.add_change(o.changed);
                 }
             }
             dist.sort_unstable_by_key(|e| e.0);
@@ -111,7 +129,7 @@ impl Chunk {
                     ev.stationary = true;
                 }
                 Some(r) => {
-                    if !same(r, &dist) {
+                    if ev.stationary && !same(r, &dist) {
                         ev.stationary = false;
                     }
                 }
@@ -187,19 +205,36 @@ pub fn discover_exact(
         .par_chunks(group)
         .map(|g| {
             let mut acc = Chunk::new(cm);
-            let mut buf = Vec::with_capacity(8);
+            let mut outs: SmallVec<[Out; 8]> = SmallVec::new();
+            let mut changes: SmallVec<[(usize, Value); 16]> = SmallVec::new();
             let mut values = vec![0; cm.num_vars()];
             for &(lo, hi) in g {
                 for s in lo..hi {
                     cm.space.decode(s, &mut values);
-                    if !cm.is_valid_values(values.as_slice())
-                        || cm.goal_at(values.as_slice()).is_some()
+                    if !cm.is_valid_values(values.as_slice()) || cm.is_terminal_values(s, &values)
                     {
                         continue;
                     }
                     for a in 0..cm.num_actions() {
-                        cm.deltas_into(s, &values, a, &mut buf);
-                        acc.observe(&values, a, &buf);
+                        outs.clear();
+                        changes.clear();
+                        cm.for_each_delta(s, &values, a, |d| {
+                            let lo = changes.len() as u32;
+                            changes.extend_from_slice(d.changes);
+                            let bits = d.changes.iter().fold(0u64, |b, &(j, _)| b | 1 << j);
+                            outs.push(Out {
+                                p: d.p,
+                                bits,
+                                changed: if d.terminal || d.left {
+                                    ChangedSet::ALL
+                                } else {
+                                    ChangedSet(bits)
+                                },
+                                left: d.left,
+                                changes: (lo, changes.len() as u32),
+                            });
+                        });
+                        acc.observe(&values, a, &outs, &changes);
                         acc.read += 1;
                     }
                 }

@@ -47,6 +47,33 @@ pub struct Delta {
     pub left: bool,
 }
 
+/// One outcome as [`Compiled::for_each_delta`] hands it over: borrowed
+/// from the computation, never stored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeltaRef<'a> {
+    pub p: f64,
+    /// `(var, new value)`, sorted by variable, only real changes.
+    pub changes: &'a [(usize, Value)],
+    pub reward: f64,
+    pub terminal: bool,
+    /// Left the state space (a door).
+    pub left: bool,
+}
+
+impl DeltaRef<'_> {
+    /// The outcome as an owned [`Delta`].
+    #[inline]
+    pub fn to_delta(self) -> Delta {
+        Delta {
+            p: self.p,
+            changes: SmallVec::from_slice(self.changes),
+            reward: self.reward,
+            terminal: self.terminal,
+            left: self.left,
+        }
+    }
+}
+
 /// Current values with a few changed ones laid over them.
 pub struct Overlay<'a> {
     pub base: &'a [Value],
@@ -377,6 +404,16 @@ impl Compiled {
         })
     }
 
+    /// Whether `state`, decoded as `values`, is terminal: the terminal bits
+    /// answer where they are tabulated, the goals otherwise.
+    #[inline]
+    pub fn is_terminal_values(&self, state: State, values: &[Value]) -> bool {
+        match &self.terminal_bits {
+            Some(bits) => bits[(state >> 6) as usize] >> (state & 63) & 1 == 1,
+            None => self.goal_at(values).is_some(),
+        }
+    }
+
     /// Whether `state` is terminal (satisfies a goal).
     pub fn is_terminal(&self, state: State) -> bool {
         match &self.terminal_bits {
@@ -385,24 +422,25 @@ impl Compiled {
         }
     }
 
-    /// The outcome of a step that makes `changes` and earned `reward`: the
-    /// next state's goal, if any, ends the episode and adds its reward.
+    /// Where a step that makes `changes` and earned `reward` lands, as
+    /// `(reward, terminal)`: the next state's goal, if any, ends the episode
+    /// and adds its reward. Where the terminal bits are tabulated, the goal
+    /// is evaluated only for a next state they mark (to find its reward).
     #[inline]
     fn land(
         &self,
         (state, values): (State, &[Value]),
-        p: f64,
-        changes: SmallVec<[(usize, Value); 2]>,
+        changes: &[(usize, Value)],
         reward: f64,
         terminate: bool,
-    ) -> Delta {
+    ) -> (f64, bool) {
         let overlay = Overlay {
             base: values,
-            changes: &changes,
+            changes,
         };
         let goal = match &self.terminal_bits {
             Some(bits) => {
-                let next = self.apply(state, values, &changes);
+                let next = self.apply(state, values, changes);
                 if bits[(next >> 6) as usize] >> (next & 63) & 1 == 1 {
                     self.goal_at(&overlay)
                 } else {
@@ -412,43 +450,58 @@ impl Compiled {
             None => self.goal_at(&overlay),
         };
         match goal {
-            Some(g) => Delta {
-                p,
-                changes,
-                reward: reward + self.model.goals[g].reward,
-                terminal: true,
-                left: false,
-            },
-            None => Delta {
-                p,
-                changes,
-                reward,
-                terminal: terminate,
-                left: false,
-            },
+            Some(g) => (reward + self.model.goals[g].reward, true),
+            None => (reward, terminate),
         }
     }
 
-    /// Moving by `mv` in `dir` (or staying), with probability `p`.
+    /// The outcome of a step that makes `changes` (only real changes),
+    /// with probability `p`, handed to `f`.
     #[inline]
-    fn move_delta(&self, at: (State, &[Value]), mv: &MoveTable, p: f64, dir: Option<Dir>) -> Delta {
-        let values = at.1;
+    fn visit_land<R>(
+        &self,
+        at: (State, &[Value]),
+        p: f64,
+        changes: &[(usize, Value)],
+        reward: f64,
+        terminate: bool,
+        f: impl FnOnce(DeltaRef<'_>) -> R,
+    ) -> R {
+        let (reward, terminal) = self.land(at, changes, reward, terminate);
+        f(DeltaRef {
+            p,
+            changes,
+            reward,
+            terminal,
+            left: false,
+        })
+    }
+
+    /// The outcome of moving `mv`'s object to `to` (`Step::Blocked`:
+    /// staying put), with probability `p`, handed to `f`.
+    #[inline]
+    fn visit_step<R>(
+        &self,
+        at: (State, &[Value]),
+        mv: &MoveTable,
+        p: f64,
+        to: Step,
+        f: impl FnOnce(DeltaRef<'_>) -> R,
+    ) -> R {
         let step = self.model.step_reward;
-        let stay = || self.land(at, p, SmallVec::new(), step, false);
-        let Some(dir) = dir else { return stay() };
-        let Some(cell) = self.cell_of(mv.object, values) else {
-            return stay();
-        };
-        match self.model.grids[mv.grid].steps[cell as usize][dir.index()] {
-            Step::Cell(c) => self.land(at, p, self.place(mv.object, values, c), step, false),
-            Step::Blocked => stay(),
-            Step::Door => Delta {
+        match to {
+            Step::Cell(c) => {
+                let changes = self.place(mv.object, at.1, c);
+                self.visit_land(at, p, &changes, step, false, f)
+            }
+            Step::Blocked => self.visit_land(at, p, &[], step, false, f),
+            Step::Door => f(DeltaRef {
                 p,
-                changes: SmallVec::new(),
+                changes: &[],
                 reward: step + self.model.exit_reward,
                 terminal: true,
                 left: true,
-            },
+            }),
         }
     }
 
@@ -464,9 +517,16 @@ impl Compiled {
             .map(|c| c.effects.as_slice())
     }
 
-    /// Applying one effect of a rule, with probability `p`.
+    /// The outcome of one effect of a rule, with probability `p`, handed
+    /// to `f`.
     #[inline]
-    fn effect_delta(&self, at: (State, &[Value]), eff: &Effect, p: f64) -> Delta {
+    fn visit_effect<R>(
+        &self,
+        at: (State, &[Value]),
+        eff: &Effect,
+        p: f64,
+        f: impl FnOnce(DeltaRef<'_>) -> R,
+    ) -> R {
         let values = at.1;
         let mut changes: SmallVec<[(usize, Value); 2]> = SmallVec::new();
         for &(var, value) in &eff.assign {
@@ -477,64 +537,71 @@ impl Compiled {
         }
         changes.retain(|c| values[c.0] != c.1);
         changes.sort_unstable_by_key(|&(v, _)| v);
-        self.land(
+        self.visit_land(
             at,
             p,
-            changes,
+            &changes,
             self.model.step_reward + eff.reward,
             eff.terminate,
+            f,
         )
+    }
+
+    /// Every outcome of `action` on decoded, non-terminal `values`, handed
+    /// to `f` as it is computed: nothing is stored or copied. This is the
+    /// one implementation of the exact dynamics; [`Compiled::deltas_into`],
+    /// [`Compiled::outcomes_into`] and [`Compiled::sample_delta`] are built
+    /// on its parts. A move's outcomes are already merged (its destinations
+    /// are distinct); two effects of a rule with the same result come as two
+    /// outcomes, which `deltas_into` merges.
+    #[inline]
+    pub fn for_each_delta(
+        &self,
+        state: State,
+        values: &[Value],
+        action: usize,
+        mut f: impl FnMut(DeltaRef<'_>),
+    ) {
+        let at = (state, values);
+        if let Some(mv) = &self.moves[action] {
+            let Some(cell) = self.cell_of(mv.object, values) else {
+                return self.visit_step(at, mv, 1.0, Step::Blocked, f);
+            };
+            for (p, to) in mv.dist_at(&self.model.grids[mv.grid], cell) {
+                self.visit_step(at, mv, p, to, &mut f);
+            }
+            return;
+        }
+        match self.clause_at(action, values) {
+            None => self.visit_land(at, 1.0, &[], self.model.step_reward, false, f),
+            Some(effects) => {
+                for eff in effects.iter().filter(|e| e.p > 0.0) {
+                    self.visit_effect(at, eff, eff.p, &mut f);
+                }
+            }
+        }
     }
 
     /// The exact, merged outcomes of `action` on decoded, non-terminal
     /// `values`, as changes (cleared first).
     pub fn deltas_into(&self, state: State, values: &[Value], action: usize, out: &mut Vec<Delta>) {
         out.clear();
-        let at = (state, values);
-        let mut push = |d: Delta| {
-            if let Some(o) = out.iter_mut().find(|o| {
-                o.changes == d.changes
-                    && o.reward == d.reward
-                    && o.terminal == d.terminal
-                    && o.left == d.left
-            }) {
-                o.p += d.p;
-            } else {
-                out.push(d);
-            }
-        };
-        if let Some(mv) = &self.moves[action] {
-            let step = self.model.step_reward;
-            let Some(cell) = self.cell_of(mv.object, values) else {
-                push(self.land(at, 1.0, SmallVec::new(), step, false));
-                return;
-            };
-            // Destinations are distinct, so their outcomes need no merging.
-            for (p, to) in mv.dist_at(&self.model.grids[mv.grid], cell) {
-                out.push(match to {
-                    Step::Cell(c) => {
-                        self.land(at, p, self.place(mv.object, values, c), step, false)
-                    }
-                    Step::Blocked => self.land(at, p, SmallVec::new(), step, false),
-                    Step::Door => Delta {
-                        p,
-                        changes: SmallVec::new(),
-                        reward: step + self.model.exit_reward,
-                        terminal: true,
-                        left: true,
-                    },
-                });
-            }
-            return;
-        }
-        match self.clause_at(action, values) {
-            None => push(self.land(at, 1.0, SmallVec::new(), self.model.step_reward, false)),
-            Some(effects) => {
-                for eff in effects.iter().filter(|e| e.p > 0.0) {
-                    push(self.effect_delta(at, eff, eff.p));
+        // A move's destinations are distinct: only a rule's effects merge.
+        let merge = self.moves[action].is_none();
+        self.for_each_delta(state, values, action, |d| {
+            if merge {
+                if let Some(o) = out.iter_mut().find(|o| {
+                    o.changes.as_slice() == d.changes
+                        && o.reward == d.reward
+                        && o.terminal == d.terminal
+                        && o.left == d.left
+                }) {
+                    o.p += d.p;
+                    return;
                 }
             }
-        }
+            out.push(d.to_delta());
+        });
     }
 
     /// Sample one outcome of `action` on decoded, non-terminal `values`.
@@ -548,6 +615,7 @@ impl Compiled {
     ) -> Delta {
         let at = (state, values);
         let u: f64 = rng.gen();
+        let keep = |d: DeltaRef<'_>| d.to_delta();
         if let Some(mv) = &self.moves[action] {
             let dir = mv
                 .choices
@@ -555,10 +623,16 @@ impl Compiled {
                 .find(|&&(acc, _)| u < acc)
                 .or(mv.choices.last())
                 .and_then(|&(_, d)| d);
-            return self.move_delta(at, mv, 1.0, dir);
+            let to = match (dir, self.cell_of(mv.object, values)) {
+                (Some(dir), Some(cell)) => {
+                    self.model.grids[mv.grid].steps[cell as usize][dir.index()]
+                }
+                _ => Step::Blocked,
+            };
+            return self.visit_step(at, mv, 1.0, to, keep);
         }
         match self.clause_at(action, values) {
-            None => self.land(at, 1.0, SmallVec::new(), self.model.step_reward, false),
+            None => self.visit_land(at, 1.0, &[], self.model.step_reward, false, keep),
             Some(effects) => {
                 let mut acc = 0.0;
                 let mut chosen = &effects[effects.len() - 1];
@@ -569,7 +643,7 @@ impl Compiled {
                         break;
                     }
                 }
-                self.effect_delta(at, chosen, 1.0)
+                self.visit_effect(at, chosen, 1.0, keep)
             }
         }
     }
@@ -586,24 +660,13 @@ impl Compiled {
         s
     }
 
-    /// A delta as a packed outcome.
-    #[inline]
-    fn to_outcome(&self, state: State, values: &[Value], d: &Delta) -> Outcome {
-        Outcome {
-            p: d.p,
-            next: (!d.left).then(|| self.apply(state, values, &d.changes)),
-            reward: d.reward,
-            terminal: d.terminal,
-        }
-    }
-
     /// The exact, merged outcome distribution of `action` in `state`, into
     /// `out` (cleared first).
     pub fn outcomes_into(&self, state: State, action: usize, out: &mut Vec<Outcome>) {
         out.clear();
         let mut values: SmallVec<[Value; 8]> = SmallVec::from_elem(0, self.num_vars());
         self.space.decode(state, &mut values);
-        if self.goal_at(values.as_slice()).is_some() {
+        if self.is_terminal_values(state, &values) {
             out.push(Outcome {
                 p: 1.0,
                 next: None,
@@ -612,9 +675,27 @@ impl Compiled {
             });
             return;
         }
-        let mut deltas = Vec::with_capacity(4);
-        self.deltas_into(state, &values, action, &mut deltas);
-        out.extend(deltas.iter().map(|d| self.to_outcome(state, &values, d)));
+        // Merged on `(next, reward, terminal)`, which is what `deltas_into`
+        // merges on: only real changes are listed, so the next state of a
+        // delta that stays in the space determines its changes.
+        let merge = self.moves[action].is_none();
+        self.for_each_delta(state, &values, action, |d| {
+            let o = Outcome {
+                p: d.p,
+                next: (!d.left).then(|| self.apply(state, &values, d.changes)),
+                reward: d.reward,
+                terminal: d.terminal,
+            };
+            if merge {
+                if let Some(e) = out.iter_mut().find(|e| {
+                    e.next == o.next && e.reward == o.reward && e.terminal == o.terminal
+                }) {
+                    e.p += o.p;
+                    return;
+                }
+            }
+            out.push(o);
+        });
     }
 
     /// The exact, merged outcome distribution of `action` in `state`.
