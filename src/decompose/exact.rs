@@ -211,8 +211,7 @@ pub fn discover_exact(
             for &(lo, hi) in g {
                 for s in lo..hi {
                     cm.space.decode(s, &mut values);
-                    if !cm.is_valid_values(values.as_slice()) || cm.is_terminal_values(s, &values)
-                    {
+                    if !cm.is_valid_values(values.as_slice()) || cm.is_terminal_values(s, &values) {
                         continue;
                     }
                     for a in 0..cm.num_actions() {

@@ -687,9 +687,10 @@ impl Compiled {
                 terminal: d.terminal,
             };
             if merge {
-                if let Some(e) = out.iter_mut().find(|e| {
-                    e.next == o.next && e.reward == o.reward && e.terminal == o.terminal
-                }) {
+                if let Some(e) = out
+                    .iter_mut()
+                    .find(|e| e.next == o.next && e.reward == o.reward && e.terminal == o.terminal)
+                {
                     e.p += o.p;
                     return;
                 }
