@@ -13,6 +13,7 @@ pub mod generate;
 pub mod learn;
 pub mod model;
 pub mod numeric;
+pub mod progress;
 pub mod render;
 pub mod solve;
 

@@ -129,7 +129,7 @@ fn library_modules_form_no_cycle() {
         visit(m, &graph, &mut state, &mut Vec::new());
     }
     // The leaves the architecture names.
-    for leaf in ["diagnostics", "numeric"] {
+    for leaf in ["diagnostics", "numeric", "progress"] {
         assert!(
             graph.get(leaf).is_some_and(|d| d.is_empty()),
             "{leaf} must use no other module of porl: {:?}",

@@ -60,6 +60,7 @@ use crate::decompose::{ChangedSet, Projection};
 use crate::error::Error;
 use crate::model::{ActionKind, Compiled, Delta, Overlay, Placement, State, Value, Values};
 use crate::numeric::{same_dist, CHUNK};
+use crate::progress::{Progress, Quiet};
 
 /// HEXQ's decomposition sizes.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -97,10 +98,22 @@ pub struct HexqLevel {
 /// HEXQ over the compiled model. `level1` holds the projection analysis of
 /// every variable (indexed by variable); the fastest one is reused as level 1.
 pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, Error> {
+    hexq_with_progress(cm, level1, limit, &Quiet)
+}
+
+/// [`hexq`], telling `progress` of each pass: the change rates and each
+/// level's valid states over the product's states, each level's analysis
+/// over its level states.
+pub fn hexq_with_progress(
+    cm: &Compiled,
+    level1: &[Projection],
+    limit: u64,
+    progress: &dyn Progress,
+) -> Result<Hexq, Error> {
     cm.check_limit(limit)?;
     // The levels' tables: at most a few words per product state.
     Error::check_memory(cm, "HEXQ's level tables", cm.space.len() * 16)?;
-    let tab = Tables::new(cm);
+    let tab = Tables { cm, progress };
     let rates = change_rates(&tab);
     let order = order_by_rate(&rates);
     hexq_ordered(&tab, level1, &order, &rates, limit)
@@ -199,11 +212,17 @@ fn round_rel(x: f64) -> f64 {
 /// [`Compiled::deltas_into`] and [`Compiled::apply`].
 struct Tables<'a> {
     cm: &'a Compiled,
+    /// Told of each pass over the states or level states.
+    progress: &'a dyn Progress,
 }
 
 impl<'a> Tables<'a> {
+    #[cfg(test)]
     fn new(cm: &'a Compiled) -> Tables<'a> {
-        Tables { cm }
+        Tables {
+            cm,
+            progress: &Quiet,
+        }
     }
 
     /// Whether `s` is valid and not terminal: a state the analysis reads.
@@ -263,6 +282,8 @@ fn change_rates(tab: &Tables) -> Vec<f64> {
     type Part = (u64, Vec<Vec<(u64, State)>>, Vec<f64>);
     let fresh =
         || -> Vec<Vec<(u64, State)>> { cells.iter().map(|&c| vec![(0, State::MAX); c]).collect() };
+    tab.progress
+        .phase("HEXQ change rates", chunks(cm).last().map_or(0, |c| c.1));
     let parts: Vec<Part> = chunks(cm)
         .par_iter()
         .map(|&(lo, hi)| {
@@ -291,6 +312,7 @@ fn change_rates(tab: &Tables) -> Vec<f64> {
                     }
                 }
             }
+            tab.progress.advance(hi - lo);
             (live, at, sums)
         })
         .collect();
@@ -502,6 +524,9 @@ fn next_states(tab: &Tables, levels: &[Level], var: usize) -> Level {
         vec![true; prev * radix]
     } else {
         let upto = levels.len() - 1;
+        let name = format!("HEXQ level {} states", levels.len() + 1);
+        tab.progress
+            .phase(&name, chunks(cm).last().map_or(0, |c| c.1));
         chunks(cm)
             .par_iter()
             .fold(
@@ -518,6 +543,7 @@ fn next_states(tab: &Tables, levels: &[Level], var: usize) -> Level {
                         let r = levels[upto].region_of[sid as usize] as usize;
                         held[r * radix + cm.space.get(s, var) as usize] = true;
                     }
+                    tab.progress.advance(hi - lo);
                     held
                 },
             )
@@ -569,6 +595,8 @@ fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
     });
     let chain = &chain;
 
+    let name = format!("HEXQ level {}", upto + 1);
+    tab.progress.phase(&name, level.states.len() as u64);
     let results: Vec<Vec<PairResult>> = level
         .states
         .par_iter()
@@ -589,7 +617,7 @@ fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
             // variables, for the current pair: the level's values are fixed
             // by the pair, so those changes determine the next level state.
             let mut memo: SmallVec<[(Changes, u32); 8]> = SmallVec::new();
-            pairs
+            let done = pairs
                 .into_iter()
                 .map(|(at, action)| {
                     let base = at + v as u64 * stride;
@@ -705,7 +733,9 @@ fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
                     }
                     res
                 })
-                .collect()
+                .collect::<Vec<PairResult>>();
+            tab.progress.advance(1);
+            done
         })
         .collect();
 

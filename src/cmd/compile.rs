@@ -1,7 +1,7 @@
 //! `porl compile`: the partial-order task hierarchy as text, DOT or JSON.
 
 use miette::Result;
-use porl::baseline::hexq::hexq;
+use porl::baseline::hexq::hexq_with_progress;
 use porl::render::{render_dot, render_json, render_text};
 
 use crate::args::{CompileArgs, HierarchyFormat};
@@ -14,7 +14,12 @@ pub fn run(a: CompileArgs) -> Result<()> {
     let h = super::decompose(&cm, choice, limit)?;
     // HEXQ is a baseline: computed only when asked for.
     let hq = if a.hexq {
-        Some(hexq(&cm, &h.projections, limit)?)
+        Some(hexq_with_progress(
+            &cm,
+            &h.projections,
+            limit,
+            &super::Bar::default(),
+        )?)
     } else {
         None
     };

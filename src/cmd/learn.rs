@@ -2,7 +2,6 @@
 //! curves, and summarise how fast each method approached the optimum.
 
 use std::fmt::Write;
-use std::io::IsTerminal;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -87,7 +86,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
     };
 
     let total = a.steps * a.runs as u64 * a.method.len() as u64;
-    let target = if std::io::stderr().is_terminal() {
+    let target = if super::show_progress() {
         ProgressDrawTarget::stderr()
     } else {
         ProgressDrawTarget::hidden()

@@ -61,11 +61,25 @@ pub fn choice(cm: &Compiled, d: &DiscoveryArgs) -> Choice {
     }
 }
 
-/// A progress bar with an ETA on standard error when it is a terminal;
-/// hidden (drawing nothing) otherwise, so piped output stays clean.
-pub fn bar(total: u64, what: &str) -> indicatif::ProgressBar {
+/// Whether progress bars are drawn: only when both standard output and
+/// standard error are terminals, so that piped or redirected output (of
+/// either stream) never holds a bar.
+pub fn show_progress() -> bool {
     use std::io::IsTerminal;
-    let target = if std::io::stderr().is_terminal() {
+    std::io::stdout().is_terminal() && std::io::stderr().is_terminal()
+}
+
+/// A progress bar with an ETA on standard error when [`show_progress`];
+/// hidden (drawing nothing) otherwise.
+pub fn bar(total: u64, what: &str) -> indicatif::ProgressBar {
+    let bar = unnamed_bar(total);
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// [`bar`] before anything names it.
+fn unnamed_bar(total: u64) -> indicatif::ProgressBar {
+    let target = if show_progress() {
         indicatif::ProgressDrawTarget::stderr()
     } else {
         indicatif::ProgressDrawTarget::hidden()
@@ -73,12 +87,45 @@ pub fn bar(total: u64, what: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::with_draw_target(Some(total), target);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
-            "{msg:>12} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} ({per_sec}, eta {eta})",
+            "{msg:>20} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} ({per_sec}, eta {eta})",
         )
         .expect("a valid template"),
     );
-    bar.set_message(what.to_string());
     bar
+}
+
+/// The library's [`porl::progress::Progress`] drawn as one bar: each phase
+/// starts it afresh (its own length, rate and ETA), and an estimate
+/// revises its length.
+pub struct Bar(pub indicatif::ProgressBar);
+
+/// A bar that the first phase names and sizes.
+impl Default for Bar {
+    fn default() -> Bar {
+        Bar(unnamed_bar(0))
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
+}
+
+impl porl::progress::Progress for Bar {
+    fn advance(&self, n: u64) {
+        self.0.inc(n);
+    }
+
+    fn phase(&self, what: &str, total: u64) {
+        self.0.set_message(what.to_string());
+        self.0.set_length(total);
+        self.0.reset();
+    }
+
+    fn estimate(&self, total: u64) {
+        self.0.set_length(total);
+    }
 }
 
 /// Decompose with a progress bar for the discovery.

@@ -8,7 +8,7 @@ use miette::Result;
 use porl::decompose::Choice;
 use porl::episode::End;
 use porl::solve::policy::evaluate;
-use porl::solve::{solve_flat, solve_hierarchical, SolveOptions};
+use porl::solve::{solve_flat_with_progress, solve_hierarchical_with_progress, SolveOptions};
 
 use crate::args::SolveArgs;
 use crate::cmd::error::CliError;
@@ -44,7 +44,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
     let h = super::decompose(&cm, Choice::Exact, limit)?;
     let decompose_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let hs = solve_hierarchical(&cm, &h, &opts, limit)?;
+    let hs = solve_hierarchical_with_progress(&cm, &h, &opts, limit, &super::Bar::default())?;
     let hier_secs = t1.elapsed().as_secs_f64();
     if !hs.converged {
         return Err(porl::Error::NotConverged {
@@ -61,7 +61,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
         None
     } else {
         let t2 = Instant::now();
-        let fs = solve_flat(&cm, &opts, limit)?;
+        let fs = solve_flat_with_progress(&cm, &opts, limit, &super::Bar::default())?;
         if !fs.converged {
             return Err(porl::Error::NotConverged {
                 what: "the flat model".to_string(),

@@ -1,7 +1,7 @@
 //! `porl stats`: Table 1 rows, one per domain, plus HEXQ's total.
 
 use miette::Result;
-use porl::baseline::hexq::hexq;
+use porl::baseline::hexq::hexq_with_progress;
 use porl::decompose::Stats;
 use serde::Serialize;
 
@@ -28,7 +28,12 @@ pub fn run(a: StatsArgs) -> Result<()> {
         let choice = super::choice(&cm, &a.discovery);
         let h = super::decompose(&cm, choice, a.max_states)?;
         let hq = if cm.check_limit(a.max_states).is_ok() {
-            Some(hexq(&cm, &h.projections, a.max_states)?)
+            Some(hexq_with_progress(
+                &cm,
+                &h.projections,
+                a.max_states,
+                &super::Bar::default(),
+            )?)
         } else {
             None
         };

@@ -10,10 +10,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::ssp::{solve, SolveOptions, Ssp, SspBuilder, GOAL};
+use super::ssp::{solve_with_progress, SolveOptions, Ssp, SspBuilder, GOAL};
 use crate::error::Error;
 use crate::model::{Compiled, Outcome, State};
 use crate::numeric::CHUNK;
+use crate::progress::{Progress, Quiet};
 
 /// The flat model in compact arrays.
 pub struct FlatModel {
@@ -34,6 +35,16 @@ const NONE: u32 = u32::MAX;
 impl FlatModel {
     /// Read every valid, non-terminal (state, action) of `cm`.
     pub fn build(cm: &Compiled, limit: u64) -> Result<FlatModel, Error> {
+        Self::build_with_progress(cm, limit, &Quiet)
+    }
+
+    /// [`FlatModel::build`], telling `progress` of the non-terminal states
+    /// read, chunk by chunk, in a phase of their number.
+    pub fn build_with_progress(
+        cm: &Compiled,
+        limit: u64,
+        progress: &dyn Progress,
+    ) -> Result<FlatModel, Error> {
         cm.check_limit(limit)?;
         let product = cm.space.len();
         let pairs = product * cm.num_actions() as u128;
@@ -63,6 +74,7 @@ impl FlatModel {
             index[s as usize] = k as u32;
         }
         let actions = cm.num_actions();
+        progress.phase("flat model", n as u64);
         let parts: Vec<SspBuilder> = states
             .par_chunks(CHUNK as usize)
             .map(|chunk| {
@@ -87,6 +99,7 @@ impl FlatModel {
                         b.action(a, reward, succ);
                     }
                 }
+                progress.advance(chunk.len() as u64);
                 b
             })
             .collect();
@@ -183,16 +196,28 @@ impl FlatSolution {
 /// The flat optimum of `cm` by value iteration, enumerating at most `limit`
 /// states. Fails when the values grow without bound.
 pub fn solve_flat(cm: &Compiled, opts: &SolveOptions, limit: u64) -> Result<FlatSolution, Error> {
+    solve_flat_with_progress(cm, opts, limit, &Quiet)
+}
+
+/// [`solve_flat`], telling `progress` of the model's reading (a phase of
+/// states) and of value iteration (a phase of sweeps).
+pub fn solve_flat_with_progress(
+    cm: &Compiled,
+    opts: &SolveOptions,
+    limit: u64,
+    progress: &dyn Progress,
+) -> Result<FlatSolution, Error> {
     let t0 = Instant::now();
-    let model = FlatModel::build(cm, limit)?;
+    let model = FlatModel::build_with_progress(cm, limit, progress)?;
     let build_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let sol = solve(
+    let sol = solve_with_progress(
         &model.ssp,
         &SolveOptions {
             policy: false,
             ..*opts
         },
+        progress,
     );
     if sol.diverged {
         return Err(Error::Diverged {

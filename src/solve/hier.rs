@@ -66,11 +66,12 @@ use rayon::prelude::*;
 use smallvec::SmallVec;
 
 use super::policy::{HierarchicalPolicy, SubtaskPolicy};
-use super::ssp::{solve, SolveOptions, SspBuilder, GOAL};
+use super::ssp::{solve, solve_with_progress, SolveOptions, SspBuilder, GOAL};
 use crate::decompose::Hierarchy;
 use crate::error::Error;
 use crate::model::{Compiled, Delta, State, Value};
 use crate::numeric::{same_dist, CHUNK, SAME};
+use crate::progress::{Progress, Quiet};
 
 /// What is known of one projected pair `(u, a)` of variable `i` at an
 /// abstract state.
@@ -150,6 +151,17 @@ impl RegionModels {
     /// Read every valid, non-terminal (state, action) once, in parallel, for
     /// the subtasks that some multi-tasking action of `h` uses.
     pub fn analyse(cm: &Compiled, h: &Hierarchy, limit: u64) -> Result<RegionModels, Error> {
+        Self::analyse_with_progress(cm, h, limit, &Quiet)
+    }
+
+    /// [`RegionModels::analyse`], telling `progress` of the states read,
+    /// chunk by chunk, in a phase of the product's size.
+    pub fn analyse_with_progress(
+        cm: &Compiled,
+        h: &Hierarchy,
+        limit: u64,
+        progress: &dyn Progress,
+    ) -> Result<RegionModels, Error> {
         cm.check_limit(limit)?;
         let n = cm.num_vars();
         let actions = cm.num_actions();
@@ -197,6 +209,7 @@ impl RegionModels {
             .collect();
         // A few groups of chunks per thread, each folded into one table.
         let group = chunks.len().div_ceil(2 * threads).max(1);
+        progress.phase("region models", size);
         let slots = chunks
             .par_chunks(group)
             .map(|g| {
@@ -254,6 +267,7 @@ impl RegionModels {
                             }
                         }
                     }
+                    progress.advance(hi - lo);
                 }
                 slots
             })
@@ -356,8 +370,21 @@ pub fn solve_hierarchical(
     opts: &SolveOptions,
     limit: u64,
 ) -> Result<HierarchicalSolution, Error> {
+    solve_hierarchical_with_progress(cm, h, opts, limit, &Quiet)
+}
+
+/// [`solve_hierarchical`], telling `progress` of the region models' pass
+/// over the states and of the root's value iteration (the subtasks' solves
+/// are small and run in parallel, unreported).
+pub fn solve_hierarchical_with_progress(
+    cm: &Compiled,
+    h: &Hierarchy,
+    opts: &SolveOptions,
+    limit: u64,
+    progress: &dyn Progress,
+) -> Result<HierarchicalSolution, Error> {
     let t0 = Instant::now();
-    let rm = RegionModels::analyse(cm, h, limit)?;
+    let rm = RegionModels::analyse_with_progress(cm, h, limit, progress)?;
     let analyse_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let actions = cm.num_actions();
@@ -476,7 +503,7 @@ pub fn solve_hierarchical(
             root.action(m, cost + e.reward, e.outcomes.iter().copied());
         }
     }
-    let sol = solve(&root.finish(), &opts);
+    let sol = solve_with_progress(&root.finish(), &opts, progress);
     if sol.diverged {
         return Err(Error::Diverged {
             what: "the root of the hierarchy".to_string(),

@@ -41,6 +41,7 @@
 use std::collections::HashMap;
 
 use crate::numeric::{MAX_SWEEPS, SOLVE_TOLERANCE};
+use crate::progress::{sweeps_estimate, Progress, Quiet};
 
 /// The goal, as a successor.
 pub const GOAL: u32 = u32::MAX;
@@ -453,6 +454,12 @@ fn positive_cycle_possible(ssp: &Ssp) -> bool {
 /// Solve `ssp`: values, optionally a proper greedy policy, and how the
 /// iteration went.
 pub fn solve(ssp: &Ssp, opts: &SolveOptions) -> SspSolution {
+    solve_with_progress(ssp, opts, &Quiet)
+}
+
+/// [`solve`], telling `progress` of every sweep in a phase whose total is
+/// the estimate of [`sweeps_estimate`], revised after every sweep.
+pub fn solve_with_progress(ssp: &Ssp, opts: &SolveOptions, progress: &dyn Progress) -> SspSolution {
     let n = ssp.len();
     let ok = almost_sure(ssp);
     let doomed = ok.iter().filter(|&&k| !k).count();
@@ -468,6 +475,10 @@ pub fn solve(ssp: &Ssp, opts: &SolveOptions) -> SspSolution {
     let mut diverged = false;
     // The residual and the largest value at the start of the window.
     let mut window = (f64::INFINITY, f64::NEG_INFINITY);
+    progress.phase("value iteration", opts.max_sweeps as u64);
+    // The largest residual so far and its sweep: from 0 the residual first
+    // grows as values spread, then shrinks geometrically.
+    let mut peak = (0usize, f64::NAN);
     while !converged && sweeps < opts.max_sweeps {
         residual = 0.0;
         let forward = sweeps.is_multiple_of(2);
@@ -488,6 +499,13 @@ pub fn solve(ssp: &Ssp, opts: &SolveOptions) -> SspSolution {
         }
         sweeps += 1;
         converged = residual <= opts.tolerance;
+        if peak.1.is_nan() || residual > peak.1 {
+            peak = (sweeps, residual);
+        }
+        let since = sweeps - peak.0;
+        let left = sweeps_estimate(since + 1, peak.1, residual, opts.tolerance, opts.max_sweeps);
+        progress.estimate((peak.0 + left - 1).min(opts.max_sweeps) as u64);
+        progress.advance(1);
         if watch && !converged && sweeps.is_multiple_of(DIVERGENCE_WINDOW) {
             let top = live
                 .iter()
