@@ -49,10 +49,8 @@ fn floor() -> (u64, f64) {
     let mut choices = [[(0.0, 0usize); 4]; 4];
     for (k, &intended) in INTENDED.iter().enumerate() {
         choices[k][0] = (0.8, intended);
-        let mut j = 1;
-        for d in (0..4).filter(|&d| d != intended) {
+        for (j, d) in (1..).zip((0..4).filter(|&d| d != intended)) {
             choices[k][j] = (0.2 / 3.0, d);
-            j += 1;
         }
     }
     let mut pairs = 0u64;
