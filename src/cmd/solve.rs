@@ -8,7 +8,9 @@ use miette::Result;
 use porl::decompose::Choice;
 use porl::episode::End;
 use porl::solve::policy::evaluate;
-use porl::solve::{solve_flat, solve_hierarchical, FlatModel, SolveOptions};
+use porl::solve::{
+    solve_flat_with_progress, solve_hierarchical_with_progress, FlatModel, SolveOptions,
+};
 
 use crate::args::SolveArgs;
 use crate::cmd::error::CliError;
@@ -44,7 +46,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
     let h = super::decompose(&cm, Choice::Auto, limit)?;
     let decompose_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let hs = solve_hierarchical(&cm, &h, &opts)?;
+    let hs = solve_hierarchical_with_progress(&cm, &h, &opts, &super::Bar::default())?;
     let hier_secs = t1.elapsed().as_secs_f64();
     if !hs.converged {
         return Err(porl::Error::NotConverged {
@@ -79,7 +81,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
         None
     } else {
         let t2 = Instant::now();
-        let fs = solve_flat(&cm, &opts, limit)?;
+        let fs = solve_flat_with_progress(&cm, &opts, limit, &super::Bar::default())?;
         if !fs.converged {
             return Err(porl::Error::NotConverged {
                 what: "the flat model".to_string(),

@@ -66,11 +66,12 @@ use rayon::prelude::*;
 use smallvec::SmallVec;
 
 use super::policy::{HierarchicalPolicy, SubtaskPolicy};
-use super::ssp::{solve, SolveOptions, SspBuilder, GOAL};
+use super::ssp::{solve, solve_with_progress, SolveOptions, SspBuilder, GOAL};
 use crate::decompose::{Hierarchy, Rules, Slot, SubtaskRules};
 use crate::error::Error;
 use crate::model::{Compiled, Delta, State, Value};
 use crate::numeric::CHUNK;
+use crate::progress::{Progress, Quiet};
 
 /// The region MDPs of every needed subtask `(A, i, target)`: which actions
 /// are allowed at each value of the region, and what they do.
@@ -362,6 +363,18 @@ pub fn solve_hierarchical(
     h: &Hierarchy,
     opts: &SolveOptions,
 ) -> Result<HierarchicalSolution, Error> {
+    solve_hierarchical_with_progress(cm, h, opts, &Quiet)
+}
+
+/// [`solve_hierarchical`], telling `progress` of the root's value iteration
+/// (the region models from the rules and the subtasks' solves are small and
+/// unreported).
+pub fn solve_hierarchical_with_progress(
+    cm: &Compiled,
+    h: &Hierarchy,
+    opts: &SolveOptions,
+    progress: &dyn Progress,
+) -> Result<HierarchicalSolution, Error> {
     let t0 = Instant::now();
     let rm = RegionModels::from_rules(cm, h)?;
     let analyse_secs = t0.elapsed().as_secs_f64();
@@ -482,7 +495,7 @@ pub fn solve_hierarchical(
             root.action(m, cost + e.reward, e.outcomes.iter().copied());
         }
     }
-    let sol = solve(&root.finish(), &opts);
+    let sol = solve_with_progress(&root.finish(), &opts, progress);
     if sol.diverged {
         return Err(Error::Diverged {
             what: "the root of the hierarchy".to_string(),
