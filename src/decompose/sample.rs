@@ -1,50 +1,94 @@
-//! Discovery from samples: random exploration through the sampler, as the
-//! paper does, then a significance test for stationarity.
+//! Discovery from samples: exploration through the sampler, as the paper
+//! does, then a test of homogeneity for stationarity.
 //!
-//! **Exploration.** Episodes start in a uniformly random valid, non-terminal
-//! state and take uniformly random actions until they terminate or reach
-//! [`SampleOptions::episode_steps`]. The walk is split over a fixed number of
-//! streams, each with its own generator seeded from `--seed`, so the result
-//! does not depend on how many threads run them.
+//! **Exploration.** One stream, seeded from `--seed`. Every primitive step
+//! is a call of the sampler from a state the explorer stands in, and every
+//! one counts against [`SampleOptions::steps`]. Episodes last at most
+//! [`SampleOptions::episode_steps`] steps and start either in a uniformly
+//! random valid, non-terminal state (the sampler's reset, as before) or, half
+//! the time once there are any, in a state that a rare outcome led to.
+//! Episodes are short (50 steps by default, 1,000 before) so that the
+//! contexts the walk itself seldom reaches (a value only the reset gives)
+//! still get samples: with 1,000 steps a fifth of the random small domains
+//! of `tests/sampled_agreement.rs` missed a context dependence. Three
+//! rules direct the walk, using only what the explorer has seen:
 //!
-//! **Stationarity test.** For a pair `(v, a)` of variable `i` and every other
-//! variable `j`, the samples are split by the value `w` of `s^j` (the
-//! context). A row `w` with at least [`SampleOptions::min_count`] samples is
-//! compared, symbol by symbol, with the pooled rest of the rows: with `k` of
-//! its `n` samples on a symbol whose rate in the rest is `q` (with a half
-//! count added to both, so an unseen symbol is never a certainty), the exact
-//! binomial tail `P(X >= k)` or `P(X <= k)` under `Binomial(n, q)` is
-//! computed. The pair is not stationary when any tail falls below
-//! [`SampleOptions::alpha`]. With a deterministic domain a single row whose
-//! only symbol never occurs elsewhere fails the test after a handful of
-//! samples.
+//! - **Untried actions first.** While the state space is small enough to
+//!   keep one bit per (state, action) ([`TRIED_STATES`]), the walk takes an
+//!   action it has never taken in the current state when there is one, and a
+//!   uniformly random action otherwise.
+//! - **Rare outcomes.** An outcome is rare when it gives a pair `(v, a)` of
+//!   some variable a projected value or a changed set it had not shown in its
+//!   first [`SampleOptions::rare_after`] samples (breakfast: `eat`
+//!   succeeding, a move that ends the episode). The state it happened in is
+//!   queued for a *revisit*: the explorer returns to it and takes every action
+//!   there [`SampleOptions::revisits`] times. The state it led to joins the
+//!   restart archive. Revisits take at most half of the steps so far.
+//!
+//! **Stationarity test.** For each pair `(v, a)` of variable `i` that has
+//! shown two or more projected values, and for each *context family* — each
+//! other variable alone, each two other variables jointly, and all the other
+//! variables jointly (the full context) — the samples form a contingency
+//! table: rows are the family's context values, columns the projected values.
+//! A family with more than [`JOINT_ROWS`] rows is left out (breakfast: the
+//! joint bowl–milk context of a cereal pair), so a dependence that only a
+//! left-out family shows is missed and counted as a disagreement.
+//!
+//! The test of homogeneity treats every row as an estimate. It is a
+//! sequential likelihood-ratio test in the form of universal inference
+//! (Wasserman, Ramdas and Balakrishnan, 2020): as the samples arrive, each is
+//! predicted from its own row's counts so far, shrunk towards the pooled
+//! counts, `q(x) = (n_rx + β p̄(x)) / (n_r + β)` with `p̄(x) = (N_x + γ) /
+//! (N + Kγ)`, `K` the variable's values plus "left the space", `γ = 1/(2K)`,
+//! and the product of these predictions is averaged over `β ∈ {1, 8, 64,
+//! 512}`. Dividing by the likelihood of all the samples under the single
+//! best common distribution (the pooled frequencies) gives a statistic `E`
+//! with `P(E ≥ 1/α') ≤ α'` whenever the pair is stationary, at every sample
+//! count, however the contexts were visited, and at whatever step the
+//! exploration stops (Ville's inequality): no minimum count and no
+//! asymptotic distribution are needed, and the directed exploration above
+//! does not invalidate it. The counts start when a pair first shows its
+//! second value (before that every row holds one value).
+//!
+//! **Error control.** The pair is not stationary when `E ≥ m/α` for some
+//! family, `m` being the number of (pair, family) tests the run could make
+//! (every pair of every variable times its families) and `α` =
+//! [`SampleOptions::alpha`]: by Bonferroni, the chance that a run calls any
+//! stationary pair non-stationary is at most `α` (family-wise). The price is
+//! power: a row needs several samples that the pooled counts make unlikely
+//! (breakfast's `eat` needs about ten successes beside the thousands of
+//! failures, which the revisits supply).
 //!
 //! Exits and edges come from the sampled outcomes exactly as in the exact
 //! path.
 
+use std::collections::VecDeque;
+
 use rand::Rng;
-use rayon::prelude::*;
 use smallvec::SmallVec;
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
 use crate::episode::PROGRESS_EVERY;
 use crate::error::Error;
-use crate::model::{rng, Compiled, Value};
-use crate::numeric::{binomial_cdf, binomial_sf, derive_seed, SeedUse};
+use crate::model::{rng, Compiled, Rng as ModelRng, State, Value};
+use crate::numeric::{derive_seed, SeedUse};
 
 /// Settings of the sampled discovery.
 #[derive(Clone, Copy, Debug)]
 pub struct SampleOptions {
-    /// Total primitive steps of exploration.
+    /// Total primitive steps of exploration, revisits included.
     pub steps: u64,
     pub seed: u64,
     /// Longest exploration episode before a restart.
     pub episode_steps: u64,
-    /// Smallest row count the stationarity test reads.
-    pub min_count: u32,
-    /// Significance level of each binomial tail test.
+    /// Family-wise error bound: the chance that one run calls any
+    /// stationary pair non-stationary.
     pub alpha: f64,
+    /// How many times a revisit takes each action.
+    pub revisits: u32,
+    /// Samples a pair must have had before a new outcome of it is rare.
+    pub rare_after: u32,
 }
 
 impl SampleOptions {
@@ -53,9 +97,10 @@ impl SampleOptions {
         SampleOptions {
             steps,
             seed,
-            episode_steps: 1000,
-            min_count: 10,
-            alpha: 1e-9,
+            episode_steps: 50,
+            alpha: 1e-3,
+            revisits: 100,
+            rare_after: 64,
         }
     }
 }
@@ -63,101 +108,178 @@ impl SampleOptions {
 /// Most distinct projected symbols one pair may show under sampling.
 const SYMBOLS: usize = 8;
 
-/// Independent exploration streams (fixed, so results do not depend on the
-/// number of threads).
-const STREAMS: u64 = 8;
+/// The largest context family the test reads, in rows.
+pub const JOINT_ROWS: usize = 4096;
 
-/// Counts of one stream.
+/// The largest state space whose (state, action) pairs the explorer marks
+/// as tried.
+pub const TRIED_STATES: u128 = 1 << 23;
+
+/// Shrinkage weights of a row's prediction towards the pooled counts.
+const BETAS: [f64; 4] = [1.0, 8.0, 64.0, 512.0];
+
+/// Most states waiting for a revisit, and most restart states kept.
+const QUEUE_MAX: usize = 4096;
+const ARCHIVE_MAX: usize = 4096;
+
+/// One context family of variable `i`: the other variables it reads.
+#[derive(Clone, Debug)]
+struct Family {
+    /// `(variable, stride)`: the row is `Σ value · stride`.
+    vars: SmallVec<[(usize, usize); 4]>,
+    rows: usize,
+    /// Where its rows begin inside a pair's block of cells.
+    offset: usize,
+}
+
+/// The context families of variable `i` (see the module documentation).
+fn families(cm: &Compiled, i: usize) -> Vec<Family> {
+    let others: Vec<usize> = (0..cm.num_vars()).filter(|&j| j != i).collect();
+    let mut sets: Vec<Vec<usize>> = others.iter().map(|&j| vec![j]).collect();
+    if others.len() >= 2 {
+        for (x, &j) in others.iter().enumerate() {
+            for &k in &others[x + 1..] {
+                sets.push(vec![j, k]);
+            }
+        }
+    }
+    if others.len() >= 3 {
+        sets.push(others.clone());
+    }
+    let mut offset = 0;
+    let mut out = Vec::new();
+    for set in sets {
+        let mut rows = 1usize;
+        let mut vars = SmallVec::new();
+        let mut fits = true;
+        for &j in set.iter().rev() {
+            vars.push((j, rows));
+            match rows.checked_mul(cm.space.radix(j) as usize) {
+                Some(r) if r <= JOINT_ROWS => rows = r,
+                _ => {
+                    fits = false;
+                    break;
+                }
+            }
+        }
+        if fits {
+            out.push(Family { vars, rows, offset });
+            offset += rows * SYMBOLS;
+        }
+    }
+    out
+}
+
+const NO_SLOT: u32 = u32::MAX;
+
+/// The counts of the exploration.
 ///
 /// Per-context rows are kept only for pairs that have shown two or more
-/// projected symbols: a pair with a single symbol is stationary whatever
-/// the context. Rows start counting when the second symbol appears; the
-/// samples before that are all of one symbol in every context, so leaving
-/// them out does not bias a row against the rest.
+/// projected symbols: a pair with a single symbol is stationary whatever the
+/// context.
 struct Tally {
     actions: usize,
     pairs: Vec<Vec<PairEvidence>>,
     /// `symbols[i][pair]`: symbols in first-seen order.
     symbols: Vec<Vec<SmallVec<[Value; SYMBOLS]>>>,
-    /// `start[i][pair]`: offset of the pair's rows in `arena[i]`, or
-    /// `NO_ROWS`. A pair's rows are, for every other variable `j` in order,
-    /// `radix_j * SYMBOLS` counts by (value of j, symbol).
-    start: Vec<Vec<usize>>,
-    arena: Vec<Vec<u32>>,
-    /// `offset[i][j]`: where variable j's rows begin inside a pair's block.
-    offset: Vec<Vec<usize>>,
-    block: Vec<usize>,
     /// `counts[i][pair][k]`: samples of symbol slot `k`, pooled over contexts.
     counts: Vec<Vec<[u32; SYMBOLS]>>,
     /// `internal[i][pair]`: samples that changed no other variable and did
     /// not terminate, and the sum of their rewards.
     internal: Vec<Vec<(u32, f64)>>,
+    fams: Vec<Vec<Family>>,
+    /// Cells of one pair's rows, per variable.
+    block: Vec<usize>,
+    /// `slot[i][pair]`: the pair's index into `rows`, `since` and `evidence`
+    /// of variable `i`, or `NO_SLOT`.
+    slot: Vec<Vec<u32>>,
+    rows: Vec<Vec<u32>>,
+    /// Pooled counts of the predicted samples (every sample after the one
+    /// that opened the rows).
+    since: Vec<Vec<[u32; SYMBOLS]>>,
+    /// Log-predictions so far, `BETAS.len()` per family.
+    evidence: Vec<Vec<f64>>,
     /// The first variable with a pair that showed too many symbols.
     overflow: Option<usize>,
-    /// Context-row counts this stream may hold (its share of the memory
-    /// budget), and whether a pair was refused its rows for want of it.
-    row_budget: usize,
+    /// Bytes the rows may take, bytes they take, and whether a pair was
+    /// refused its rows for want of room.
+    row_budget: u128,
+    row_bytes: u128,
     rows_refused: bool,
 }
 
-const NO_ROWS: usize = usize::MAX;
-
 impl Tally {
-    fn new(cm: &Compiled) -> Tally {
+    fn new(cm: &Compiled, row_budget: u128) -> Tally {
         let n = cm.num_vars();
         let actions = cm.num_actions();
         let per = |i: usize| cm.space.radix(i) as usize * actions;
-        let mut offset = vec![vec![NO_ROWS; n]; n];
-        let mut block = vec![0; n];
-        for i in 0..n {
-            for j in (0..n).filter(|&j| j != i) {
-                offset[i][j] = block[i];
-                block[i] += cm.space.radix(j) as usize * SYMBOLS;
-            }
-        }
+        let fams: Vec<Vec<Family>> = (0..n).map(|i| families(cm, i)).collect();
+        let block = fams
+            .iter()
+            .map(|f| f.iter().map(|f| f.rows * SYMBOLS).sum())
+            .collect();
         Tally {
             actions,
             pairs: (0..n)
                 .map(|i| vec![PairEvidence::default(); per(i)])
                 .collect(),
             symbols: (0..n).map(|i| vec![SmallVec::new(); per(i)]).collect(),
-            start: (0..n).map(|i| vec![NO_ROWS; per(i)]).collect(),
-            arena: vec![Vec::new(); n],
-            offset,
-            block,
             counts: (0..n).map(|i| vec![[0; SYMBOLS]; per(i)]).collect(),
             internal: (0..n).map(|i| vec![(0, 0.0); per(i)]).collect(),
+            fams,
+            block,
+            slot: (0..n).map(|i| vec![NO_SLOT; per(i)]).collect(),
+            rows: vec![Vec::new(); n],
+            since: vec![Vec::new(); n],
+            evidence: vec![Vec::new(); n],
             overflow: None,
-            row_budget: usize::MAX,
+            row_budget,
+            row_bytes: 0,
             rows_refused: false,
         }
     }
 
-    /// The rows block of pair `idx` of variable `i`, allocated on first use.
-    fn rows_of(&mut self, i: usize, idx: usize) -> Option<usize> {
-        if self.start[i][idx] == NO_ROWS {
-            let held: usize = self.arena.iter().map(Vec::len).sum();
-            if held + self.block[i] > self.row_budget {
+    /// The (state, action) tests one run could make: every pair of every
+    /// variable, times its families.
+    fn tests(&self) -> u64 {
+        (0..self.pairs.len())
+            .map(|i| (self.pairs[i].len() * self.fams[i].len()) as u64)
+            .sum::<u64>()
+            .max(1)
+    }
+
+    /// The slot of pair `idx` of variable `i`, allocated on first use.
+    fn slot_of(&mut self, i: usize, idx: usize) -> Option<usize> {
+        if self.slot[i][idx] == NO_SLOT {
+            let nf = self.fams[i].len();
+            let bytes = (self.block[i] * 4 + nf * BETAS.len() * 8 + SYMBOLS * 4) as u128;
+            if self.row_bytes + bytes > self.row_budget {
                 self.rows_refused = true;
                 return None;
             }
-            self.start[i][idx] = self.arena[i].len();
-            let len = self.arena[i].len() + self.block[i];
-            self.arena[i].resize(len, 0);
+            self.row_bytes += bytes;
+            let k = self.since[i].len();
+            self.slot[i][idx] = k as u32;
+            self.since[i].push([0; SYMBOLS]);
+            let len = self.rows[i].len() + self.block[i];
+            self.rows[i].resize(len, 0);
+            let len = self.evidence[i].len() + nf * BETAS.len();
+            self.evidence[i].resize(len, 0.0);
         }
-        Some(self.start[i][idx])
+        Some(self.slot[i][idx] as usize)
     }
 
-    /// Bytes of one stream's fixed per-pair tables.
+    /// Bytes of the fixed per-pair tables.
     fn fixed_bytes(cm: &Compiled) -> u128 {
         let per_pair = std::mem::size_of::<PairEvidence>()
             + std::mem::size_of::<SmallVec<[Value; SYMBOLS]>>()
-            + std::mem::size_of::<usize>()
+            + std::mem::size_of::<u32>()
             + std::mem::size_of::<[u32; SYMBOLS]>()
             + std::mem::size_of::<(u32, f64)>();
         super::exact::pair_tables(cm, per_pair)
     }
 
+    /// Count one sample; whether it was rare (see the module docs).
     fn observe(
         &mut self,
         values: &[Value],
@@ -165,7 +287,8 @@ impl Tally {
         next: Option<&[Value]>,
         terminal: bool,
         reward: f64,
-    ) {
+        rare_after: u32,
+    ) -> bool {
         let changed = match (terminal, next) {
             (true, _) | (false, None) => ChangedSet::ALL,
             (false, Some(nx)) => ChangedSet(
@@ -177,19 +300,29 @@ impl Tally {
                     .fold(0u64, |b, (j, _)| b | 1 << j),
             ),
         };
+        let mut rare = false;
         for (i, &v) in values.iter().enumerate() {
             let idx = v as usize * self.actions + a;
             let sym = next.map_or(LEFT, |nx| nx[i]);
+            let before: u32 = self.counts[i][idx].iter().sum();
             let ev = &mut self.pairs[i][idx];
             ev.seen = true;
+            let mut novel = false;
             if sym != v {
-                if sym != LEFT {
+                if sym != LEFT && !ev.next.contains(&sym) {
                     ev.add_next(sym);
+                    novel = true;
                 }
-                ev.add_change(changed);
+                if !ev.change_sets.contains(&changed) {
+                    ev.add_change(changed);
+                    novel = true;
+                }
             }
             if changed.has_other_than(i) {
-                ev.add_exit(changed);
+                if !ev.exit_sets.contains(&changed) {
+                    ev.add_exit(changed);
+                    novel = true;
+                }
             } else {
                 let e = &mut self.internal[i][idx];
                 e.0 += 1;
@@ -199,6 +332,7 @@ impl Tally {
             let k = match syms.iter().position(|&x| x == sym) {
                 Some(k) => k,
                 None if syms.len() < SYMBOLS => {
+                    novel = true;
                     syms.push(sym);
                     syms.len() - 1
                 }
@@ -207,133 +341,161 @@ impl Tally {
                     continue;
                 }
             };
+            rare |= novel && before >= rare_after;
             self.counts[i][idx][k] += 1;
             if self.symbols[i][idx].len() < 2 {
                 continue;
             }
-            let Some(base) = self.rows_of(i, idx) else {
+            // The sample that opens the rows is chosen by its own value (the
+            // pair's first second symbol): it joins the rows as a past count
+            // but is neither predicted nor part of the null likelihood.
+            let opens = self.slot[i][idx] == NO_SLOT;
+            let Some(slot) = self.slot_of(i, idx) else {
                 continue;
             };
-            let arena = &mut self.arena[i];
-            for (j, &w) in values.iter().enumerate() {
-                if j != i {
-                    arena[base + self.offset[i][j] + w as usize * SYMBOLS + k] += 1;
+            self.count_rows(i, slot, values, k, !opens);
+        }
+        rare
+    }
+
+    /// Predict symbol slot `k` in each family's row (when `predict`), then
+    /// count it.
+    fn count_rows(&mut self, i: usize, slot: usize, values: &[Value], k: usize, predict: bool) {
+        let alphabet = self.pairs[i].len() / self.actions + 1;
+        let gamma = 0.5 / alphabet as f64;
+        let since = &mut self.since[i][slot];
+        let pooled: u32 = since.iter().sum();
+        let pbar = (since[k] as f64 + gamma) / (pooled as f64 + alphabet as f64 * gamma);
+        let base = slot * self.block[i];
+        let nf = self.fams[i].len();
+        let evidence =
+            &mut self.evidence[i][slot * nf * BETAS.len()..(slot + 1) * nf * BETAS.len()];
+        for (f, fam) in self.fams[i].iter().enumerate() {
+            let row: usize = fam
+                .vars
+                .iter()
+                .map(|&(j, stride)| values[j] as usize * stride)
+                .sum();
+            let at = base + fam.offset + row * SYMBOLS;
+            let cells = &mut self.rows[i][at..at + SYMBOLS];
+            let n: u32 = cells.iter().sum();
+            let c = cells[k] as f64;
+            if predict {
+                for (e, &beta) in evidence[f * BETAS.len()..].iter_mut().zip(&BETAS) {
+                    *e += ((c + beta * pbar) / (n as f64 + beta)).ln();
                 }
             }
+            cells[k] += 1;
+        }
+        if predict {
+            since[k] += 1;
         }
     }
 
-    /// The rows of pair `idx` of variable `i`, one slice per other variable.
-    fn rows(&self, i: usize, idx: usize) -> Vec<&[u32]> {
-        let base = self.start[i][idx];
-        if base == NO_ROWS {
-            return Vec::new();
+    /// Whether pair `idx` of variable `i` shows a context dependence at
+    /// the threshold `ln(m/α)`.
+    fn depends_on_context(&self, i: usize, idx: usize, threshold: f64) -> bool {
+        let slot = self.slot[i][idx];
+        if slot == NO_SLOT {
+            return false;
         }
-        let n = self.offset.len();
-        (0..n)
-            .filter(|&j| j != i)
-            .map(|j| {
-                let lo = base + self.offset[i][j];
-                let len = if let Some(next) = (j + 1..n).find(|&k| k != i) {
-                    self.offset[i][next] - self.offset[i][j]
-                } else {
-                    self.block[i] - self.offset[i][j]
-                };
-                &self.arena[i][lo..lo + len]
-            })
-            .collect()
-    }
-
-    /// Fold another stream in: symbol slots are remapped by value.
-    fn merge(mut self, other: Tally) -> Tally {
-        self.overflow = self.overflow.or(other.overflow);
-        self.rows_refused |= other.rows_refused;
-        // The merged rows are the union of the streams' rows, which their
-        // own shares bound already.
-        self.row_budget = usize::MAX;
-        for i in 0..self.pairs.len() {
-            for idx in 0..self.pairs[i].len() {
-                if !other.pairs[i][idx].seen {
-                    continue;
-                }
-                self.pairs[i][idx].absorb(&other.pairs[i][idx]);
-                let (n, r) = other.internal[i][idx];
-                self.internal[i][idx].0 += n;
-                self.internal[i][idx].1 += r;
-                let mut map = [usize::MAX; SYMBOLS];
-                for (k, &sym) in other.symbols[i][idx].iter().enumerate() {
-                    let syms = &mut self.symbols[i][idx];
-                    map[k] = match syms.iter().position(|&x| x == sym) {
-                        Some(m) => m,
-                        None if syms.len() < SYMBOLS => {
-                            syms.push(sym);
-                            syms.len() - 1
-                        }
-                        None => {
-                            self.overflow.get_or_insert(i);
-                            usize::MAX
-                        }
-                    };
-                }
-                for (k, &c) in other.counts[i][idx].iter().enumerate() {
-                    if c > 0 && map[k] != usize::MAX {
-                        self.counts[i][idx][map[k]] += c;
-                    }
-                }
-                let theirs = other.start[i][idx];
-                if theirs == NO_ROWS {
-                    continue;
-                }
-                let base = self.rows_of(i, idx).expect("no budget while merging");
-                for cell in 0..self.block[i] {
-                    let count = other.arena[i][theirs + cell];
-                    let k = cell % SYMBOLS;
-                    if count > 0 && map[k] != usize::MAX {
-                        self.arena[i][base + cell - k + map[k]] += count;
-                    }
-                }
-            }
-        }
-        self
+        let slot = slot as usize;
+        let since = &self.since[i][slot];
+        let pooled: f64 = since.iter().map(|&c| c as f64).sum();
+        let null: f64 = since
+            .iter()
+            .filter(|&&c| c > 0)
+            .map(|&c| c as f64 * (c as f64 / pooled).ln())
+            .sum();
+        let nf = self.fams[i].len();
+        let evidence = &self.evidence[i][slot * nf * BETAS.len()..(slot + 1) * nf * BETAS.len()];
+        evidence
+            .chunks(BETAS.len())
+            .any(|logs| log_mean_exp(logs) - null >= threshold)
     }
 }
 
-/// Whether the rows of one pair show a context dependence.
-fn depends_on_context(rows: &[&[u32]], symbols: usize, opts: &SampleOptions) -> bool {
-    for row in rows.iter().filter(|r| !r.is_empty()) {
-        let mut total = [0u64; SYMBOLS];
-        for (cell, &c) in row.iter().enumerate() {
-            total[cell % SYMBOLS] += c as u64;
-        }
-        let grand: u64 = total.iter().sum();
-        for w in 0..row.len() / SYMBOLS {
-            let counts = &row[w * SYMBOLS..(w + 1) * SYMBOLS];
-            let n: u64 = counts.iter().map(|&c| c as u64).sum();
-            if n < opts.min_count as u64 {
-                continue;
-            }
-            let rest_n = grand - n;
-            for k in 0..symbols {
-                let kk = counts[k] as u64;
-                let q = (total[k] - kk) as f64 + 0.5;
-                let q = (q / (rest_n as f64 + 1.0)).clamp(0.0, 1.0);
-                // Within three standard deviations of its expectation a
-                // count is never significant at the levels used here: skip
-                // the exact tail.
-                let mean = n as f64 * q;
-                let sd = (mean * (1.0 - q)).sqrt();
-                if (kk as f64 - mean).abs() <= 3.0 * sd {
-                    continue;
+/// `ln(mean(exp(x)))`, without overflow.
+fn log_mean_exp(xs: &[f64]) -> f64 {
+    let m = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let s: f64 = xs.iter().map(|&x| (x - m).exp()).sum();
+    m + (s / xs.len() as f64).ln()
+}
+
+/// The explorer: the tally, the tried marks, the revisit queue and the
+/// restart archive.
+struct Explorer<'a> {
+    cm: &'a Compiled,
+    opts: &'a SampleOptions,
+    tally: Tally,
+    /// `tried[s]`: bit `a` set once action `a` was taken in state `s`.
+    tried: Option<Vec<u64>>,
+    queue: VecDeque<State>,
+    archive: Vec<State>,
+    values: Vec<Value>,
+    next: Vec<Value>,
+    done: u64,
+}
+
+impl Explorer<'_> {
+    /// The action to take in `s`: an untried one when known, else uniform.
+    fn pick(&self, s: State, g: &mut ModelRng) -> usize {
+        let na = self.cm.num_actions();
+        if let Some(tried) = &self.tried {
+            let all = if na == 64 { u64::MAX } else { (1u64 << na) - 1 };
+            let mut open = all & !tried[s as usize];
+            let count = open.count_ones();
+            if count > 0 {
+                for _ in 0..g.gen_range(0..count) {
+                    open &= open - 1;
                 }
-                let upper = binomial_sf(kk, n, q);
-                let lower = binomial_cdf(kk, n, q);
-                if upper.min(lower) < opts.alpha {
-                    return true;
-                }
+                return open.trailing_zeros() as usize;
             }
         }
+        g.gen_range(0..na)
     }
-    false
+
+    /// One primitive step of `a` from non-terminal `s`, counted; the next
+    /// state when the episode goes on.
+    fn step(&mut self, s: State, a: usize, g: &mut ModelRng) -> Option<State> {
+        let cm = self.cm;
+        cm.space.decode(s, &mut self.values);
+        let d = cm.sample_delta(s, &self.values, a, g);
+        let t_next = (!d.left).then(|| cm.apply(s, &self.values, &d.changes));
+        if !d.left {
+            self.next.copy_from_slice(&self.values);
+            for &(j, x) in &d.changes {
+                self.next[j] = x;
+            }
+        }
+        let rare = self.tally.observe(
+            &self.values,
+            a,
+            (!d.left).then_some(self.next.as_slice()),
+            d.terminal,
+            d.reward,
+            self.opts.rare_after,
+        );
+        if let Some(tried) = &mut self.tried {
+            tried[s as usize] |= 1 << a;
+        }
+        self.done += 1;
+        let going = t_next.filter(|_| !d.terminal);
+        if rare {
+            if self.queue.len() < QUEUE_MAX {
+                self.queue.push_back(s);
+            }
+            if let Some(nx) = going {
+                if self.archive.len() < ARCHIVE_MAX {
+                    self.archive.push(nx);
+                } else {
+                    let k = g.gen_range(0..ARCHIVE_MAX);
+                    self.archive[k] = nx;
+                }
+            }
+        }
+        going
+    }
 }
 
 /// Explore with the sampler, then derive the evidence.
@@ -379,74 +541,75 @@ pub fn discover_sampled_with_models(
     opts: &SampleOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Evidence, VarModels), Error> {
-    let per_stream = opts.steps / STREAMS;
-    let extra = opts.steps % STREAMS;
-    // Every stream's tables are alive until the merge, and one more.
-    let fixed = (STREAMS as u128 + 1) * Tally::fixed_bytes(cm);
+    let fixed = Tally::fixed_bytes(cm);
     Error::check_memory(cm, "sampled discovery's count tables", fixed)?;
-    // The streams' rows, then their union in the merge.
-    let rows = (cm.memory_budget as u128 - fixed) / (2 * STREAMS as u128) / 4;
-    let row_budget = usize::try_from(rows).unwrap_or(usize::MAX);
-    let mut tally = (0..STREAMS)
-        .into_par_iter()
-        .map(|k| {
-            let mut tally = Tally::new(cm);
-            tally.row_budget = row_budget;
-            let mut g = rng(derive_seed(opts.seed, SeedUse::Exploration, k));
-            let budget = per_stream + u64::from(k < extra);
-            let mut done = 0u64;
-            let mut values = vec![0; cm.num_vars()];
-            let mut next = vec![0; cm.num_vars()];
-            while done < budget {
-                let Some(mut s) = cm.sample_any(&mut g) else {
-                    return Err(Error::NothingToExplore);
-                };
-                let mut len = 0;
-                while done < budget && len < opts.episode_steps {
-                    let a = g.gen_range(0..cm.num_actions());
-                    cm.space.decode(s, &mut values);
-                    let d = cm.sample_delta(s, &values, a, &mut g);
-                    let t_next = (!d.left).then(|| cm.apply(s, &values, &d.changes));
-                    if !d.left {
-                        next.copy_from_slice(&values);
-                        for &(j, x) in &d.changes {
-                            next[j] = x;
+    let na = cm.num_actions();
+    let tried_bytes = cm.space.len() * 8;
+    let tried = (na <= 64
+        && cm.space.len() <= TRIED_STATES
+        && fixed + tried_bytes <= cm.memory_budget as u128)
+        .then(|| vec![0u64; cm.space.len() as usize]);
+    let used = fixed + if tried.is_some() { tried_bytes } else { 0 };
+    let mut ex = Explorer {
+        cm,
+        opts,
+        tally: Tally::new(cm, cm.memory_budget as u128 - used),
+        tried,
+        queue: VecDeque::new(),
+        archive: Vec::new(),
+        values: vec![0; cm.num_vars()],
+        next: vec![0; cm.num_vars()],
+        done: 0,
+    };
+    let mut g = rng(derive_seed(opts.seed, SeedUse::Exploration, 0));
+    let mut revisit_steps = 0u64;
+    let mut reported = 0u64;
+    let mut report = |done: u64| {
+        while done - reported >= PROGRESS_EVERY {
+            progress(PROGRESS_EVERY);
+            reported += PROGRESS_EVERY;
+        }
+    };
+    while ex.done < opts.steps {
+        if revisit_steps * 2 <= ex.done {
+            if let Some(s) = ex.queue.pop_front() {
+                let before = ex.done;
+                'revisit: for _ in 0..opts.revisits {
+                    for a in 0..na {
+                        if ex.done >= opts.steps {
+                            break 'revisit;
                         }
-                    }
-                    tally.observe(
-                        &values,
-                        a,
-                        (!d.left).then_some(next.as_slice()),
-                        d.terminal,
-                        d.reward,
-                    );
-                    let t = crate::model::Transition {
-                        next: t_next,
-                        reward: d.reward,
-                        terminal: d.terminal,
-                    };
-                    done += 1;
-                    len += 1;
-                    if done.is_multiple_of(PROGRESS_EVERY) {
-                        progress(PROGRESS_EVERY);
-                    }
-                    match (t.terminal, t.next) {
-                        (false, Some(nx)) => s = nx,
-                        _ => break,
+                        ex.step(s, a, &mut g);
                     }
                 }
+                revisit_steps += ex.done - before;
+                report(ex.done);
+                continue;
             }
-            progress(done % PROGRESS_EVERY);
-            Ok(tally)
-        })
-        .collect::<Result<Vec<Tally>, Error>>()?
-        .into_iter()
-        .reduce(Tally::merge)
-        .expect("STREAMS > 0");
+        }
+        let start = if !ex.archive.is_empty() && g.gen_bool(0.5) {
+            ex.archive[g.gen_range(0..ex.archive.len())]
+        } else {
+            cm.sample_any(&mut g).ok_or(Error::NothingToExplore)?
+        };
+        let mut s = start;
+        let mut len = 0;
+        while ex.done < opts.steps && len < opts.episode_steps {
+            let a = ex.pick(s, &mut g);
+            len += 1;
+            match ex.step(s, a, &mut g) {
+                Some(nx) => s = nx,
+                None => break,
+            }
+        }
+        report(ex.done);
+    }
+    progress(ex.done - reported);
+    let mut tally = ex.tally;
     if tally.rows_refused {
         return Err(Error::MemoryBudget {
             what: "sampled discovery's per-context counts".to_string(),
-            needed: fixed + 2 * STREAMS as u128 * (row_budget as u128 + 1) * 4,
+            needed: used + tally.row_bytes + 1,
             budget: cm.memory_budget,
         });
     }
@@ -484,15 +647,15 @@ pub fn discover_sampled_with_models(
             })
             .collect(),
     };
+    let threshold = (tally.tests() as f64 / opts.alpha).ln();
     let mut pairs = std::mem::take(&mut tally.pairs);
-    pairs.par_iter_mut().enumerate().for_each(|(i, ps)| {
+    for (i, ps) in pairs.iter_mut().enumerate() {
         for (idx, ev) in ps.iter_mut().enumerate() {
             if ev.seen {
-                let syms = tally.symbols[i][idx].len();
-                ev.stationary = !depends_on_context(&tally.rows(i, idx), syms, opts);
+                ev.stationary = !tally.depends_on_context(i, idx, threshold);
             }
         }
-    });
+    }
     let ev = Evidence {
         actions: cm.num_actions(),
         pairs,
@@ -506,11 +669,7 @@ pub fn discover_sampled_with_models(
 }
 
 /// The default exploration budget for `cm`: 100 steps per valid
-/// state-action pair, at least 10^6 and at most 4·10^9. That is enough for
-/// every bundled domain: breakfast needs between 5·10^8 and 10^9 steps to
-/// see its rarest exits (a slip into the sink beside it, with the milk in
-/// the fridge and the cereal eaten), and gets 1.313·10^9 (see
-/// docs/benchmarks.md).
+/// state-action pair, at least 10^6 and at most 4·10^9.
 pub fn default_explore_steps(cm: &Compiled) -> u64 {
     let pairs = (super::valid_count(cm) as u64).saturating_mul(cm.num_actions() as u64);
     pairs.saturating_mul(100).clamp(1_000_000, 4_000_000_000)
