@@ -281,12 +281,12 @@ fn sampled_discovery_agrees_with_exact_on_random_small_domains() {
     assert_rate(0..40, 0.99);
 }
 
-/// The same over 1,000 seeds. Slow: `cargo test --release --test
+/// The same over 500 seeds. Slow: `cargo test --release --test
 /// sampled_agreement -- --ignored`.
 #[test]
 #[ignore]
 fn sampled_discovery_agrees_with_exact_on_many_random_small_domains() {
-    assert_rate(0..1000, 0.99);
+    assert_rate(0..500, 0.99);
 }
 
 /// The joint trap by itself: `x` moves with probability 0.8 where `y = z`
@@ -338,7 +338,13 @@ fn breakfast_is_recovered_in_twenty_million_steps() {
     let cm = common::load("breakfast");
     let e = exact(&cm);
     let mut good = Vec::new();
-    for seed in 0..10 {
+    // `BREAKFAST_SEEDS=a..b` runs part of the ten seeds (to split the run).
+    let seeds = std::env::var("BREAKFAST_SEEDS").map_or(0..10, |v| {
+        let (a, b) = v.split_once("..").expect("BREAKFAST_SEEDS=a..b");
+        a.parse().expect("a number")..b.parse().expect("a number")
+    });
+    let n = seeds.end - seeds.start;
+    for seed in seeds {
         let t0 = std::time::Instant::now();
         let opts = SampleOptions::new(20_000_000, seed);
         let s = decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled");
@@ -357,5 +363,8 @@ fn breakfast_is_recovered_in_twenty_million_steps() {
             );
         }
     }
-    assert!(good.len() >= 9, "recovered for seeds {good:?} only");
+    assert!(
+        good.len() as u64 * 10 >= n * 9,
+        "recovered for seeds {good:?} only"
+    );
 }

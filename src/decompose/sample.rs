@@ -3,27 +3,41 @@
 //!
 //! **Exploration.** One stream, seeded from `--seed`. Every primitive step
 //! is a call of the sampler from a state the explorer stands in, and every
-//! one counts against [`SampleOptions::steps`]. Episodes last at most
+//! one counts against [`SampleOptions::steps`] (spec §10: exploration is
+//! experience). The explorer never reads the model's probabilities; it
+//! uses the simulator's reset to a chosen valid state, the factored state
+//! and what it has sampled. Episodes last at most
 //! [`SampleOptions::episode_steps`] steps and start either in a uniformly
-//! random valid, non-terminal state (the sampler's reset, as before) or, half
+//! random valid, non-terminal state (the sampler's reset) or, a quarter of
 //! the time once there are any, in a state that a rare outcome led to.
 //! Episodes are short (50 steps by default, 1,000 before) so that the
 //! contexts the walk itself seldom reaches (a value only the reset gives)
 //! still get samples: with 1,000 steps a fifth of the random small domains
-//! of `tests/sampled_agreement.rs` missed a context dependence. Three
-//! rules direct the walk, using only what the explorer has seen:
+//! of `tests/sampled_agreement.rs` missed a context dependence. Four rules
+//! direct the walk:
 //!
 //! - **Untried actions first.** While the state space is small enough to
 //!   keep one bit per (state, action) ([`TRIED_STATES`]), the walk takes an
 //!   action it has never taken in the current state when there is one, and a
-//!   uniformly random action otherwise.
+//!   uniformly random action otherwise; an episode ends early when it
+//!   reaches a state where every action was tried. The steps thus go to
+//!   untried (state, action) pairs until nearly all were tried once, and
+//!   after that to uniformly random states.
 //! - **Rare outcomes.** An outcome is rare when it gives a pair `(v, a)` of
 //!   some variable a projected value or a changed set it had not shown in its
 //!   first [`SampleOptions::rare_after`] samples (breakfast: `eat`
 //!   succeeding, a move that ends the episode). The state it happened in is
 //!   queued for a *revisit*: the explorer returns to it and takes every action
 //!   there [`SampleOptions::revisits`] times. The state it led to joins the
-//!   restart archive. Revisits take at most half of the steps so far.
+//!   restart archive.
+//! - **Probes around new exits.** When the rare outcome is a new exit set of
+//!   some pair, every valid, non-terminal state that differs in one variable
+//!   from the state it happened in, or from the state it led to (terminal or
+//!   not), is queued for a *probe*: each action [`SampleOptions::probes`]
+//!   times. Breakfast: the bowl slipping into the sink with the milk in the
+//!   fridge puts the milk beside the fridge, and the bowl on the sink's
+//!   other side, in the queue.
+//! - Revisits and probes take at most half of the steps so far.
 //!
 //! **Stationarity test.** For each pair `(v, a)` of variable `i` that has
 //! shown two or more projected values, and for each *context family* — each
@@ -89,6 +103,8 @@ pub struct SampleOptions {
     pub revisits: u32,
     /// Samples a pair must have had before a new outcome of it is rare.
     pub rare_after: u32,
+    /// How many times a probe takes each action.
+    pub probes: u32,
 }
 
 impl SampleOptions {
@@ -101,6 +117,7 @@ impl SampleOptions {
             alpha: 1e-3,
             revisits: 100,
             rare_after: 64,
+            probes: 2,
         }
     }
 }
@@ -118,8 +135,9 @@ pub const TRIED_STATES: u128 = 1 << 23;
 /// Shrinkage weights of a row's prediction towards the pooled counts.
 const BETAS: [f64; 4] = [1.0, 8.0, 64.0, 512.0];
 
-/// Most states waiting for a revisit, and most restart states kept.
-const QUEUE_MAX: usize = 4096;
+/// Most states waiting for a revisit or a probe, and most restart states
+/// kept.
+const QUEUE_MAX: usize = 1 << 16;
 const ARCHIVE_MAX: usize = 4096;
 
 /// One context family of variable `i`: the other variables it reads.
@@ -279,7 +297,8 @@ impl Tally {
         super::exact::pair_tables(cm, per_pair)
     }
 
-    /// Count one sample; whether it was rare (see the module docs).
+    /// Count one sample; whether it was rare, and whether it was rare by a
+    /// new exit set (see the module docs).
     fn observe(
         &mut self,
         values: &[Value],
@@ -288,7 +307,7 @@ impl Tally {
         terminal: bool,
         reward: f64,
         rare_after: u32,
-    ) -> bool {
+    ) -> (bool, bool) {
         let changed = match (terminal, next) {
             (true, _) | (false, None) => ChangedSet::ALL,
             (false, Some(nx)) => ChangedSet(
@@ -301,6 +320,7 @@ impl Tally {
             ),
         };
         let mut rare = false;
+        let mut rare_exit = false;
         for (i, &v) in values.iter().enumerate() {
             let idx = v as usize * self.actions + a;
             let sym = next.map_or(LEFT, |nx| nx[i]);
@@ -322,6 +342,7 @@ impl Tally {
                 if !ev.exit_sets.contains(&changed) {
                     ev.add_exit(changed);
                     novel = true;
+                    rare_exit |= before >= rare_after;
                 }
             } else {
                 let e = &mut self.internal[i][idx];
@@ -355,7 +376,7 @@ impl Tally {
             };
             self.count_rows(i, slot, values, k, !opens);
         }
-        rare
+        (rare, rare_exit)
     }
 
     /// Predict symbol slot `k` in each family's row (when `predict`), then
@@ -430,7 +451,8 @@ struct Explorer<'a> {
     tally: Tally,
     /// `tried[s]`: bit `a` set once action `a` was taken in state `s`.
     tried: Option<Vec<u64>>,
-    queue: VecDeque<State>,
+    /// States to revisit or probe, each with how often to take each action.
+    queue: VecDeque<(State, u32)>,
     archive: Vec<State>,
     values: Vec<Value>,
     next: Vec<Value>,
@@ -438,6 +460,33 @@ struct Explorer<'a> {
 }
 
 impl Explorer<'_> {
+    /// Queue a probe of every valid, non-terminal state that differs from
+    /// `s` in one variable.
+    fn probe_around(&mut self, s: State) {
+        let space = &self.cm.space;
+        for j in 0..self.cm.num_vars() {
+            let here = space.get(s, j);
+            for w in 0..space.radix(j) as Value {
+                if self.queue.len() >= QUEUE_MAX {
+                    return;
+                }
+                let t = space.set(s, j, w);
+                if w != here && self.cm.is_valid(t) && !self.cm.is_terminal(t) {
+                    self.queue.push_back((t, self.opts.probes));
+                }
+            }
+        }
+    }
+
+    /// Whether every action was tried in `s` (never, without tried marks).
+    fn all_tried(&self, s: State) -> bool {
+        let na = self.cm.num_actions();
+        let all = if na == 64 { u64::MAX } else { (1u64 << na) - 1 };
+        self.tried
+            .as_ref()
+            .is_some_and(|tried| tried[s as usize] & all == all)
+    }
+
     /// The action to take in `s`: an untried one when known, else uniform.
     fn pick(&self, s: State, g: &mut ModelRng) -> usize {
         let na = self.cm.num_actions();
@@ -468,7 +517,7 @@ impl Explorer<'_> {
                 self.next[j] = x;
             }
         }
-        let rare = self.tally.observe(
+        let (rare, rare_exit) = self.tally.observe(
             &self.values,
             a,
             (!d.left).then_some(self.next.as_slice()),
@@ -483,7 +532,13 @@ impl Explorer<'_> {
         let going = t_next.filter(|_| !d.terminal);
         if rare {
             if self.queue.len() < QUEUE_MAX {
-                self.queue.push_back(s);
+                self.queue.push_back((s, self.opts.revisits));
+            }
+            if rare_exit {
+                self.probe_around(s);
+                if let Some(nx) = t_next {
+                    self.probe_around(nx);
+                }
             }
             if let Some(nx) = going {
                 if self.archive.len() < ARCHIVE_MAX {
@@ -572,9 +627,9 @@ pub fn discover_sampled_with_models(
     };
     while ex.done < opts.steps {
         if revisit_steps * 2 <= ex.done {
-            if let Some(s) = ex.queue.pop_front() {
+            if let Some((s, reps)) = ex.queue.pop_front() {
                 let before = ex.done;
-                'revisit: for _ in 0..opts.revisits {
+                'revisit: for _ in 0..reps {
                     for a in 0..na {
                         if ex.done >= opts.steps {
                             break 'revisit;
@@ -587,7 +642,7 @@ pub fn discover_sampled_with_models(
                 continue;
             }
         }
-        let start = if !ex.archive.is_empty() && g.gen_bool(0.5) {
+        let start = if !ex.archive.is_empty() && g.gen_bool(0.25) {
             ex.archive[g.gen_range(0..ex.archive.len())]
         } else {
             cm.sample_any(&mut g).ok_or(Error::NothingToExplore)?
@@ -598,8 +653,8 @@ pub fn discover_sampled_with_models(
             let a = ex.pick(s, &mut g);
             len += 1;
             match ex.step(s, a, &mut g) {
-                Some(nx) => s = nx,
-                None => break,
+                Some(nx) if !ex.all_tried(nx) => s = nx,
+                _ => break,
             }
         }
         report(ex.done);
