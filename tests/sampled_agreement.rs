@@ -281,8 +281,8 @@ fn sampled_discovery_agrees_with_exact_on_random_small_domains() {
     assert_rate(0..40, 0.99);
 }
 
-/// The same over 500 seeds. Slow: `cargo test --release --test
-/// sampled_agreement -- --ignored`.
+/// The same over 500 seeds. Slow: `cargo test --test sampled_agreement --
+/// --ignored many`.
 #[test]
 #[ignore]
 fn sampled_discovery_agrees_with_exact_on_many_random_small_domains() {
@@ -331,7 +331,8 @@ fn traps_of_the_old_test_stay_stationary() {
 
 /// Sample efficiency (issue 12): breakfast's exact hierarchy from 2·10^7
 /// exploration steps, revisits included, for at least 9 of 10 seeds. Slow:
-/// `cargo test --release --test sampled_agreement -- --ignored breakfast`.
+/// `cargo test --test sampled_agreement -- --ignored breakfast`
+/// (about 45 s of CPU per seed).
 #[test]
 #[ignore]
 fn breakfast_is_recovered_in_twenty_million_steps() {
