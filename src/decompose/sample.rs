@@ -94,7 +94,7 @@ pub struct SampleOptions {
     /// Total primitive steps of exploration, revisits included.
     pub steps: u64,
     pub seed: u64,
-    /// Longest exploration episode before a restart.
+    /// Longest exploration episode before a restart (at least one step).
     pub episode_steps: u64,
     /// Family-wise error bound: the chance that one run calls any
     /// stationary pair non-stationary.
@@ -649,7 +649,7 @@ pub fn discover_sampled_with_models(
         };
         let mut s = start;
         let mut len = 0;
-        while ex.done < opts.steps && len < opts.episode_steps {
+        while ex.done < opts.steps && len < opts.episode_steps.max(1) {
             let a = ex.pick(s, &mut g);
             len += 1;
             match ex.step(s, a, &mut g) {
