@@ -60,8 +60,9 @@ def measure(porl, runs):
                 row[name + "_rss"] = statistics.median(r[1] for r in rs)
                 row[name + "_out"] = rs[0][2]
             out = row["compile_out"]
-            row["states"] = int(re.search(r"(\d+) states", field(out, "states") or out).group(1))
-            row["entries"] = int(re.search(r"total\s+(\d+)", out).group(1)) if re.search(r"total\s+(\d+)", out) else 0
+            check = subprocess.run([porl, "check", path], capture_output=True, text=True, check=True).stdout
+            row["states"] = int(field(check, "valid states |S|").replace(",", ""))
+            row["entries"] = int(re.search(r"^\s*total\s+(\d+)", out, re.M).group(1))
             rows.append(row)
             print(f"K={k} done", file=sys.stderr)
     return rows

@@ -47,6 +47,20 @@ use crate::numeric::same_dist;
 /// A projected next-value distribution, sorted by symbol.
 type Dist = SmallVec<[(Value, f64); 4]>;
 
+/// A factor before its bits: its variables, size and codes.
+type FactorSpec = (Vec<usize>, u32, Option<Vec<Vec<Value>>>);
+
+/// Current values an effect changes alike: the set, the changed variables,
+/// the new factor value (`None` when the new code names no cell).
+type Group = (Bdd, u64, Option<u32>);
+
+/// A combination of groups being extended: depth, condition, changed
+/// variables, and the factor values fixed so far.
+type Partial = (usize, Bdd, u64, Vec<(usize, u32)>);
+
+/// Per variable, the values a set of states takes.
+type VarValues = Vec<Vec<Value>>;
+
 /// One factor of the state: a plain variable, or an encoded object.
 #[derive(Clone, Debug)]
 struct Factor {
@@ -109,7 +123,7 @@ impl<'a> Rules<'a> {
                 }
             }
         }
-        let mut specs: Vec<(Vec<usize>, u32, Option<Vec<Vec<Value>>>)> = Vec::new();
+        let mut specs: Vec<FactorSpec> = Vec::new();
         let mut done = vec![false; n];
         for i in 0..n {
             if done[i] {
@@ -666,7 +680,7 @@ impl<'a> Rules<'a> {
     /// How one effect can change one factor: the groups of current values
     /// that it changes alike, as `(set of values, changed variables, new
     /// factor value)`, the new value `None` when it names no cell.
-    fn groups(&self, f: usize, assign: &[(usize, Value)]) -> Vec<(Bdd, u64, Option<u32>)> {
+    fn groups(&self, f: usize, assign: &[(usize, Value)]) -> Vec<Group> {
         let fac = &self.factors[f];
         match &fac.codes {
             None => {
@@ -768,7 +782,7 @@ impl<'a> Rules<'a> {
                         None => list.push((var, val)),
                     }
                 }
-                let touched: Vec<(usize, Vec<(Bdd, u64, Option<u32>)>)> = by_factor
+                let touched: Vec<(usize, Vec<Group>)> = by_factor
                     .iter()
                     .map(|(&f, assign)| (f, self.groups(f, assign)))
                     .collect();
@@ -778,8 +792,7 @@ impl<'a> Rules<'a> {
                         next_of[var] = Some(val);
                     }
                 }
-                let mut stack: Vec<(usize, Bdd, u64, Vec<(usize, u32)>)> =
-                    vec![(0, base.clone(), 0, Vec::new())];
+                let mut stack: Vec<Partial> = vec![(0, base.clone(), 0, Vec::new())];
                 while let Some((depth, cond, bits, fixed)) = stack.pop() {
                     if depth == touched.len() {
                         self.effect_outcome(a, e, &cond, bits, &fixed, &next_of, acc);
@@ -925,7 +938,7 @@ struct FactorMemo {
 struct PairMemo {
     nonterm: Bdd,
     term: Bdd,
-    values: Option<(Vec<Vec<Value>>, Vec<Vec<Value>>)>,
+    values: Option<(VarValues, VarValues)>,
 }
 
 impl FactorMemo {
