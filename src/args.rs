@@ -24,7 +24,7 @@ pub enum Command {
     Scaling(ScalingArgs),
     /// Run random-policy episodes with the seeded sampler.
     Simulate(SimulateArgs),
-    /// Export the flat model (every state, action and outcome).
+    /// Export the model: the flat JSON, PRISM, or Storm's DRN.
     Export(ExportArgs),
     /// Decompose a domain into its partial-order task hierarchy.
     Compile(CompileArgs),
@@ -108,7 +108,33 @@ pub struct SimulateArgs {
 /// Output formats of `export`.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ExportFormat {
+    /// The flat JSON contract (every state, action and outcome).
     Json,
+    /// A PRISM MDP written from the rules (no enumeration).
+    Prism,
+    /// Storm's explicit DRN format, state by state.
+    Drn,
+}
+
+impl ExportFormat {
+    /// The format's name, as written on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ExportFormat::Json => "json",
+            ExportFormat::Prism => "prism",
+            ExportFormat::Drn => "drn",
+        }
+    }
+}
+
+impl From<ExportFormat> for porl::export::Format {
+    fn from(f: ExportFormat) -> Self {
+        match f {
+            ExportFormat::Drn => porl::export::Format::Drn,
+            // PRISM is not enumerated; JSON stands for the flat estimate.
+            ExportFormat::Json | ExportFormat::Prism => porl::export::Format::Json,
+        }
+    }
 }
 
 /// `porl export`.

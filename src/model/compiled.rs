@@ -21,7 +21,7 @@ use smallvec::SmallVec;
 use crate::diagnostics::Report;
 
 use super::space::{Packed, Space, State, Values};
-use super::types::{ActionKind, Dir, Effect, Grid, Model, Placement, Slip, Step, Value};
+use super::types::{ActionKind, Dir, Effect, Grid, Model, Placement, Step, Value};
 
 /// One outcome of a (state, action) pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -207,21 +207,7 @@ impl Compiled {
             .iter()
             .map(|a| match a.kind {
                 ActionKind::Move { object, dir, slip } => {
-                    let mut probs: Vec<(f64, Option<Dir>)> = Vec::new();
-                    match slip {
-                        Slip::None => probs.push((1.0, Some(dir))),
-                        Slip::Stay(p) => {
-                            probs.push((1.0 - p, Some(dir)));
-                            probs.push((p, None));
-                        }
-                        Slip::Others(p) => {
-                            probs.push((1.0 - p, Some(dir)));
-                            for d in Dir::ALL.into_iter().filter(|&d| d != dir) {
-                                probs.push((p / 3.0, Some(d)));
-                            }
-                        }
-                    }
-                    probs.retain(|&(p, _)| p > 0.0);
+                    let probs = slip.choices(dir);
                     let mut acc = 0.0;
                     let choices: Vec<(f64, Option<Dir>)> = probs
                         .into_iter()

@@ -128,6 +128,31 @@ pub enum Slip {
     Others(f64),
 }
 
+impl Slip {
+    /// Where a move in `dir` goes, as `(probability, direction)` with
+    /// `None` for staying put, the choices of zero probability left out:
+    /// the one reading of a slip that the compiled model and the exports
+    /// share.
+    pub fn choices(self, dir: Dir) -> Vec<(f64, Option<Dir>)> {
+        let mut probs: Vec<(f64, Option<Dir>)> = Vec::new();
+        match self {
+            Slip::None => probs.push((1.0, Some(dir))),
+            Slip::Stay(p) => {
+                probs.push((1.0 - p, Some(dir)));
+                probs.push((p, None));
+            }
+            Slip::Others(p) => {
+                probs.push((1.0 - p, Some(dir)));
+                for d in Dir::ALL.into_iter().filter(|&d| d != dir) {
+                    probs.push((p / 3.0, Some(d)));
+                }
+            }
+        }
+        probs.retain(|&(p, _)| p > 0.0);
+        probs
+    }
+}
+
 /// A comparison operator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CmpOp {
