@@ -116,27 +116,6 @@ pub enum ExportFormat {
     Drn,
 }
 
-impl ExportFormat {
-    /// The format's name, as written on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            ExportFormat::Json => "json",
-            ExportFormat::Prism => "prism",
-            ExportFormat::Drn => "drn",
-        }
-    }
-}
-
-impl From<ExportFormat> for porl::export::Format {
-    fn from(f: ExportFormat) -> Self {
-        match f {
-            ExportFormat::Drn => porl::export::Format::Drn,
-            // PRISM is not enumerated; JSON stands for the flat estimate.
-            ExportFormat::Json | ExportFormat::Prism => porl::export::Format::Json,
-        }
-    }
-}
-
 /// `porl export`.
 #[derive(Args, Debug)]
 pub struct ExportArgs {

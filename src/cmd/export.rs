@@ -2,7 +2,7 @@
 //! bar, its size said first), or the rules as PRISM.
 
 use miette::Result;
-use porl::export::{write_drn, write_flat_json_with_progress, write_prism};
+use porl::export::{estimate_size, write_drn, write_flat_json_with_progress, write_prism, Format};
 
 use crate::args::{ExportArgs, ExportFormat};
 
@@ -14,33 +14,34 @@ pub fn run(a: ExportArgs) -> Result<()> {
         porl::Error::Write { source, .. } => source,
         other => std::io::Error::other(other.to_string()),
     };
-    if a.format == ExportFormat::Prism {
-        let fill = |w: &mut dyn std::io::Write| write_prism(&cm, &mut { w }).map_err(to_io);
-        return match &a.output {
-            Some(p) => Ok(super::write_atomic(p, fill)?),
-            None => Ok(super::output::stream_stdout(fill)?),
-        };
-    }
+    let (format, name) = match a.format {
+        ExportFormat::Json => (Format::Json, "json"),
+        ExportFormat::Drn => (Format::Drn, "drn"),
+        ExportFormat::Prism => {
+            // From the rules: no enumeration, no state limit.
+            let fill = |w: &mut dyn std::io::Write| write_prism(&cm, &mut { w }).map_err(to_io);
+            return match &a.output {
+                Some(p) => Ok(super::write_atomic(p, fill)?),
+                None => Ok(super::output::stream_stdout(fill)?),
+            };
+        }
+    };
     cm.check_limit(limit).map_err(porl::Error::from)?;
     let states = cm.valid_states(limit).map_err(porl::Error::from)?.len() as u64;
-    let estimate = porl::export::estimate_size(&cm, a.format.into(), limit)?;
+    let estimate = estimate_size(&cm, format, limit)?;
     super::output::eprint(&format!(
-        "{}: {} states x {} actions, about {}\n",
-        a.format.name(),
-        states,
+        "{name}: {states} states x {} actions, about {}\n",
         cm.num_actions(),
         porl::error::bytes(u128::from(estimate))
     ));
     let bar = super::bar(states, "export");
     let fill = |w: &mut dyn std::io::Write| {
-        let r = match a.format {
-            ExportFormat::Json => {
-                write_flat_json_with_progress(&cm, limit, &mut { w }, &|n| bar.inc(n))
-            }
-            ExportFormat::Drn => write_drn(&cm, limit, &mut { w }, &|n| bar.inc(n)),
-            ExportFormat::Prism => unreachable!("written above"),
-        };
-        r.map_err(to_io)
+        let progress = |n| bar.inc(n);
+        match format {
+            Format::Json => write_flat_json_with_progress(&cm, limit, &mut { w }, &progress),
+            Format::Drn => write_drn(&cm, limit, &mut { w }, &progress),
+        }
+        .map_err(to_io)
     };
     let r = match &a.output {
         Some(p) => super::write_atomic(p, fill),

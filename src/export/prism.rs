@@ -8,8 +8,8 @@
 //!   effect of a rule set several variables at once. A variable holds porl's
 //!   value index, or for a range variable the integer itself.
 //! - A variable `porl_done` marks the one sink state where every episode
-//!   ends: a door, a `terminate` effect, and every action of a terminal
-//!   (goal) state lead there, with every other variable set to its least
+//!   ends: a door, a `terminate` effect that enters no goal state, and
+//!   every action of a terminal (goal) state lead there, with every other variable set to its least
 //!   value. The sink loops on itself (unlabelled command), and the label
 //!   `"done"` names it.
 //! - Moves of an object whose variable is its cell: one command per action
@@ -110,6 +110,49 @@ impl Part {
             Part::Expr(e) => e,
         }
     }
+}
+
+/// `!e`, with `e` in parentheses unless it is one already: PRISM's `!`
+/// binds tighter than a comparison.
+fn negate(e: &str) -> String {
+    if is_wrapped(e) {
+        format!("!{e}")
+    } else {
+        format!("!({e})")
+    }
+}
+
+/// Whether `e` is one parenthesised expression, `( … )` with the first
+/// parenthesis closed by the last.
+fn is_wrapped(e: &str) -> bool {
+    if !e.starts_with('(') || !e.ends_with(')') {
+        return false;
+    }
+    let mut depth = 0usize;
+    for (i, ch) in e.char_indices() {
+        match ch {
+            '(' => depth += 1,
+            ')' => {
+                depth -= 1;
+                if depth == 0 {
+                    return i == e.len() - 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    false
+}
+
+/// What one choice of a move does on one cell.
+#[derive(Clone, PartialEq, Eq, PartialOrd, Ord)]
+enum Moved {
+    /// Leaves through a door: the episode ends.
+    Door,
+    /// Blocked by a wall or the edge, or a slip that stays.
+    Stay,
+    /// Changes the object's variables by these amounts.
+    By(Vec<i64>),
 }
 
 /// A number as PRISM reads it: the shortest text that reads back to the
@@ -273,7 +316,7 @@ impl<'a> Writer<'a> {
             }
             Cond::Not(c) => match self.cond_with(c, assign) {
                 Part::Const(b) => Part::Const(!b),
-                Part::Expr(e) => Part::Expr(format!("!{e}")),
+                Part::Expr(e) => Part::Expr(negate(&e)),
             },
         }
     }
@@ -292,34 +335,61 @@ impl<'a> Writer<'a> {
     }
 
     /// The update of a rule's effect.
+    ///
+    /// A `terminate` whose assignment enters a goal state goes there, as a
+    /// move into a goal does (the goal state's actions then pay the goal and
+    /// end the episode); any other `terminate` goes to the sink. Where that
+    /// depends on variables the effect leaves alone, each variable's update
+    /// is conditional.
     fn effect_update(&self, eff: &Effect) -> String {
-        if eff.terminate {
-            return self.sink_update();
-        }
         let mut last: BTreeMap<usize, Value> = BTreeMap::new();
         for &(var, value) in &eff.assign {
             last.insert(var, value);
         }
-        if last.is_empty() {
-            return "true".to_string();
-        }
-        last.iter()
-            .map(|(&var, &value)| format!("({}'={})", self.names.vars[var], self.lit(var, value)))
-            .collect::<Vec<_>>()
-            .join(" & ")
-    }
-
-    /// The update that puts `object` on `cell`.
-    fn place_update(&self, object: usize, cell: u32) -> String {
-        match &self.m.objects[object].placement {
-            Placement::CellVar { var } => format!("({}'={})", self.names.vars[*var], cell),
-            Placement::Encoded { vars, codes } => vars
-                .iter()
-                .zip(&codes[cell as usize])
-                .map(|(&var, &value)| format!("({}'={})", self.names.vars[var], self.lit(var, value)))
+        let assign = || {
+            if last.is_empty() {
+                return "true".to_string();
+            }
+            last.iter()
+                .map(|(&var, &value)| {
+                    format!("({}'={})", self.names.vars[var], self.lit(var, value))
+                })
                 .collect::<Vec<_>>()
-                .join(" & "),
+                .join(" & ")
+        };
+        if !eff.terminate {
+            return assign();
         }
+        // Without an assignment the state is the running one: no goal holds.
+        if last.is_empty() {
+            return self.sink_update();
+        }
+        let assigned: Vec<(usize, Value)> = last.iter().map(|(&k, &v)| (k, v)).collect();
+        let mut enters = Vec::new();
+        for goal in &self.m.goals {
+            match self.cond_with(&goal.cond, &assigned) {
+                Part::Const(true) => return assign(),
+                Part::Const(false) => {}
+                Part::Expr(e) => enters.push(e),
+            }
+        }
+        if enters.is_empty() {
+            return self.sink_update();
+        }
+        let x = if enters.len() == 1 {
+            enters.pop().unwrap_or_default()
+        } else {
+            format!("({})", enters.join(" | "))
+        };
+        let mut s = format!("(porl_done'={})", negate(&x));
+        for (k, name) in self.names.vars.iter().enumerate() {
+            let kept = match last.get(&k) {
+                Some(&v) => self.lit(k, v).to_string(),
+                None => name.clone(),
+            };
+            let _ = write!(s, " & ({name}'=({x} ? {kept} : {}))", self.low(k));
+        }
+        s
     }
 
     /// A set of cells of `grid` as a condition on the cell variable `name`,
@@ -546,22 +616,66 @@ impl<'a> Writer<'a> {
                 }
             }
             None => {
+                // Cells grouped by what each choice does there: leave by a
+                // door, stay, or change the object's variables by the same
+                // amounts. A group is one command, its guard the group's
+                // values of those variables.
+                let vars = self.object_vars(object);
+                let mut groups: BTreeMap<Vec<Moved>, Vec<Vec<Value>>> = BTreeMap::new();
                 for c in 0..cells {
-                    let at = self.cond(&self.at_cond(object, c));
+                    let here = self.object_code(object, c);
+                    let sig: Vec<Moved> = choices
+                        .iter()
+                        .map(|&(_, d)| {
+                            match d.map_or(Step::Blocked, |d| grid.steps[c as usize][d.index()]) {
+                                Step::Blocked => Moved::Stay,
+                                Step::Door => Moved::Door,
+                                Step::Cell(n) => {
+                                    let there = self.object_code(object, n);
+                                    let delta: Vec<i64> = vars
+                                        .iter()
+                                        .zip(here.iter().zip(&there))
+                                        .map(|(&v, (&a, &b))| self.lit(v, b) - self.lit(v, a))
+                                        .collect();
+                                    if delta.iter().all(|&x| x == 0) {
+                                        Moved::Stay
+                                    } else {
+                                        Moved::By(delta)
+                                    }
+                                }
+                            }
+                        })
+                        .collect();
+                    groups.entry(sig).or_default().push(here);
+                }
+                for (sig, codes) in groups {
+                    let at = self.tuples_expr(&vars, &codes).text();
                     let guard = format!("porl_running & {at}");
                     let mut branches = Vec::new();
                     let mut p_door = 0.0;
-                    for &(p, d) in &choices {
-                        let step = d.map_or(Step::Blocked, |d| grid.steps[c as usize][d.index()]);
+                    for (&(p, _), moved) in choices.iter().zip(&sig) {
                         branches.push((
                             p,
-                            match step {
-                                Step::Cell(n) => self.place_update(object, n),
-                                Step::Blocked => "true".to_string(),
-                                Step::Door => {
+                            match moved {
+                                Moved::Stay => "true".to_string(),
+                                Moved::Door => {
                                     p_door += p;
                                     self.sink_update()
                                 }
+                                Moved::By(delta) => vars
+                                    .iter()
+                                    .zip(delta)
+                                    .filter(|(_, &d)| d != 0)
+                                    .map(|(&v, &d)| {
+                                        let name = &self.names.vars[v];
+                                        if d < 0 {
+                                            format!("({name}'={name}-{})", -d)
+                                        } else {
+                                            format!("({name}'={name}+{d})")
+                                        }
+                                    })
+                                    .collect::<Vec<_>>()
+                                    .join(" & "),
                             },
                         ));
                     }
@@ -582,6 +696,111 @@ impl<'a> Writer<'a> {
             }
         }
         rewards
+    }
+
+    /// The variables that place `object`.
+    fn object_vars(&self, object: usize) -> Vec<usize> {
+        match &self.m.objects[object].placement {
+            Placement::CellVar { var } => vec![*var],
+            Placement::Encoded { vars, .. } => vars.clone(),
+        }
+    }
+
+    /// The values of [`Self::object_vars`] that put `object` on `cell`.
+    fn object_code(&self, object: usize, cell: u32) -> Vec<Value> {
+        match &self.m.objects[object].placement {
+            Placement::CellVar { .. } => vec![cell],
+            Placement::Encoded { codes, .. } => codes[cell as usize].clone(),
+        }
+    }
+
+    /// `var` takes one of the value indices `values`, as ranges of its
+    /// PRISM values; `true` when they are all of its values.
+    fn var_in(&self, var: usize, values: &[Value]) -> Part {
+        let (lo, hi) = (self.low(var), self.high(var));
+        let mut xs: Vec<i64> = values.iter().map(|&v| self.lit(var, v)).collect();
+        xs.sort_unstable();
+        xs.dedup();
+        if xs.is_empty() {
+            return Part::Const(false);
+        }
+        if xs.len() as i64 == hi - lo + 1 {
+            return Part::Const(true);
+        }
+        let name = &self.names.vars[var];
+        let mut parts = Vec::new();
+        let mut k = 0;
+        while k < xs.len() {
+            let mut j = k;
+            while j + 1 < xs.len() && xs[j + 1] == xs[j] + 1 {
+                j += 1;
+            }
+            let (a, b) = (xs[k], xs[j]);
+            parts.push(if a == b {
+                format!("{name}={a}")
+            } else if a == lo {
+                format!("{name}<={b}")
+            } else if b == hi {
+                format!("{name}>={a}")
+            } else {
+                format!("({name}>={a} & {name}<={b})")
+            });
+            k = j + 1;
+        }
+        Part::Expr(if parts.len() == 1 {
+            parts.pop().unwrap_or_default()
+        } else {
+            format!("({})", parts.join(" | "))
+        })
+    }
+
+    /// The variables `vars` hold one of the value tuples `tuples`: the
+    /// tuples grouped by the rest of the tuple that each first value goes
+    /// with, recursively, so that a product of ranges stays a product.
+    fn tuples_expr(&self, vars: &[usize], tuples: &[Vec<Value>]) -> Part {
+        let Some((&first, rest)) = vars.split_first() else {
+            return Part::Const(!tuples.is_empty());
+        };
+        if rest.is_empty() {
+            let values: Vec<Value> = tuples.iter().map(|t| t[0]).collect();
+            return self.var_in(first, &values);
+        }
+        let mut by_first: BTreeMap<Value, Vec<Vec<Value>>> = BTreeMap::new();
+        for t in tuples {
+            by_first.entry(t[0]).or_default().push(t[1..].to_vec());
+        }
+        let mut by_rest: BTreeMap<Vec<Vec<Value>>, Vec<Value>> = BTreeMap::new();
+        for (v, mut tails) in by_first {
+            tails.sort_unstable();
+            tails.dedup();
+            by_rest.entry(tails).or_default().push(v);
+        }
+        let mut terms = Vec::new();
+        for (tails, firsts) in by_rest {
+            let parts = [self.var_in(first, &firsts), self.tuples_expr(rest, &tails)];
+            let mut es = Vec::new();
+            let mut never = false;
+            for part in parts {
+                match part {
+                    Part::Const(true) => {}
+                    Part::Const(false) => never = true,
+                    Part::Expr(e) => es.push(e),
+                }
+            }
+            if never {
+                continue;
+            }
+            match es.len() {
+                0 => return Part::Const(true),
+                1 => terms.push(es.pop().unwrap_or_default()),
+                _ => terms.push(format!("({})", es.join(" & "))),
+            }
+        }
+        match terms.len() {
+            0 => Part::Const(false),
+            1 => Part::Expr(terms.pop().unwrap_or_default()),
+            _ => Part::Expr(format!("({})", terms.join(" | "))),
+        }
     }
 
     /// The name of the formula "the cell `dir` of `object` is open", made
@@ -627,7 +846,11 @@ impl<'a> Writer<'a> {
                             Part::Expr(e) => e,
                         };
                         guards.push(g.clone());
-                        let guard = format!("porl_running & {g}");
+                        let guard = if g == "true" {
+                            "porl_running".to_string()
+                        } else {
+                            format!("porl_running & {g}")
+                        };
                         let effects: Vec<&Effect> =
                             clause.effects.iter().filter(|e| e.p > 0.0).collect();
                         let branches: Vec<(f64, String)> = effects
@@ -638,32 +861,6 @@ impl<'a> Writer<'a> {
                         let r: f64 = effects.iter().map(|e| e.p * e.reward).sum();
                         if r != 0.0 {
                             rewards.push((a, guard.clone(), r));
-                        }
-                        // A terminating effect goes straight to the sink: the
-                        // goal its assignment enters pays here.
-                        for e in effects.iter().filter(|e| e.terminate) {
-                            for (k, goal) in m.goals.iter().enumerate() {
-                                if goal.reward == 0.0 {
-                                    continue;
-                                }
-                                let mut terms = vec![self.cond_with(&goal.cond, &e.assign)];
-                                for earlier in &m.goals[..k] {
-                                    terms.push(match self.cond_with(&earlier.cond, &e.assign) {
-                                        Part::Const(b) => Part::Const(!b),
-                                        Part::Expr(x) => Part::Expr(format!("!{x}")),
-                                    });
-                                }
-                                if terms.iter().any(|t| matches!(t, Part::Const(false))) {
-                                    continue;
-                                }
-                                let mut g = guard.clone();
-                                for t in terms {
-                                    if let Part::Expr(x) = t {
-                                        let _ = write!(g, " & {x}");
-                                    }
-                                }
-                                rewards.push((a, g, e.p * goal.reward));
-                            }
                         }
                     }
                     if !always {
@@ -791,15 +988,20 @@ impl<'a> Writer<'a> {
             format!("({})", goals.join(" | "))
         };
         let _ = writeln!(head, "// A goal holds: the episode has ended there.");
-        let _ = writeln!(head, "formula porl_terminal = !porl_done & {any_goal};");
-        let _ = writeln!(head, "formula porl_running = !porl_done & !{any_goal};");
+        if goals.is_empty() {
+            let _ = writeln!(head, "formula porl_terminal = false;");
+            let _ = writeln!(head, "formula porl_running = !porl_done;");
+        } else {
+            let _ = writeln!(head, "formula porl_terminal = !porl_done & {any_goal};");
+            let _ = writeln!(head, "formula porl_running = !porl_done & !{any_goal};");
+        }
         for (k, goal) in m.goals.iter().enumerate() {
             if goal.reward == 0.0 {
                 continue;
             }
             let mut f = format!("!porl_done & {}", goals[k]);
             for earlier in &goals[..k] {
-                let _ = write!(f, " & !{earlier}");
+                let _ = write!(f, " & {}", negate(earlier));
             }
             let _ = writeln!(head, "formula porl_goal_{} = {f};", k + 1);
         }
@@ -851,11 +1053,14 @@ impl<'a> Writer<'a> {
         text.push_str(&module);
         let _ = writeln!(text, "endmodule\n");
 
-        let start = self.cond(&m.start.cond);
+        let start = match self.cond(&m.start.cond).as_str() {
+            "true" => String::new(),
+            c => format!(" & {c}"),
+        };
         let valid = if valid.is_empty() { "" } else { " & porl_valid" };
         let _ = writeln!(
             text,
-            "// The start: uniform over these states.\ninit porl_running{valid} & {start} endinit\n"
+            "// The start: uniform over these states.\ninit porl_running{valid}{start} endinit\n"
         );
         let _ = writeln!(text, "label \"done\" = porl_done;");
         let _ = writeln!(text, "label \"goal\" = porl_terminal;\n");

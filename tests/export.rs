@@ -1,0 +1,141 @@
+//! The PRISM and DRN exports (issue 14): snapshots of their text on small
+//! domains, breakfast's PRISM export staying small, and `porl export`
+//! writing both. `tests/storm.rs` checks what Storm makes of them.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use porl::model::Compiled;
+
+mod common;
+
+const LIMIT: u64 = 20_000_000;
+
+fn fixture(name: &str) -> Compiled {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/valid")
+        .join(format!("{name}.dom"));
+    let src = std::fs::read_to_string(&path).expect("fixture reads");
+    porl::compile(&format!("{name}.dom"), &src, &[]).expect("compiles")
+}
+
+fn drn(cm: &Compiled) -> String {
+    let mut out = Vec::new();
+    porl::export::write_drn(cm, LIMIT, &mut out, &|_| {}).expect("DRN export");
+    String::from_utf8(out).expect("UTF-8")
+}
+
+/// PRISM of the domains that show each translation: an encoded object
+/// (one_room's x and y, maze (e)'s room and position), cell variables with
+/// walls and doors (rooms_2), rules with stochastic outcomes and
+/// `terminate` (rules), extras, landmarks and an exit reward (kitchen).
+#[test]
+fn prism_snapshots() {
+    common::with_snapshots(|| {
+        for name in ["one_room", "rooms_2", "maze_e", "breakfast"] {
+            let text = porl::export::prism_text(&common::load(name));
+            insta::assert_snapshot!(format!("export_prism@{name}"), text);
+        }
+        for name in ["rules", "kitchen"] {
+            let text = porl::export::prism_text(&fixture(name));
+            insta::assert_snapshot!(format!("export_prism@fixture_{name}"), text);
+        }
+    });
+}
+
+/// DRN of a domain small enough to read whole, and of one with rules.
+#[test]
+fn drn_snapshots() {
+    common::with_snapshots(|| {
+        insta::assert_snapshot!("export_drn@fixture_mixed", drn(&fixture("mixed")));
+        insta::assert_snapshot!("export_drn@rooms_2", drn(&common::load("rooms_2")));
+    });
+}
+
+/// Breakfast's million states stay a few KB in PRISM: the export grows with
+/// the rules, not the states.
+#[test]
+fn breakfast_prism_is_small() {
+    let text = porl::export::prism_text(&common::load("breakfast"));
+    assert!(text.len() < 16 * 1024, "{} bytes", text.len());
+    // `eat`: three commands (its clause, the no-op where it does not hold,
+    // the end of an episode in the goal) and two rewards (step and goal).
+    assert_eq!(text.matches("[eat]").count(), 5, "{text}");
+}
+
+/// The DRN header counts what its body holds: one state per valid state and
+/// the sink, one choice per action.
+#[test]
+fn drn_counts_match_its_body() {
+    let cm = fixture("rules");
+    let text = drn(&cm);
+    let valid = cm.valid_states(LIMIT).expect("fits").len();
+    let field = |name: &str| -> usize {
+        let mut lines = text.lines();
+        lines.find(|l| *l == name).expect("the field");
+        lines.next().expect("its value").parse().expect("a number")
+    };
+    assert_eq!(field("@nr_states"), valid + 1);
+    assert_eq!(field("@nr_choices"), valid * cm.num_actions() + 1);
+    assert_eq!(text.lines().filter(|l| l.starts_with("state ")).count(), valid + 1);
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("\taction ")).count(),
+        valid * cm.num_actions() + 1
+    );
+    // Every choice's probabilities sum to one.
+    let mut sum = None::<f64>;
+    for line in text.lines().skip_while(|l| *l != "@model") {
+        if line.starts_with("\t\t") {
+            let p: f64 = line.rsplit(" : ").next().expect("p").parse().expect("p");
+            sum = Some(sum.unwrap_or(0.0) + p);
+        } else if let Some(s) = sum.take() {
+            assert!((s - 1.0).abs() < 1e-12, "a choice sums to {s}");
+        }
+    }
+}
+
+fn porl() -> Command {
+    let mut c = Command::cargo_bin("porl").expect("the binary");
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+#[test]
+fn cli_writes_prism_to_a_file_and_drn_to_stdout() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("one_room.nm");
+    porl()
+        .args(["export", "domains/one_room.dom", "--format", "prism", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let written = std::fs::read_to_string(&out).expect("written");
+    assert_eq!(written, porl::export::prism_text(&common::load("one_room")));
+
+    let run = porl()
+        .args(["export", "domains/rooms_2.dom", "--format", "drn"])
+        .assert()
+        .success();
+    let o = run.get_output();
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        drn(&common::load("rooms_2"))
+    );
+    // The size is said first, on standard error.
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.starts_with("drn: 50 states x 4 actions, about "), "{err}");
+}
+
+/// A DRN export past the state limit fails before writing anything.
+#[test]
+fn cli_drn_respects_the_state_limit() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("breakfast.drn");
+    porl()
+        .args(["export", "domains/breakfast.dom", "--format", "drn"])
+        .args(["--max-states", "1000", "-o"])
+        .arg(&out)
+        .assert()
+        .failure();
+    assert!(!out.exists());
+}
