@@ -24,7 +24,7 @@ pub enum Command {
     Scaling(ScalingArgs),
     /// Run random-policy episodes with the seeded sampler.
     Simulate(SimulateArgs),
-    /// Export the model: the flat JSON, PRISM, or Storm's DRN.
+    /// Export the model: the flat JSON or npz, PRISM, or Storm's DRN.
     Export(ExportArgs),
     /// Decompose a domain into its partial-order task hierarchy.
     Compile(CompileArgs),
@@ -114,6 +114,8 @@ pub enum ExportFormat {
     Prism,
     /// Storm's explicit DRN format, state by state.
     Drn,
+    /// The flat model as NumPy arrays (an uncompressed .npz): compact.
+    Npz,
 }
 
 /// `porl export`.

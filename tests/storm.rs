@@ -217,3 +217,40 @@ fn storm_agrees_on_breakfast() {
     let cm = common::load("breakfast");
     eprintln!("{}", cross_check(&py, "breakfast", &cm, dir.path()));
 }
+
+/// The npz export, read by numpy (`scripts/npz_check.py`), holds exactly the
+/// JSON export: every state, start entry and outcome.
+#[test]
+fn numpy_reads_the_npz_export_as_the_json() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().expect("temp dir");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/npz_check.py");
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid");
+    let domains: Vec<(String, Compiled)> = ["rules", "kitchen", "doc_map"]
+        .iter()
+        .map(|n| (n.to_string(), fixture(&fixtures.join(format!("{n}.dom")))))
+        .chain(["maze_e", "rooms_2"].iter().map(|n| (n.to_string(), common::load(n))))
+        .collect();
+    for (name, cm) in domains {
+        let npz = dir.path().join(format!("{name}.npz"));
+        let json = dir.path().join(format!("{name}.json"));
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&npz).expect("temp file"));
+        porl::export::write_npz(&cm, LIMIT, &mut f, &|_| {}).expect("npz export");
+        drop(f);
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&json).expect("temp file"));
+        porl::export::write_flat_json(&cm, LIMIT, &mut f).expect("JSON export");
+        drop(f);
+        let out = Command::new(&py)
+            .arg(&script)
+            .arg(&npz)
+            .arg(&json)
+            .output()
+            .expect("python runs");
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        eprint!("{name}: {}", String::from_utf8_lossy(&out.stdout));
+    }
+}

@@ -2,7 +2,9 @@
 //! bar, its size said first), or the rules as PRISM.
 
 use miette::Result;
-use porl::export::{estimate_size, write_drn, write_flat_json_with_progress, write_prism, Format};
+use porl::export::{
+    estimate_size, write_drn, write_flat_json_with_progress, write_npz, write_prism, Format,
+};
 
 use crate::args::{ExportArgs, ExportFormat};
 
@@ -17,6 +19,7 @@ pub fn run(a: ExportArgs) -> Result<()> {
     let (format, name) = match a.format {
         ExportFormat::Json => (Format::Json, "json"),
         ExportFormat::Drn => (Format::Drn, "drn"),
+        ExportFormat::Npz => (Format::Npz, "npz"),
         ExportFormat::Prism => {
             // From the rules: no enumeration, no state limit.
             let fill = |w: &mut dyn std::io::Write| write_prism(&cm, &mut { w }).map_err(to_io);
@@ -34,12 +37,15 @@ pub fn run(a: ExportArgs) -> Result<()> {
         cm.num_actions(),
         porl::error::bytes(u128::from(estimate))
     ));
-    let bar = super::bar(states, "export");
+    // The npz export passes over the states twice.
+    let passes = if format == Format::Npz { 2 } else { 1 };
+    let bar = super::bar(states * passes, "export");
     let fill = |w: &mut dyn std::io::Write| {
         let progress = |n| bar.inc(n);
         match format {
             Format::Json => write_flat_json_with_progress(&cm, limit, &mut { w }, &progress),
             Format::Drn => write_drn(&cm, limit, &mut { w }, &progress),
+            Format::Npz => write_npz(&cm, limit, &mut { w }, &progress),
         }
         .map_err(to_io)
     };

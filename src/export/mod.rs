@@ -17,9 +17,11 @@ use crate::error::Error;
 use crate::model::{Compiled, LimitExceeded, State};
 
 pub mod drn;
+pub mod npz;
 pub mod prism;
 
 pub use drn::write_drn;
+pub use npz::write_npz;
 pub use prism::{prism_text, write_prism};
 
 /// The valid states of an explicit export and their dense indices.
@@ -173,6 +175,7 @@ fn json_transitions(
 pub enum Format {
     Json,
     Drn,
+    Npz,
 }
 
 /// About how many bytes the export of `cm` in `format` takes: the
@@ -203,6 +206,17 @@ pub fn estimate_size(cm: &Compiled, format: Format, limit: u64) -> Result<u64, E
                 text.extend_from_slice(b",\n    [1234, 0.001],\n    ");
             }
             Format::Drn => drn::state_text(cm, &ex, k, s, false, &mut buf, &mut drn),
+            Format::Npz => {
+                // Per state: its values, an offset per action, and per
+                // outcome a `u32` next state and (at most) a `u16` kind.
+                let values = cm.model.vars.len() * 2;
+                let mut outcomes = 0;
+                for a in 0..cm.num_actions() {
+                    cm.outcomes_into(s, a, &mut buf);
+                    outcomes += buf.len();
+                }
+                text.resize(text.len() + values + 4 * cm.num_actions() + 6 * outcomes, 0);
+            }
         }
     }
     let per_state = (text.len() + drn.len()) as f64 / sampled as f64;
