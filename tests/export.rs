@@ -77,7 +77,10 @@ fn drn_counts_match_its_body() {
     };
     assert_eq!(field("@nr_states"), valid + 1);
     assert_eq!(field("@nr_choices"), valid * cm.num_actions() + 1);
-    assert_eq!(text.lines().filter(|l| l.starts_with("state ")).count(), valid + 1);
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("state ")).count(),
+        valid + 1
+    );
     assert_eq!(
         text.lines().filter(|l| l.starts_with("\taction ")).count(),
         valid * cm.num_actions() + 1
@@ -123,7 +126,10 @@ fn cli_writes_prism_to_a_file_and_drn_to_stdout() {
     );
     // The size is said first, on standard error.
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.starts_with("drn: 50 states x 4 actions, about "), "{err}");
+    assert!(
+        err.starts_with("drn: 50 states x 4 actions, about "),
+        "{err}"
+    );
 }
 
 /// A DRN export past the state limit fails before writing anything.
@@ -138,4 +144,28 @@ fn cli_drn_respects_the_state_limit() {
         .assert()
         .failure();
     assert!(!out.exists());
+}
+
+/// The policy file names every region value beside its index (issue 14,
+/// policies by name): rules' `door` subtasks read `shut`, `open`, `broken`.
+#[test]
+fn policy_file_names_region_values() {
+    use porl::decompose::{decompose, Choice};
+    use porl::solve::{solve_hierarchical, SolveOptions};
+    let cm = fixture("rules");
+    let h = decompose(&cm, Choice::Exact, LIMIT).expect("decomposes");
+    let hs = solve_hierarchical(&cm, &h, &SolveOptions::default(), LIMIT).expect("solves");
+    let file = hs.policy.to_file(&cm, &h);
+    assert!(!file.subtasks.is_empty());
+    let mut door = Vec::new();
+    for t in &file.subtasks {
+        assert_eq!(t.value_labels.len(), t.values.len(), "{}", t.var_name);
+        for (&v, label) in t.values.iter().zip(&t.value_labels) {
+            assert_eq!(label, &file.variables[t.var].labels[v as usize]);
+        }
+        if t.var_name == "door" {
+            door.extend(t.value_labels.iter().cloned());
+        }
+    }
+    assert!(door.iter().any(|l| l == "shut"), "{door:?}");
 }

@@ -186,7 +186,10 @@ fn storm_agrees_on_every_small_domain() {
     for name in common::bundled() {
         let cm = common::load(&name);
         if cm.space.len() > u128::from(CI_STATES) {
-            eprintln!("{name}: {} states, past 10^5: the ignored test", cm.space.len());
+            eprintln!(
+                "{name}: {} states, past 10^5: the ignored test",
+                cm.space.len()
+            );
             continue;
         }
         checked.push(cross_check(&py, &name, &cm, dir.path()));
@@ -229,7 +232,11 @@ fn numpy_reads_the_npz_export_as_the_json() {
     let domains: Vec<(String, Compiled)> = ["rules", "kitchen", "doc_map"]
         .iter()
         .map(|n| (n.to_string(), fixture(&fixtures.join(format!("{n}.dom")))))
-        .chain(["maze_e", "rooms_2"].iter().map(|n| (n.to_string(), common::load(n))))
+        .chain(
+            ["maze_e", "rooms_2"]
+                .iter()
+                .map(|n| (n.to_string(), common::load(n))),
+        )
         .collect();
     for (name, cm) in domains {
         let npz = dir.path().join(format!("{name}.npz"));

@@ -37,9 +37,7 @@ pub fn run(a: ExportArgs) -> Result<()> {
         cm.num_actions(),
         porl::error::bytes(u128::from(estimate))
     ));
-    // The npz export passes over the states twice.
-    let passes = if format == Format::Npz { 2 } else { 1 };
-    let bar = super::bar(states * passes, "export");
+    let bar = super::bar(states, "export");
     let fill = |w: &mut dyn std::io::Write| {
         let progress = |n| bar.inc(n);
         match format {

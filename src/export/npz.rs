@@ -17,9 +17,9 @@
 //! - `meta.json`: the domain, variable and action names (read it with
 //!   `json.loads(npz["meta.json"])`).
 //!
-//! The file is written in two passes over the states: the first counts the
-//! outcomes and collects their kinds, since a `.npy` header states its
-//! length first; the second streams them.
+//! The outcomes are computed once and kept in memory (within the memory
+//! budget: 8 bytes an outcome), since a `.npy` header states its length
+//! before its data; then the arrays are written one after another.
 
 use std::collections::HashMap;
 use std::io::Write;
@@ -29,8 +29,7 @@ use crate::error::Error;
 use crate::model::{Compiled, Outcome};
 
 /// Write the `.npz` export of `cm` to `w`, enumerating at most `limit`
-/// states; `progress` is told how many states each pass has done (each
-/// state counted twice in all).
+/// states; `progress` is told how many states it has read.
 pub fn write_npz<W: Write>(
     cm: &Compiled,
     limit: u64,
@@ -77,27 +76,41 @@ fn write<W: Write>(
     }
     let actions = cm.num_actions();
     let m = &cm.model;
-    // Pass 1: count the outcomes and number their kinds.
+    // One pass over the outcomes, kept in memory: a `u32` next state and a
+    // `u32` kind per outcome, an offset per (state, action).
+    let pairs = n * actions;
+    let estimate = (pairs as u128 + 1) * 8 + pairs as u128 * 4 * 8;
+    Error::check_memory(cm, "the npz export's arrays", estimate).map_err(Failure::Other)?;
     let mut kinds: HashMap<Kind, u32> = HashMap::new();
     let mut table: Vec<(f64, f64, bool)> = Vec::new();
-    let mut total: u64 = 0;
+    let mut offsets: Vec<u64> = Vec::with_capacity(pairs + 1);
+    let mut nexts: Vec<u32> = Vec::with_capacity(pairs * 4);
+    let mut kind_ids: Vec<u32> = Vec::with_capacity(pairs * 4);
+    offsets.push(0);
     let mut outs = Vec::new();
     for (k, &s) in ex.states.iter().enumerate() {
         for a in 0..actions {
             cm.outcomes_into(s, a, &mut outs);
-            total += outs.len() as u64;
             for o in &outs {
-                kinds.entry(kind_of(o)).or_insert_with(|| {
+                let id = *kinds.entry(kind_of(o)).or_insert_with(|| {
                     table.push((o.p, o.reward, o.terminal));
                     (table.len() - 1) as u32
                 });
+                kind_ids.push(id);
+                // As in the JSON export: no next state for a terminal outcome.
+                nexts.push(match (o.terminal, o.next) {
+                    (false, Some(t)) => ex.dense(t) as u32,
+                    _ => u32::MAX,
+                });
             }
+            offsets.push(nexts.len() as u64);
         }
         if k % 4096 == 4095 {
             progress(4096);
         }
     }
     progress(n as u64 % 4096);
+    let total = nexts.len() as u64;
 
     let mut z = Zip::new(w);
     let meta = serde_json::json!({
@@ -111,7 +124,12 @@ fn write<W: Write>(
     });
     z.entry("meta.json", |z| z.write(meta.to_string().as_bytes()))?;
 
-    let max_value = m.vars.iter().map(|v| v.labels.len() as u64).max().unwrap_or(1);
+    let max_value = m
+        .vars
+        .iter()
+        .map(|v| v.labels.len() as u64)
+        .max()
+        .unwrap_or(1);
     let (vdescr, vbytes) = width(max_value.saturating_sub(1));
     let nvars = m.vars.len();
     z.npy("states", vdescr, &[n as u64, nvars as u64], |z| {
@@ -151,73 +169,36 @@ fn write<W: Write>(
         table.iter().try_for_each(|t| z.write(&[u8::from(t.2)]))
     })?;
 
-    // Pass 2: the transitions, one array at a time.
-    let pairs = (n * actions) as u64;
+    // The transitions.
     let (odescr, obytes) = if total <= ZIP32 {
         ("<u4", 4)
     } else {
         ("<u8", 8)
     };
-    z.npy("offsets", odescr, &[pairs + 1], |z| {
-        let mut at: u64 = 0;
-        let mut buf = Vec::with_capacity(1 << 16);
-        put(&mut buf, at, obytes);
-        for &s in &ex.states {
-            for a in 0..actions {
-                cm.outcomes_into(s, a, &mut outs);
-                at += outs.len() as u64;
-                put(&mut buf, at, obytes);
-            }
-            if buf.len() >= 1 << 16 {
-                z.write(&buf)?;
-                buf.clear();
-            }
-        }
-        z.write(&buf)
-    })?;
-    z.npy("next", "<u4", &[total], |z| {
-        let mut buf = Vec::with_capacity(1 << 16);
-        for (k, &s) in ex.states.iter().enumerate() {
-            for a in 0..actions {
-                cm.outcomes_into(s, a, &mut outs);
-                for o in &outs {
-                    // As in the JSON export: no next state for a terminal outcome.
-                    let next = match (o.terminal, o.next) {
-                        (false, Some(t)) => ex.dense(t) as u32,
-                        _ => u32::MAX,
-                    };
-                    buf.extend_from_slice(&next.to_le_bytes());
-                }
-            }
-            if buf.len() >= 1 << 16 {
-                z.write(&buf)?;
-                buf.clear();
-            }
-            if k % 4096 == 4095 {
-                progress(4096);
-            }
-        }
-        z.write(&buf)
-    })?;
-    progress(n as u64 % 4096);
     let (kdescr, kbytes) = width(table.len().saturating_sub(1) as u64);
-    z.npy("kind", kdescr, &[total], |z| {
-        let mut buf = Vec::with_capacity(1 << 16);
-        for &s in &ex.states {
-            for a in 0..actions {
-                cm.outcomes_into(s, a, &mut outs);
-                for o in &outs {
-                    put(&mut buf, u64::from(kinds[&kind_of(o)]), kbytes);
-                }
-            }
-            if buf.len() >= 1 << 16 {
-                z.write(&buf)?;
-                buf.clear();
-            }
-        }
-        z.write(&buf)
+    z.npy("offsets", odescr, &[offsets.len() as u64], |z| {
+        column(z, &offsets, obytes)
     })?;
+    z.npy("next", "<u4", &[total], |z| column(z, &nexts, 4))?;
+    z.npy("kind", kdescr, &[total], |z| column(z, &kind_ids, kbytes))?;
     z.finish()?;
+    Ok(())
+}
+
+/// Write `xs` as little-endian integers of `bytes` bytes each.
+fn column<W: Write, T: Copy + Into<u64>>(
+    z: &mut Zip<'_, W>,
+    xs: &[T],
+    bytes: usize,
+) -> Result<(), Failure> {
+    let mut buf = Vec::with_capacity(1 << 16);
+    for chunk in xs.chunks(1 << 14) {
+        buf.clear();
+        for &x in chunk {
+            put(&mut buf, x.into(), bytes);
+        }
+        z.write(&buf)?;
+    }
     Ok(())
 }
 

@@ -40,13 +40,71 @@ use crate::model::{
 
 /// Words PRISM or Storm reserve, which a porl name may still be.
 const RESERVED: &[&str] = &[
-    "A", "bool", "ceil", "clock", "const", "ctmc", "C", "double", "dtmc", "E", "endinit",
-    "endinvariant", "endmodule", "endobservables", "endplayer", "endrewards", "endsystem",
-    "false", "filter", "floor", "formula", "func", "F", "global", "G", "init", "invariant", "I",
-    "int", "label", "log", "ma", "markov", "max", "mdp", "min", "mod", "module", "nondeterministic",
-    "observable", "observables", "P", "Pmax", "Pmin", "player", "pomdp", "popta", "pow",
-    "prob", "probabilistic", "pta", "R", "rate", "rewards", "Rmax", "Rmin", "round", "S", "smg",
-    "stochastic", "system", "true", "U", "W", "X",
+    "A",
+    "bool",
+    "ceil",
+    "clock",
+    "const",
+    "ctmc",
+    "C",
+    "double",
+    "dtmc",
+    "E",
+    "endinit",
+    "endinvariant",
+    "endmodule",
+    "endobservables",
+    "endplayer",
+    "endrewards",
+    "endsystem",
+    "false",
+    "filter",
+    "floor",
+    "formula",
+    "func",
+    "F",
+    "global",
+    "G",
+    "init",
+    "invariant",
+    "I",
+    "int",
+    "label",
+    "log",
+    "ma",
+    "markov",
+    "max",
+    "mdp",
+    "min",
+    "mod",
+    "module",
+    "nondeterministic",
+    "observable",
+    "observables",
+    "P",
+    "Pmax",
+    "Pmin",
+    "player",
+    "pomdp",
+    "popta",
+    "pow",
+    "prob",
+    "probabilistic",
+    "pta",
+    "R",
+    "rate",
+    "rewards",
+    "Rmax",
+    "Rmin",
+    "round",
+    "S",
+    "smg",
+    "stochastic",
+    "system",
+    "true",
+    "U",
+    "W",
+    "X",
 ];
 
 /// Write the PRISM export of `cm` to `w`.
@@ -687,8 +745,7 @@ impl<'a> Writer<'a> {
                 if let Placement::CellVar { var } = obj.placement {
                     if let VariableKind::Cell { extras, .. } = self.m.vars[var].kind {
                         if extras > 0 {
-                            let guard =
-                                format!("porl_running & {}>={cells}", self.names.vars[var]);
+                            let guard = format!("porl_running & {}>={cells}", self.names.vars[var]);
                             Self::command(out, &label, &guard, &[(1.0, "true".to_string())]);
                         }
                     }
@@ -920,7 +977,10 @@ impl<'a> Writer<'a> {
             "//   filter(avg, Rmin=? [F \"done\"], \"init\")   (docs/interop.md)"
         );
         let _ = writeln!(head, "//");
-        let _ = writeln!(head, "// Variables (porl's value index; a range holds its integer):");
+        let _ = writeln!(
+            head,
+            "// Variables (porl's value index; a range holds its integer):"
+        );
         for (k, var) in m.vars.iter().enumerate() {
             let name = &self.names.vars[k];
             let renamed = if *name != var.name {
@@ -1057,7 +1117,11 @@ impl<'a> Writer<'a> {
             "true" => String::new(),
             c => format!(" & {c}"),
         };
-        let valid = if valid.is_empty() { "" } else { " & porl_valid" };
+        let valid = if valid.is_empty() {
+            ""
+        } else {
+            " & porl_valid"
+        };
         let _ = writeln!(
             text,
             "// The start: uniform over these states.\ninit porl_running{valid}{start} endinit\n"
@@ -1067,12 +1131,7 @@ impl<'a> Writer<'a> {
         let _ = writeln!(text, "// porl's rewards, negated.");
         let _ = writeln!(text, "rewards \"cost\"");
         for (a, guard, r) in rewards {
-            let _ = writeln!(
-                text,
-                "  [{}] {guard} : {};",
-                self.names.actions[a],
-                num(-r)
-            );
+            let _ = writeln!(text, "  [{}] {guard} : {};", self.names.actions[a], num(-r));
         }
         let _ = writeln!(text, "endrewards");
         text

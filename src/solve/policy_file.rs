@@ -68,6 +68,9 @@ pub struct SubtaskEntry {
     pub target_label: String,
     /// The region's values.
     pub values: Vec<Value>,
+    /// Their labels (`values` by name); absent in files written before them.
+    #[serde(default)]
+    pub value_labels: Vec<String>,
     /// Value per region value; `null` where the target is unreachable.
     pub value: Vec<Option<f64>>,
     /// Primitive action per region value.
@@ -142,6 +145,11 @@ impl HierarchicalPolicy {
                     target: t.target,
                     target_label: m.label(t.var, t.target).to_string(),
                     values: t.values.clone(),
+                    value_labels: t
+                        .values
+                        .iter()
+                        .map(|&v| m.label(t.var, v).to_string())
+                        .collect(),
                     value: t.value.iter().copied().map(finite).collect(),
                     policy: t.policy.clone(),
                     policy_names: t
