@@ -124,12 +124,41 @@ fn cli_writes_prism_to_a_file_and_drn_to_stdout() {
         String::from_utf8_lossy(&o.stdout),
         drn(&common::load("rooms_2"))
     );
-    // The size is said first, on standard error.
-    let err = String::from_utf8_lossy(&o.stderr);
+    // Standard error is no terminal here: no size line, no bar.
     assert!(
-        err.starts_with("drn: 50 states x 4 actions, about "),
-        "{err}"
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// The size said before an explicit export is within 15% of what it writes.
+#[test]
+fn size_estimates_are_close() {
+    use porl::export::{estimate_size, Format};
+    for cm in [
+        fixture("rules"),
+        fixture("kitchen"),
+        common::load("rooms_8"),
+    ] {
+        let mut json = Vec::new();
+        porl::export::write_flat_json(&cm, LIMIT, &mut json).expect("JSON");
+        let mut npz = Vec::new();
+        porl::export::write_npz(&cm, LIMIT, &mut npz, &|_| {}).expect("npz");
+        for (format, written) in [
+            (Format::Json, json.len()),
+            (Format::Drn, drn(&cm).len()),
+            (Format::Npz, npz.len()),
+        ] {
+            let said = estimate_size(&cm, format, LIMIT).expect("estimate") as f64;
+            let ratio = said / written as f64;
+            assert!(
+                (0.85..1.15).contains(&ratio),
+                "{} {format:?}: said {said}, wrote {written}",
+                cm.model.name
+            );
+        }
+    }
 }
 
 /// A DRN export past the state limit fails before writing anything.

@@ -31,12 +31,16 @@ pub fn run(a: ExportArgs) -> Result<()> {
     };
     cm.check_limit(limit).map_err(porl::Error::from)?;
     let states = cm.valid_states(limit).map_err(porl::Error::from)?.len() as u64;
-    let estimate = estimate_size(&cm, format, limit)?;
-    super::output::eprint(&format!(
-        "{name}: {states} states x {} actions, about {}\n",
-        cm.num_actions(),
-        porl::error::bytes(u128::from(estimate))
-    ));
+    // The size before the writing, beside the progress bar: on a terminal
+    // only, so that scripts and pipes see standard error stay quiet.
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let estimate = estimate_size(&cm, format, limit)?;
+        super::output::eprint(&format!(
+            "{name}: {states} states x {} actions, about {}\n",
+            cm.num_actions(),
+            porl::error::bytes(u128::from(estimate))
+        ));
+    }
     let bar = super::bar(states, "export");
     let fill = |w: &mut dyn std::io::Write| {
         let progress = |n| bar.inc(n);

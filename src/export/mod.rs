@@ -207,20 +207,24 @@ pub fn estimate_size(cm: &Compiled, format: Format, limit: u64) -> Result<u64, E
             }
             Format::Drn => drn::state_text(cm, &ex, k, s, false, &mut buf, &mut drn),
             Format::Npz => {
-                // Per state: its values, an offset per action, and per
-                // outcome a `u32` next state and (at most) a `u16` kind.
-                let values = cm.model.vars.len() * 2;
+                // Per state: its values (`u8`), an offset per action, and
+                // per outcome a `u32` next state and a `u8` kind.
+                let values = cm.model.vars.len();
                 let mut outcomes = 0;
                 for a in 0..cm.num_actions() {
                     cm.outcomes_into(s, a, &mut buf);
                     outcomes += buf.len();
                 }
-                text.resize(text.len() + values + 4 * cm.num_actions() + 6 * outcomes, 0);
+                text.resize(text.len() + values + 4 * cm.num_actions() + 5 * outcomes, 0);
             }
         }
     }
     let per_state = (text.len() + drn.len()) as f64 / sampled as f64;
-    Ok((per_state * n as f64) as u64 + 1024)
+    let fixed = match format {
+        Format::Npz => npz::overhead(cm),
+        Format::Json | Format::Drn => 1024,
+    };
+    Ok((per_state * n as f64) as u64 + fixed)
 }
 
 fn write_json<W: Write>(

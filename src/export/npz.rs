@@ -113,16 +113,7 @@ fn write<W: Write>(
     let total = nexts.len() as u64;
 
     let mut z = Zip::new(w);
-    let meta = serde_json::json!({
-        "domain": m.name,
-        "variables": m.vars.iter().map(|v| serde_json::json!({
-            "name": v.name,
-            "values": v.labels,
-        })).collect::<Vec<_>>(),
-        "actions": m.actions.iter().map(|a| a.name.as_str()).collect::<Vec<_>>(),
-        "null_next": u32::MAX,
-    });
-    z.entry("meta.json", |z| z.write(meta.to_string().as_bytes()))?;
+    z.entry("meta.json", |z| z.write(meta(cm).as_bytes()))?;
 
     let max_value = m
         .vars
@@ -183,6 +174,28 @@ fn write<W: Write>(
     z.npy("kind", kdescr, &[total], |z| column(z, &kind_ids, kbytes))?;
     z.finish()?;
     Ok(())
+}
+
+/// The names of `meta.json`.
+fn meta(cm: &Compiled) -> String {
+    let m = &cm.model;
+    serde_json::json!({
+        "domain": m.name,
+        "variables": m.vars.iter().map(|v| serde_json::json!({
+            "name": v.name,
+            "values": v.labels,
+        })).collect::<Vec<_>>(),
+        "actions": m.actions.iter().map(|a| a.name.as_str()).collect::<Vec<_>>(),
+        "null_next": u32::MAX,
+    })
+    .to_string()
+}
+
+/// The bytes of an export that do not grow with the states: `meta.json`,
+/// and per entry its zip records and `.npy` header.
+pub(super) fn overhead(cm: &Compiled) -> u64 {
+    const ENTRIES: u64 = 10;
+    meta(cm).len() as u64 + ENTRIES * (30 + 16 + 46 + 2 * 16 + 128) + 22
 }
 
 /// Write `xs` as little-endian integers of `bytes` bytes each.
