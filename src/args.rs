@@ -24,7 +24,7 @@ pub enum Command {
     Scaling(ScalingArgs),
     /// Run random-policy episodes with the seeded sampler.
     Simulate(SimulateArgs),
-    /// Export the flat model (every state, action and outcome).
+    /// Export the model: the flat JSON or npz, PRISM, or Storm's DRN.
     Export(ExportArgs),
     /// Decompose a domain into its partial-order task hierarchy.
     Compile(CompileArgs),
@@ -108,7 +108,14 @@ pub struct SimulateArgs {
 /// Output formats of `export`.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ExportFormat {
+    /// The flat JSON contract (every state, action and outcome).
     Json,
+    /// A PRISM MDP written from the rules (no enumeration).
+    Prism,
+    /// Storm's explicit DRN format, state by state.
+    Drn,
+    /// The flat model as NumPy arrays (an uncompressed .npz): compact.
+    Npz,
 }
 
 /// `porl export`.

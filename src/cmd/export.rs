@@ -1,24 +1,60 @@
-//! `porl export`: the flat model as JSON.
+//! `porl export`: the flat model as JSON or DRN (streamed, with a progress
+//! bar, its size said first), or the rules as PRISM.
 
 use miette::Result;
-use porl::export::write_flat_json;
+use porl::export::{
+    estimate_size, write_drn, write_flat_json_with_progress, write_npz, write_prism, Format,
+};
 
-use crate::args::ExportArgs;
+use crate::args::{ExportArgs, ExportFormat};
 
 pub fn run(a: ExportArgs) -> Result<()> {
     super::output::preflight(a.output.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
     let limit = a.domain.max_states;
-    cm.check_limit(limit).map_err(porl::Error::from)?;
-    let fill = |w: &mut dyn std::io::Write| {
-        write_flat_json(&cm, limit, &mut { w }).map_err(|e| match e {
-            porl::Error::Write { source, .. } => source,
-            other => std::io::Error::other(other.to_string()),
-        })
+    let to_io = |e: porl::Error| match e {
+        porl::Error::Write { source, .. } => source,
+        other => std::io::Error::other(other.to_string()),
     };
-    match &a.output {
-        Some(p) => super::write_atomic(p, fill)?,
-        None => super::output::stream_stdout(fill)?,
+    let (format, name) = match a.format {
+        ExportFormat::Json => (Format::Json, "json"),
+        ExportFormat::Drn => (Format::Drn, "drn"),
+        ExportFormat::Npz => (Format::Npz, "npz"),
+        ExportFormat::Prism => {
+            // From the rules: no enumeration, no state limit.
+            let fill = |w: &mut dyn std::io::Write| write_prism(&cm, &mut { w }).map_err(to_io);
+            return match &a.output {
+                Some(p) => Ok(super::write_atomic(p, fill)?),
+                None => Ok(super::output::stream_stdout(fill)?),
+            };
+        }
+    };
+    cm.check_limit(limit).map_err(porl::Error::from)?;
+    let states = cm.valid_states(limit).map_err(porl::Error::from)?.len() as u64;
+    // The size before the writing, beside the progress bar: on a terminal
+    // only, so that scripts and pipes see standard error stay quiet.
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let estimate = estimate_size(&cm, format, limit)?;
+        super::output::eprint(&format!(
+            "{name}: {states} states x {} actions, about {}\n",
+            cm.num_actions(),
+            porl::error::bytes(u128::from(estimate))
+        ));
     }
-    Ok(())
+    let bar = super::bar(states, "export");
+    let fill = |w: &mut dyn std::io::Write| {
+        let progress = |n| bar.inc(n);
+        match format {
+            Format::Json => write_flat_json_with_progress(&cm, limit, &mut { w }, &progress),
+            Format::Drn => write_drn(&cm, limit, &mut { w }, &progress),
+            Format::Npz => write_npz(&cm, limit, &mut { w }, &progress),
+        }
+        .map_err(to_io)
+    };
+    let r = match &a.output {
+        Some(p) => super::write_atomic(p, fill),
+        None => super::output::stream_stdout(fill),
+    };
+    bar.finish_and_clear();
+    Ok(r?)
 }
