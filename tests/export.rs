@@ -183,7 +183,7 @@ fn policy_file_names_region_values() {
     use porl::solve::{solve_hierarchical, SolveOptions};
     let cm = fixture("rules");
     let h = decompose(&cm, Choice::Exact, LIMIT).expect("decomposes");
-    let hs = solve_hierarchical(&cm, &h, &SolveOptions::default(), LIMIT).expect("solves");
+    let hs = solve_hierarchical(&cm, &h, &SolveOptions::default()).expect("solves");
     let file = hs.policy.to_file(&cm, &h);
     assert!(!file.subtasks.is_empty());
     let mut door = Vec::new();
