@@ -140,7 +140,7 @@ pub fn pipeline(cm: &Compiled, seed: u64) {
     }
     lap("solve flat");
     if let Ok(h) = &exact {
-        if let Ok(hs) = solve_hierarchical(cm, h, &opts, LIMIT) {
+        if let Ok(hs) = solve_hierarchical(cm, h, &opts) {
             if let Ok(start) = &start {
                 hs.policy.mean_value(cm, h, start);
             }
