@@ -13,6 +13,9 @@
 //! - `discover_exact`: the whole exact pass, which adds the per-variable
 //!   projection (evidence) to each pair.
 
+mod common;
+
+use common::breakfast;
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -31,12 +34,6 @@ const PAIRS: u64 = 13_129_987;
 const DIRS: [(i64, i64); 4] = [(0, 1), (1, 0), (0, -1), (-1, 0)];
 /// `up down left right` as indices into [`DIRS`].
 const INTENDED: [usize; 4] = [0, 2, 3, 1];
-
-fn breakfast() -> porl::model::Compiled {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/breakfast.dom");
-    let src = std::fs::read_to_string(path).expect("domains/breakfast.dom");
-    porl::compile(path, &src, &[]).expect("breakfast compiles")
-}
 
 fn terminal(v: [u64; 3]) -> bool {
     v[2] == STOMACH && v[1] == FRIDGE && v[0] == SINK

@@ -4,17 +4,14 @@
 //! (Q-learning, 13.13M-entry f32 table) actions; the ratio of the two medians
 //! is the cost of learning per step.
 
+mod common;
+
+use common::breakfast;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use porl::learn::LearnOptions;
 use rand::Rng;
 
 const STEPS: u64 = 2_000_000;
-
-fn breakfast() -> porl::model::Compiled {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/breakfast.dom");
-    let src = std::fs::read_to_string(path).expect("domains/breakfast.dom");
-    porl::compile(path, &src, &[]).expect("breakfast compiles")
-}
 
 fn bench(c: &mut Criterion) {
     let cm = breakfast();

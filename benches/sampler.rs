@@ -1,6 +1,9 @@
 //! The compiled sampler against a hand-written step function for the same
 //! breakfast dynamics, in one run. `cargo bench --bench sampler`.
 
+mod common;
+
+use common::breakfast;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::Rng;
 
@@ -8,12 +11,6 @@ use rand::Rng;
 mod handwritten;
 
 const STEPS: u64 = 100_000;
-
-fn breakfast() -> porl::model::Compiled {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/breakfast.dom");
-    let src = std::fs::read_to_string(path).expect("domains/breakfast.dom");
-    porl::compile(path, &src, &[]).expect("breakfast compiles")
-}
 
 fn bench(c: &mut Criterion) {
     let cm = breakfast();

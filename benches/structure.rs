@@ -6,16 +6,13 @@
 //! `RegionModels::from_rules`. The ratios of the medians are the speed-ups;
 //! `docs/benchmarks.md` quotes them.
 
+mod common;
+
+use common::breakfast;
 use criterion::{criterion_group, criterion_main, Criterion};
 use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
 use porl::model::DEFAULT_STATE_LIMIT;
 use porl::solve::RegionModels;
-
-fn breakfast() -> porl::model::Compiled {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/breakfast.dom");
-    let src = std::fs::read_to_string(path).expect("domains/breakfast.dom");
-    porl::compile(path, &src, &[]).expect("breakfast compiles")
-}
 
 fn bench(c: &mut Criterion) {
     let cm = breakfast();

@@ -1649,7 +1649,10 @@ fn quote_list(names: &[String]) -> String {
 /// Names longer than [`MAX_SUGGESTED`] characters get no suggestion, and
 /// candidates whose length differs by more than the allowed distance are
 /// skipped, so that many unknown names against many candidates stay cheap.
-fn suggest<'c>(name: &str, candidates: impl Iterator<Item = &'c String>) -> Option<String> {
+pub(crate) fn suggest<'c>(
+    name: &str,
+    candidates: impl Iterator<Item = &'c String>,
+) -> Option<String> {
     let len = name.chars().count();
     if len > MAX_SUGGESTED {
         return None;

@@ -23,12 +23,13 @@
 //! state is tolerated without the goal's reward (see [`crate::solve`]'s
 //! hierarchical module docs), so the goal never changes what a slot holds.
 
+use std::cell::RefCell;
 use std::collections::HashMap;
 
 use biodivine_lib_bdd::Bdd;
 use smallvec::SmallVec;
 
-use super::structure::Rules;
+use super::structure::{add_mass, Rules};
 use super::Hierarchy;
 use crate::model::{ActionKind, Step, Value};
 use crate::numeric::{same_dist, SAME};
@@ -89,14 +90,6 @@ impl Slot {
     }
 }
 
-/// Add `p` to the weight of `w` in `dist`.
-fn add(dist: &mut SmallVec<[(Value, f64); 4]>, w: Value, p: f64) {
-    match dist.iter_mut().find(|e| e.0 == w) {
-        Some(e) => e.1 += p,
-        None => dist.push((w, p)),
-    }
-}
-
 /// The decision diagrams one subtask analysis reuses.
 pub struct SubtaskRules<'r, 'a> {
     rules: &'r Rules<'a>,
@@ -104,8 +97,8 @@ pub struct SubtaskRules<'r, 'a> {
     cases: Vec<Option<Vec<Bdd>>>,
     /// Per move action: the cells of its object where every outcome stays.
     stays: Vec<Option<Bdd>>,
-    /// `(var, value)`: the states where `var ≠ value`.
-    differs: HashMap<(usize, Value), Bdd>,
+    /// `(var, value)`: the states where `var ≠ value`, as asked.
+    differs: RefCell<HashMap<(usize, Value), Bdd>>,
 }
 
 impl<'r, 'a> SubtaskRules<'r, 'a> {
@@ -150,15 +143,15 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
             rules,
             cases,
             stays,
-            differs: HashMap::new(),
+            differs: RefCell::new(HashMap::new()),
         }
     }
 
-    fn differs(&mut self, var: usize, value: Value) -> Bdd {
-        let rules = self.rules;
+    fn differs(&self, var: usize, value: Value) -> Bdd {
         self.differs
+            .borrow_mut()
             .entry((var, value))
-            .or_insert_with(|| rules.var_is(var, value).not())
+            .or_insert_with(|| self.rules.var_is(var, value).not())
             .clone()
     }
 
@@ -198,7 +191,7 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
     /// The slot of action `act` for variable `i` in region `region` over
     /// the contexts `c` (all with `s^i = u`).
     pub fn judge(
-        &mut self,
+        &self,
         h: &Hierarchy,
         c: &Bdd,
         i: usize,
@@ -245,7 +238,7 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                             let mut barred = false;
                             for (p, to) in cm.move_dist(act, x) {
                                 match to {
-                                    Step::Blocked => add(&mut dist, u, p),
+                                    Step::Blocked => add_mass(&mut dist, u, p),
                                     Step::Door => barred = true,
                                     Step::Cell(to) => {
                                         let others_change = rules.factor_vars(f).iter().any(|&j| {
@@ -256,7 +249,7 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                                         if others_change || !in_region(w) {
                                             barred = true;
                                         }
-                                        add(&mut dist, w, p);
+                                        add_mass(&mut dist, w, p);
                                     }
                                 }
                             }
@@ -272,7 +265,7 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                 slot
             }
             ActionKind::Rule { clauses } => {
-                let cases = self.cases[act].clone().expect("a rule");
+                let cases = self.cases[act].as_ref().expect("a rule");
                 let mut slot = Slot::Unseen;
                 for (k, case) in cases.iter().enumerate() {
                     let cc = c.and(case);
@@ -322,7 +315,7 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                             }
                         }
                         reward += e.p * (step + e.reward);
-                        add(&mut dist, w, e.p);
+                        add_mass(&mut dist, w, e.p);
                     }
                     dist.sort_unstable_by_key(|e| e.0);
                     slot = slot.merge(Slot::Allowed { reward, dist });

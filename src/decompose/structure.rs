@@ -265,31 +265,25 @@ impl<'a> Rules<'a> {
         Bdd::if_then_else(&self.set.mk_var(fac.bits[level]), &hi, &low)
     }
 
-    /// Factor `f` has value `x`.
-    fn is(&self, f: usize, x: u32) -> Bdd {
-        let fac = &self.factors[f];
-        let w = fac.bits.len();
-        let clause: Vec<(BddVariable, bool)> = fac
-            .bits
-            .iter()
+    /// The bits of factor `f` at value `x`.
+    fn bits_of(&self, f: usize, x: u32) -> Vec<(BddVariable, bool)> {
+        let bits = &self.factors[f].bits;
+        let w = bits.len();
+        bits.iter()
             .enumerate()
             .map(|(k, &b)| (b, x >> (w - 1 - k) & 1 == 1))
-            .collect();
+            .collect()
+    }
+
+    /// Factor `f` has value `x`.
+    fn is(&self, f: usize, x: u32) -> Bdd {
         self.set
-            .mk_conjunctive_clause(&BddPartialValuation::from_values(&clause))
+            .mk_conjunctive_clause(&BddPartialValuation::from_values(&self.bits_of(f, x)))
     }
 
     /// `b` with factor `f` fixed to `x` (a function of the other factors).
     fn fix(&self, b: &Bdd, f: usize, x: u32) -> Bdd {
-        let fac = &self.factors[f];
-        let w = fac.bits.len();
-        let clause: Vec<(BddVariable, bool)> = fac
-            .bits
-            .iter()
-            .enumerate()
-            .map(|(k, &bit)| (bit, x >> (w - 1 - k) & 1 == 1))
-            .collect();
-        b.restrict(&clause)
+        b.restrict(&self.bits_of(f, x))
     }
 
     /// The values of factor `f` that `b` allows (with some other values).
@@ -584,10 +578,7 @@ impl<'a> Rules<'a> {
                         Step::Blocked => v,
                         Step::Door => LEFT,
                     };
-                    match d.iter_mut().find(|e| e.0 == sym) {
-                        Some(e) => e.1 += p,
-                        None => d.push((sym, p)),
-                    }
+                    add_mass(&mut d, sym, p);
                 }
                 d.sort_unstable_by_key(|e| e.0);
                 acc.observe(i, v, a, d);
@@ -760,10 +751,7 @@ impl<'a> Rules<'a> {
                         Some(es) => {
                             for e in es.iter().filter(|e| e.p > 0.0) {
                                 let sym = last_assigned(e, i).unwrap_or(v);
-                                match d.iter_mut().find(|x| x.0 == sym) {
-                                    Some(x) => x.1 += e.p,
-                                    None => d.push((sym, e.p)),
-                                }
+                                add_mass(&mut d, sym, e.p);
                             }
                         }
                     }
@@ -916,6 +904,14 @@ pub(super) fn cases(set: &BddVariableSet, guards: &[Bdd]) -> Vec<Bdd> {
     }
     out.push(prior.not());
     out
+}
+
+/// Add probability `p` to symbol `w` of the distribution `d`.
+pub(super) fn add_mass(d: &mut Dist, w: Value, p: f64) {
+    match d.iter_mut().find(|e| e.0 == w) {
+        Some(e) => e.1 += p,
+        None => d.push((w, p)),
+    }
 }
 
 /// The value an effect assigns to `var` last, if any.

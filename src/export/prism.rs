@@ -304,6 +304,25 @@ impl<'a> Writer<'a> {
         })
     }
 
+    /// A conjunction (`absorbing` false, `op` " & ") or disjunction
+    /// (`absorbing` true, `op` " | ") of `cs`, constants folded: a part
+    /// equal to `absorbing` decides it, the other constant drops out.
+    fn junction(&self, cs: &[Cond], assign: &[(usize, Value)], absorbing: bool, op: &str) -> Part {
+        let mut parts = Vec::new();
+        for c in cs {
+            match self.cond_with(c, assign) {
+                Part::Const(b) if b == absorbing => return Part::Const(absorbing),
+                Part::Const(_) => {}
+                Part::Expr(e) => parts.push(e),
+            }
+        }
+        match parts.len() {
+            0 => Part::Const(!absorbing),
+            1 => Part::Expr(parts.pop().unwrap_or_default()),
+            _ => Part::Expr(format!("({})", parts.join(op))),
+        }
+    }
+
     /// `c` with the assigned variables replaced by their values.
     fn cond_with(&self, c: &Cond, assign: &[(usize, Value)]) -> Part {
         let known = |var: usize| assign.iter().rev().find(|a| a.0 == var).map(|a| a.1);
@@ -342,36 +361,8 @@ impl<'a> Writer<'a> {
                 Self::in_set(&self.names.vars[*var], lits)
             }
             Cond::At { object, cell } => self.cond_with(&self.at_cond(*object, *cell), assign),
-            Cond::And(cs) => {
-                let mut parts = Vec::new();
-                for c in cs {
-                    match self.cond_with(c, assign) {
-                        Part::Const(false) => return Part::Const(false),
-                        Part::Const(true) => {}
-                        Part::Expr(e) => parts.push(e),
-                    }
-                }
-                match parts.len() {
-                    0 => Part::Const(true),
-                    1 => Part::Expr(parts.pop().unwrap_or_default()),
-                    _ => Part::Expr(format!("({})", parts.join(" & "))),
-                }
-            }
-            Cond::Or(cs) => {
-                let mut parts = Vec::new();
-                for c in cs {
-                    match self.cond_with(c, assign) {
-                        Part::Const(true) => return Part::Const(true),
-                        Part::Const(false) => {}
-                        Part::Expr(e) => parts.push(e),
-                    }
-                }
-                match parts.len() {
-                    0 => Part::Const(false),
-                    1 => Part::Expr(parts.pop().unwrap_or_default()),
-                    _ => Part::Expr(format!("({})", parts.join(" | "))),
-                }
-            }
+            Cond::And(cs) => self.junction(cs, assign, false, " & "),
+            Cond::Or(cs) => self.junction(cs, assign, true, " | "),
             Cond::Not(c) => match self.cond_with(c, assign) {
                 Part::Const(b) => Part::Const(!b),
                 Part::Expr(e) => Part::Expr(negate(&e)),

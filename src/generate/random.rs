@@ -341,7 +341,7 @@ impl Gen {
     /// misspelt grid (`var light : full | calm` beside `grid hall`).
     fn first_value(&mut self) -> String {
         let grids: Vec<String> = self.grids.iter().map(|g| g.name.clone()).collect();
-        self.fresh_where(VALUES, |n| !grids.iter().any(|g| typo_away(n, g)))
+        self.fresh_where(VALUES, |n| crate::check::suggest(n, grids.iter()).is_none())
     }
 
     /// A name from `pool` that `keep` accepts and is not used yet (with a
@@ -1643,29 +1643,4 @@ fn map_text(g: &Grid, m: &Walls) -> String {
         }
     }
     out
-}
-
-/// Whether `name` is within the checker's typo distance of `other`: at most
-/// a third of `name`'s length (rounded up) in Levenshtein distance.
-fn typo_away(name: &str, other: &str) -> bool {
-    let limit = name.chars().count().div_ceil(3);
-    let (a, b): (Vec<char>, Vec<char>) = (name.chars().collect(), other.chars().collect());
-    if a.len().abs_diff(b.len()) > limit {
-        return false;
-    }
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, &ca) in a.iter().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = if ca == cb {
-                prev
-            } else {
-                1 + prev.min(cur).min(row[j])
-            };
-            prev = cur;
-        }
-    }
-    row[b.len()] <= limit
 }

@@ -152,7 +152,7 @@ impl RegionModels {
         )?;
         rm.slots = vec![Slot::Unseen; total];
         let rules = Rules::new(cm);
-        let mut judge = SubtaskRules::new(&rules);
+        let judge = SubtaskRules::new(&rules);
         for (t, &(a, i, target)) in rm.keys.iter().enumerate() {
             let region = h.abstract_states[a].regions[i];
             for (k, &u) in h.projections[i].regions[region].values.iter().enumerate() {
