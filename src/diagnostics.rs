@@ -583,6 +583,14 @@ pub enum Error {
     )]
     Unreadable { path: String, reason: String },
 
+    /// The formatter's own check of its output failed.
+    #[error("cannot format this file safely: {what}")]
+    #[diagnostic(
+        code(porl::format_failed),
+        help("the file is left as it was; this is a bug in `porl fmt`: please report it with the file")
+    )]
+    FormatFailed { what: String },
+
     /// Rewards so large that adding them up over an episode overflows.
     #[error("{what} is {value:e}, more than {limit:e} in magnitude")]
     #[diagnostic(

@@ -23,6 +23,8 @@ pub use diagnostics::Report;
 pub use error::Error;
 pub use model::{Compiled, Model, State, Value};
 pub use solve::{solve_flat, solve_hierarchical, HierarchicalPolicy, SolveOptions};
+/// The canonical layout of a `.dom` file, comments kept (`porl fmt`).
+pub use syntax::format;
 /// The parse stage alone, for tools that read the spanned AST.
 pub use syntax::{ast, parse};
 

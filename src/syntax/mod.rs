@@ -6,6 +6,8 @@
 //! next statement so that a file's syntax errors are reported together.
 
 pub mod ast;
+mod diff;
+pub mod format;
 mod parser;
 
 pub use parser::parse;
