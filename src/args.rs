@@ -34,6 +34,8 @@ pub enum Command {
     Solve(SolveArgs),
     /// Learn from experience: flat Q-learning and po-hrl, with curves.
     Learn(LearnArgs),
+    /// Rewrite domain files in the canonical layout, comments kept.
+    Fmt(FmtArgs),
 }
 
 /// Options every command that reads a domain shares.
@@ -87,6 +89,23 @@ fn parse_set(s: &str) -> Result<(String, f64), String> {
 pub struct CheckArgs {
     #[command(flatten)]
     pub domain: DomainArgs,
+}
+
+/// `porl fmt`.
+#[derive(Args, Debug)]
+pub struct FmtArgs {
+    /// The `.dom` files. A directory stands for the `.dom` files in it,
+    /// sorted; `-` reads standard input and prints to standard output.
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Write nothing: print a diff for each file that is not formatted, and
+    /// exit 1 if there is one.
+    #[arg(long)]
+    pub check: bool,
+    /// Print the formatted text to standard output instead of rewriting the
+    /// files.
+    #[arg(long, conflicts_with = "check")]
+    pub stdout: bool,
 }
 
 /// `porl simulate`.

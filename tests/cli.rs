@@ -314,3 +314,186 @@ fn output_files_are_readable_by_others() {
         .mode();
     assert_eq!(mode & 0o044, 0o044, "mode {mode:o}");
 }
+
+// ---------------------------------------------------------------- porl fmt
+
+/// A domain in no particular layout, and the same in porl's.
+const MESSY: &str = "domain  d # the name\nvar x:0..3\naction go when x<3 -> x:=3\n";
+const TIDY: &str = "domain d  # the name\nvar x : 0..3\naction go\n  when x < 3 -> x := 3\n";
+
+/// `porl fmt DIR` rewrites the `.dom` files that change, names them on
+/// standard error, and leaves the formatted ones and other files alone.
+#[cfg(unix)]
+#[test]
+fn fmt_rewrites_only_the_files_that_change() {
+    use std::os::unix::fs::MetadataExt;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (a, b, c) = (
+        dir.path().join("a.dom"),
+        dir.path().join("b.dom"),
+        dir.path().join("c.txt"),
+    );
+    std::fs::write(&a, MESSY).expect("write");
+    std::fs::write(&b, TIDY).expect("write");
+    std::fs::write(&c, MESSY).expect("write");
+    let inode = std::fs::metadata(&b).expect("b").ino();
+    let out = porl().arg("fmt").arg(dir.path()).output().expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.stdout.is_empty());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        format!("formatted {}\n", a.display())
+    );
+    assert_eq!(std::fs::read_to_string(&a).expect("a"), TIDY);
+    assert_eq!(
+        std::fs::metadata(&b).expect("b").ino(),
+        inode,
+        "b was rewritten"
+    );
+    assert_eq!(std::fs::read_to_string(&c).expect("c"), MESSY);
+    assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 3);
+    // A second run has nothing to do.
+    porl()
+        .arg("fmt")
+        .arg(&a)
+        .arg(&b)
+        .assert()
+        .success()
+        .stderr(predicate::str::is_empty());
+}
+
+/// `--check` changes nothing, prints a diff of each file that would change
+/// and exits 1 with `porl::not_formatted`; 0 when every file is formatted.
+#[test]
+fn fmt_check_prints_a_diff_and_exits_one() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (a, b) = (dir.path().join("a.dom"), dir.path().join("b.dom"));
+    std::fs::write(&a, MESSY).expect("write");
+    std::fs::write(&b, TIDY).expect("write");
+    let out = porl()
+        .args(["fmt", "--check"])
+        .arg(&a)
+        .arg(&b)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let name = a.display();
+    assert_eq!(
+        stdout,
+        format!(
+            "--- {name}\n+++ {name} (formatted)\n@@ -1,3 +1,4 @@\n-domain  d # the name\n\
+             -var x:0..3\n-action go when x<3 -> x:=3\n+domain d  # the name\n+var x : 0..3\n\
+             +action go\n+  when x < 3 -> x := 3\n"
+        )
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("porl::not_formatted"), "{stderr}");
+    assert!(stderr.contains("1 of 2 files is not formatted"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&a).expect("a"), MESSY);
+    porl()
+        .args(["fmt", "--check"])
+        .arg(&b)
+        .assert()
+        .success()
+        .stdout(predicate::str::is_empty())
+        .stderr(predicate::str::is_empty());
+    porl()
+        .args(["fmt", "--check", "domains/"])
+        .assert()
+        .success();
+}
+
+/// `-` reads standard input and prints to standard output; `--stdout`
+/// prints a file's formatted text and leaves the file alone.
+#[test]
+fn fmt_prints_to_standard_output() {
+    porl()
+        .args(["fmt", "-"])
+        .write_stdin(MESSY)
+        .assert()
+        .success()
+        .stdout(TIDY);
+    porl()
+        .args(["fmt", "--check", "-"])
+        .write_stdin(MESSY)
+        .assert()
+        .code(1)
+        .stdout(predicate::str::contains("--- <stdin>"));
+    let dir = tempfile::tempdir().expect("temp dir");
+    let a = dir.path().join("a.dom");
+    std::fs::write(&a, MESSY).expect("write");
+    porl()
+        .args(["fmt", "--stdout"])
+        .arg(&a)
+        .assert()
+        .success()
+        .stdout(TIDY)
+        .stderr(predicate::str::is_empty());
+    assert_eq!(std::fs::read_to_string(&a).expect("a"), MESSY);
+}
+
+/// A syntax error is the usual diagnostic: exit 1, the file untouched; the
+/// other files are formatted all the same.
+#[test]
+fn fmt_reports_syntax_errors_and_goes_on() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (bad, good) = (dir.path().join("bad.dom"), dir.path().join("good.dom"));
+    let broken = "domain d\nvar x 0..3\n";
+    std::fs::write(&bad, broken).expect("write");
+    std::fs::write(&good, MESSY).expect("write");
+    let out = porl().arg("fmt").arg(dir.path()).output().expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("porl::syntax"), "{stderr}");
+    assert!(stderr.contains("formatted"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&bad).expect("bad"), broken);
+    assert_eq!(std::fs::read_to_string(&good).expect("good"), TIDY);
+    assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 2);
+    porl()
+        .args(["fmt", "tests/fixtures/missing.dom"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("porl::unreadable"));
+}
+
+/// A symlink's target is rewritten and the link kept; a read-only file and a
+/// file that is not a regular one are refused and left as they were.
+#[cfg(unix)]
+#[test]
+fn fmt_rewrites_like_every_output_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (real, link) = (dir.path().join("real.dom"), dir.path().join("link.dom"));
+    std::fs::write(&real, MESSY).expect("write");
+    std::os::unix::fs::symlink(&real, &link).expect("symlink");
+    porl().arg("fmt").arg(&link).assert().success();
+    assert_eq!(std::fs::read_to_string(&real).expect("real"), TIDY);
+    assert!(std::fs::symlink_metadata(&link)
+        .expect("link")
+        .file_type()
+        .is_symlink());
+
+    let ro = dir.path().join("ro.dom");
+    std::fs::write(&ro, MESSY).expect("write");
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o444)).expect("chmod");
+    porl()
+        .arg("fmt")
+        .arg(&ro)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("porl::output_read_only"));
+    assert_eq!(std::fs::read_to_string(&ro).expect("ro"), MESSY);
+
+    porl()
+        .args(["fmt", "/dev/stdin"])
+        .write_stdin(MESSY)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("porl::fmt_not_a_file"));
+}

@@ -24,6 +24,26 @@ pub enum CliError {
     )]
     Usage { message: String },
 
+    /// `porl fmt --check` found files that are not formatted.
+    #[error("{count} of {total} files {verb} not formatted")]
+    #[diagnostic(
+        code(porl::not_formatted),
+        help("`porl fmt FILE...` rewrites them in the canonical layout")
+    )]
+    NotFormatted {
+        count: usize,
+        total: usize,
+        verb: &'static str,
+    },
+
+    /// `porl fmt` would rewrite something that is not a regular file.
+    #[error("cannot rewrite {path} in place: it is not a regular file")]
+    #[diagnostic(
+        code(porl::fmt_not_a_file),
+        help("`porl fmt --stdout {path}` prints the formatted text instead")
+    )]
+    NotAFile { path: String },
+
     /// A plot that cannot be drawn.
     #[error("cannot draw {what}: {why}")]
     #[diagnostic(
@@ -54,6 +74,8 @@ mod tests {
             CliError::InvalidOption { .. } => 0,
             CliError::Draw { .. } => 1,
             CliError::Usage { .. } => 2,
+            CliError::NotFormatted { .. } => 3,
+            CliError::NotAFile { .. } => 4,
         }
     }
 
@@ -114,8 +136,16 @@ mod tests {
             CliError::Usage {
                 message: "unexpected argument '--x'".into(),
             },
+            CliError::NotFormatted {
+                count: 1,
+                total: 2,
+                verb: "is",
+            },
+            CliError::NotAFile {
+                path: "/dev/stdin".into(),
+            },
         ];
-        let mut seen = [false; 3];
+        let mut seen = [false; 5];
         for e in &all {
             seen[variant(e)] = true;
             assert_coded(e);

@@ -5,6 +5,7 @@ pub mod check;
 pub mod compile;
 pub mod error;
 pub mod export;
+pub mod fmt;
 pub mod generate;
 pub mod learn;
 pub mod output;

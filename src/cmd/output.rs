@@ -218,6 +218,13 @@ pub fn write_atomic(
     }
 }
 
+/// Whether [`write_atomic`] would replace `path` whole: an existing regular
+/// file (through symlinks), not one reached through /proc, which is written
+/// straight through.
+pub fn replaced_whole(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.is_file()) && !through_proc(path)
+}
+
 /// The folder of `path`, `.` for a bare file name.
 fn parent(path: &Path) -> &Path {
     match path.parent() {
