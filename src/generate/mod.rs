@@ -8,7 +8,8 @@
 //!   construct of the language, `porl generate random SEED`.
 //!
 //! Each generator returns the text only; `porl::compile` reads it like any
-//! file.
+//! file. The family members come in `porl fmt`'s canonical layout, as the
+//! bundled ones are checked in; the random domains as drawn.
 
 pub mod random;
 pub mod rooms;
@@ -17,3 +18,9 @@ pub mod tidy;
 pub use random::{random_domain, random_domain_with, RandomOptions};
 pub use rooms::{rooms_domain, rooms_layout, RoomsLayout, ROOM};
 pub use tidy::tidy_domain;
+
+/// `text` in the canonical layout of `porl fmt`. The generators' text always
+/// parses; should the formatter refuse it, the text stays as written.
+fn canonical(name: &str, text: String) -> String {
+    crate::format::format(name, &text).unwrap_or(text)
+}

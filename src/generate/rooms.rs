@@ -252,7 +252,7 @@ pub fn rooms_domain(n: u32) -> Result<String, Error> {
     s.push_str("reward -1 per step\n");
     s.push_str("goal exit reward 0\n\n");
     s.push_str("start uniform\n");
-    Ok(s)
+    Ok(super::canonical(&format!("rooms_{n}.dom"), s))
 }
 
 #[cfg(test)]

@@ -307,7 +307,7 @@ pub fn tidy_domain(k: u64) -> Result<String, Error> {
         .map(|i| format!("{} = {}", i.name, i.start.name))
         .collect();
     let _ = writeln!(s, "start {}", start.join(" & "));
-    Ok(s)
+    Ok(super::canonical(&format!("tidy_{k}.dom"), s))
 }
 
 /// The kitchen: no inner walls, a solid border, the fixtures' letters.
