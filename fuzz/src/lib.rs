@@ -40,6 +40,25 @@ pub fn front_end(src: &str, overrides: &[(String, f64)]) -> std::result::Result<
     }
 }
 
+/// `porl fmt` on `src`: a file that parses is formatted (the formatter's own
+/// check of its output never fails), and the formatted text formats to
+/// itself.
+pub fn formatter(src: &str) {
+    match porl::format::format("fuzz.dom", src) {
+        Ok(out) => match porl::format::format("fuzz.dom", &out) {
+            Ok(again) => assert!(again == out, "formatting is not idempotent:\n{out}"),
+            Err(report) => panic!("the formatted text fails:\n{}", render_report(&report)),
+        },
+        Err(report) => {
+            let refused = report
+                .errors()
+                .iter()
+                .any(|e| matches!(e, porl::diagnostics::Error::FormatFailed { .. }));
+            assert!(!refused, "{}", render_report(&report));
+        }
+    }
+}
+
 /// `--set` overrides drawn from `u`: none mostly; else `slip` or `big`
 /// (or a const that does not exist) set to a value that may be out of
 /// range or not finite.
