@@ -260,18 +260,105 @@ pub enum Error {
         span: SourceSpan,
     },
 
-    /// A letter that marks two cells of one map.
-    #[error("map letter `{letter}` marks two cells")]
+    /// A set of cells where one cell is meant.
+    #[error("`{name}` is a set of {count} cells, not one cell")]
     #[diagnostic(
-        code(porl::duplicate_mark),
-        help("a letter names one cell; use another letter for the second one")
+        code(porl::set_as_value),
+        help("test membership with `{var} in {name}`; a map letter that marks several cells names them all")
     )]
-    DuplicateMark {
-        letter: char,
-        #[label("second `{letter}`")]
+    SetAsValue {
+        name: String,
+        var: String,
+        count: usize,
+        #[label("a set of cells")]
         span: SourceSpan,
-        #[label("first `{letter}`")]
-        first: SourceSpan,
+    },
+
+    /// A name that is both a value of the variable and another variable.
+    #[error("`{name}` is both a value of `{var}` and a {other}")]
+    #[diagnostic(
+        code(porl::ambiguous_name),
+        help("rename the value or the {other}, so that `{name}` means one thing")
+    )]
+    AmbiguousName {
+        name: String,
+        var: String,
+        other: String,
+        #[label("which one?")]
+        span: SourceSpan,
+    },
+
+    /// Two operands that share no value.
+    #[error("`{left}` and `{right}` cannot be compared: {why}")]
+    #[diagnostic(
+        code(porl::incomparable),
+        help("compare variables whose values share names (or integers), or a cell variable with a landmark or set")
+    )]
+    Incomparable {
+        left: String,
+        right: String,
+        why: String,
+        #[label("this comparison")]
+        span: SourceSpan,
+    },
+
+    /// A construct that lowers to too many guarded cases.
+    #[error("{what} needs {count} cases, more than the {limit} allowed")]
+    #[diagnostic(
+        code(porl::too_many_cases),
+        help("each combination of the values it reads is a case; read fewer or smaller variables")
+    )]
+    TooManyCases {
+        what: String,
+        count: String,
+        limit: String,
+        #[label("here")]
+        span: SourceSpan,
+    },
+
+    /// `else` that is not the last clause of its action.
+    #[error("`else` must be the last clause of its action")]
+    #[diagnostic(
+        code(porl::misplaced_else),
+        help("`else` holds where no earlier clause does: move it to the end, and write it once")
+    )]
+    MisplacedElse {
+        #[label("not the last clause")]
+        span: SourceSpan,
+    },
+
+    /// A slip whose probabilities do not sum to 1.
+    #[error("the slip's probabilities sum to {sum}, not 1")]
+    #[diagnostic(
+        code(porl::slip_sum),
+        help("name `forward` only if the list sums to 1; without it, `forward` takes what the others leave")
+    )]
+    SlipSum {
+        sum: f64,
+        #[label("these probabilities")]
+        span: SourceSpan,
+    },
+
+    /// An `into` rule on a grid with doors in its outer wall.
+    #[error("`into` rules need a grid without doors, and `{grid}` has {doors}")]
+    #[diagnostic(
+        code(porl::into_door),
+        help("a move with `into` rules becomes guarded clauses, which cannot leave the state space; close the doors, or end the episode with a goal on a cell instead")
+    )]
+    IntoDoor {
+        grid: String,
+        doors: String,
+        #[label("a rule of a move on `{grid}`")]
+        span: SourceSpan,
+    },
+
+    /// A `limit` that is not a positive whole number of steps.
+    #[error("a time limit is a whole number of steps from 1, not {value}")]
+    #[diagnostic(code(porl::time_limit), help("write `limit N steps` with N ≥ 1"))]
+    TimeLimit {
+        value: String,
+        #[label("here")]
+        span: SourceSpan,
     },
 
     /// Two landmarks on one cell.

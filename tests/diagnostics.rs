@@ -11,7 +11,7 @@ use std::path::Path;
 use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme};
 use porl::compile;
 use porl::diagnostics::Report;
-use porl::model::{ActionKind, Dir, Model, Placement, Slip, Space, Step, VariableKind};
+use porl::model::{ActionKind, Dir, Model, Placement, Space, Step, VariableKind};
 
 /// Runs `f` with snapshots stored in the top-level `snapshots/` folder.
 fn with_snapshot_settings(f: impl FnOnce()) {
@@ -140,9 +140,7 @@ fn one_room_lowers_as_in_the_paper() {
     assert_eq!(names, ["north", "south", "east", "west"]);
     assert_eq!(m.actions.len() * 100, 400);
     for a in &m.actions {
-        assert!(
-            matches!(a.kind, ActionKind::Move { slip: Slip::Stay(p), .. } if (p - 0.2).abs() < 1e-12)
-        );
+        assert!(matches!(a.kind, ActionKind::Move { slip, .. } if (slip.stay - 0.2).abs() < 1e-12));
     }
     assert_eq!(m.step_reward, -1.0);
     let grid = &m.grids[0];
@@ -211,7 +209,7 @@ fn overrides_replace_consts() {
         .expect("compiles")
         .model;
     assert!(
-        matches!(m.actions[0].kind, ActionKind::Move { slip: Slip::Stay(p), .. } if (p - 0.3).abs() < 1e-12)
+        matches!(m.actions[0].kind, ActionKind::Move { slip, .. } if (slip.stay - 0.3).abs() < 1e-12)
     );
 }
 

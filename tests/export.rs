@@ -59,8 +59,9 @@ fn breakfast_prism_is_small() {
     let text = porl::export::prism_text(&common::load("breakfast"));
     assert!(text.len() < 16 * 1024, "{} bytes", text.len());
     // `eat`: three commands (its clause, the no-op where it does not hold,
-    // the end of an episode in the goal) and two rewards (step and goal).
-    assert_eq!(text.matches("[eat]").count(), 5, "{text}");
+    // the end of an episode in the goal) and three rewards (the clause's,
+    // the no-op's step reward, and the goal's).
+    assert_eq!(text.matches("[eat]").count(), 6, "{text}");
 }
 
 /// The DRN header counts what its body holds: one state per valid state and

@@ -967,6 +967,7 @@ mod tests {
             height: h,
             steps,
             landmarks: vec![None; (w * h) as usize],
+            sets: Vec::new(),
             span: span(),
         };
         let codes = (0..w * h).map(|c| vec![c % w, c / w]).collect();
@@ -986,7 +987,7 @@ mod tests {
                 kind: ActionKind::Move {
                     object: 0,
                     dir,
-                    slip: Slip::Stay(0.2),
+                    slip: Slip::stay(0.2),
                 },
                 span: span(),
             })
@@ -1000,6 +1001,7 @@ mod tests {
             step_reward: -1.0,
             goals: Vec::new(),
             exit_reward: 0.0,
+            time_limit: None,
             start: Start {
                 cond: Cond::True,
                 span: span(),
@@ -1030,7 +1032,7 @@ mod tests {
             effects: vec![Effect {
                 p: 1.0,
                 assign,
-                reward: 0.0,
+                reward: -1.0,
                 terminate: false,
                 span: span(),
             }],
@@ -1056,6 +1058,7 @@ mod tests {
             step_reward: -1.0,
             goals,
             exit_reward: 0.0,
+            time_limit: None,
             start: Start {
                 cond: Cond::True,
                 span: span(),
@@ -1273,6 +1276,7 @@ mod tests {
             height: size,
             steps,
             landmarks: vec![None; cells as usize],
+            sets: Vec::new(),
             span: span(),
         };
         let var = |name: &str, extras: usize| Variable {
@@ -1300,7 +1304,7 @@ mod tests {
                     kind: ActionKind::Move {
                         object,
                         dir,
-                        slip: Slip::Others(0.2),
+                        slip: Slip::others(0.2),
                     },
                     span: span(),
                 });
@@ -1329,6 +1333,7 @@ mod tests {
             step_reward: -1.0,
             goals,
             exit_reward: 0.0,
+            time_limit: None,
             start: Start {
                 cond: Cond::True,
                 span: span(),
@@ -1344,7 +1349,7 @@ mod tests {
         jump.effects.push(Effect {
             p: 0.5,
             assign: vec![(0, 2)],
-            reward: 0.0,
+            reward: -1.0,
             terminate: true,
             span: span(),
         });

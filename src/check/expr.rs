@@ -16,7 +16,7 @@ use crate::syntax::ast::{BinOp, BoolExpr, CmpOp, Expr, ExprKind};
 pub type Errs = Vec<Error>;
 
 /// The consts defined so far.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct Env {
     consts: HashMap<String, (Option<f64>, SourceSpan)>,
 }

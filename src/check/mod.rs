@@ -12,6 +12,7 @@
 
 mod expr;
 mod map;
+mod rules;
 mod states;
 
 use std::collections::HashMap;
@@ -20,12 +21,13 @@ use miette::SourceSpan;
 
 use crate::diagnostics::Error;
 use crate::model::{
-    self as model, Action, ActionKind, Clause, Cond, Effect, Goal, Grid, Model, Object, Placement,
-    Slip, Start, Value, Variable, VariableKind,
+    self as model, Action, ActionKind, Clause, Cond, Goal, Grid, Model, Object, Placement, Slip,
+    Start, Value, Variable, VariableKind,
 };
 use crate::syntax::ast::{self, CmpOp};
 
 use expr::{Env, Errs};
+use rules::{EntryRule, PreAssign, PreEffect, Term};
 pub use states::{check_states, Pending};
 
 /// The enumeration checks are skipped above this many product states.
@@ -69,6 +71,7 @@ pub fn lower(
     l.cells();
     l.vars();
     l.objects();
+    l.step_reward();
     l.actions();
     l.rewards_goals_start();
     l.sizes();
@@ -138,6 +141,8 @@ struct Lowerer<'a> {
     grids: Vec<GridInfo>,
     /// Landmark name → (grid, cell).
     landmarks: HashMap<String, (usize, u32)>,
+    /// Cell set name → (grid, cells).
+    sets: HashMap<String, (usize, Vec<u32>)>,
     /// Letters bound by `cell NAME = LETTER`: (grid, letter).
     bound_marks: Vec<(usize, char)>,
     vars: Vec<Variable>,
@@ -167,6 +172,12 @@ struct Lowerer<'a> {
     encoding_work: u128,
     /// Entries of the encoded objects' lookup tables so far.
     tables: u128,
+    /// Clauses the lowered constructs produced so far.
+    lowered: u64,
+    /// Whether passing [`rules::MAX_LOWERED`] was reported.
+    lowered_reported: bool,
+    /// `limit N steps`.
+    time_limit: Option<(u64, SourceSpan)>,
 }
 
 /// The variables' domain sizes, counted as they are declared so that
@@ -196,6 +207,7 @@ impl<'a> Lowerer<'a> {
             env: Env::default(),
             grids: Vec::new(),
             landmarks: HashMap::new(),
+            sets: HashMap::new(),
             bound_marks: Vec::new(),
             vars: Vec::new(),
             var_index: HashMap::new(),
@@ -219,6 +231,9 @@ impl<'a> Lowerer<'a> {
             cells: 0,
             encoding_work: 0,
             tables: 0,
+            lowered: 0,
+            lowered_reported: false,
+            time_limit: None,
         }
     }
 
@@ -270,8 +285,12 @@ impl<'a> Lowerer<'a> {
             ActionKind::Move { .. } => Vec::new(),
         });
         let largest = |it: &mut dyn Iterator<Item = f64>| it.map(f64::abs).fold(0.0, f64::max);
-        let total = self.step_reward.map_or(0.0, |r| r.0.abs())
-            + largest(&mut effects.map(|e| e.reward))
+        // An outcome's reward is the step's whole reward, in place of the
+        // step reward.
+        let total = self
+            .step_reward
+            .map_or(0.0, |r| r.0.abs())
+            .max(largest(&mut effects.map(|e| e.reward)))
             + self.exit_reward.map_or(0.0, |r| r.0.abs())
             + largest(&mut self.goals.iter().map(|g| g.reward));
         let what = "the largest reward of one step (step, outcome, exit and goal rewards added)";
@@ -459,18 +478,6 @@ impl<'a> Lowerer<'a> {
                     }
                 }
             };
-            let mut seen: HashMap<char, SourceSpan> = HashMap::new();
-            for &(letter, _, span) in &marks {
-                if let Some(&first) = seen.get(&letter) {
-                    self.errors.push(Error::DuplicateMark {
-                        letter,
-                        span,
-                        first,
-                    });
-                } else {
-                    seen.insert(letter, span);
-                }
-            }
             self.grids.push(GridInfo {
                 grid: Grid {
                     name: g.name.name.clone(),
@@ -478,6 +485,7 @@ impl<'a> Lowerer<'a> {
                     height,
                     steps,
                     landmarks: vec![None; (width * height) as usize],
+                    sets: Vec::new(),
                     span: g.name.span,
                 },
                 marks,
@@ -527,7 +535,18 @@ impl<'a> Lowerer<'a> {
         for item in &file.items {
             let ast::Item::Cell(c) = item else { continue };
             match self.cell_decl(c) {
-                Ok((g, cell)) => {
+                Ok((g, cells)) if cells.len() > 1 => {
+                    if !self.declare(&c.name, NameKind::Cell) {
+                        continue;
+                    }
+                    self.sets.insert(c.name.name.clone(), (g, cells.clone()));
+                    self.grids[g].grid.sets.push(model::CellSet {
+                        name: c.name.name.clone(),
+                        cells,
+                    });
+                }
+                Ok((g, cells)) => {
+                    let cell = cells[0];
                     if !self.declare(&c.name, NameKind::Cell) {
                         continue;
                     }
@@ -561,7 +580,9 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    fn cell_decl(&mut self, c: &ast::CellDecl) -> Result<(usize, u32), Errs> {
+    /// The grid and cells a `cell` statement names: one cell, or every cell
+    /// its map letter marks.
+    fn cell_decl(&mut self, c: &ast::CellDecl) -> Result<(usize, Vec<u32>), Errs> {
         let grid = match &c.grid {
             Some(name) => Some(self.grid_named(name).map_err(|e| vec![e])?),
             None => None,
@@ -572,7 +593,7 @@ impl<'a> Lowerer<'a> {
                     Some(g) => g,
                     None => self.only_grid(c.span).map_err(|e| vec![e])?,
                 };
-                Ok((g, self.cell_at(g, coord)?))
+                Ok((g, vec![self.cell_at(g, coord)?]))
             }
             ast::CellRef::Mark(letter) => {
                 let mut chars = letter.name.chars();
@@ -611,7 +632,7 @@ impl<'a> Lowerer<'a> {
                         span: letter.span,
                         help: format!("no map marks a cell with `{ch}`; draw it in the map, or give coordinates"),
                     }]),
-                    [(g, cell), rest @ ..] => {
+                    [(g, _), rest @ ..] => {
                         if rest.iter().any(|(g2, _)| g2 != g) {
                             return Err(vec![Error::WhichGrid {
                                 message: format!("several maps mark a cell with `{ch}`"),
@@ -620,7 +641,9 @@ impl<'a> Lowerer<'a> {
                             }]);
                         }
                         self.bound_marks.push((*g, ch));
-                        Ok((*g, *cell))
+                        let mut cells: Vec<u32> = found.iter().map(|&(_, cell)| cell).collect();
+                        cells.sort_unstable();
+                        Ok((*g, cells))
                     }
                 }
             }
@@ -723,7 +746,8 @@ impl<'a> Lowerer<'a> {
                 let grid = self.grids.iter().position(|g| g.grid.name == first.name);
                 // `var bowl : kitchn` would quietly declare a named value:
                 // a first name one typo away from a grid is refused.
-                if grid.is_none() {
+                // Short names (`x`, `on`) are plausible values, not typos.
+                if grid.is_none() && first.name.chars().count() >= 3 {
                     let grids: Vec<String> =
                         self.grids.iter().map(|g| g.grid.name.clone()).collect();
                     if let Some(s) = suggest(&first.name, grids.iter()) {
@@ -1040,19 +1064,38 @@ impl<'a> Lowerer<'a> {
                 ast::Item::Move(m) => self.move_decl(m),
                 ast::Item::Action(a) => {
                     let mut clauses = Vec::new();
+                    let mut spans = Vec::new();
                     let mut ok = true;
-                    for c in &a.clauses {
-                        match self.clause(&a.name.name, c) {
-                            Some(c) => clauses.push(c),
+                    // The written guards so far, for `else`.
+                    let mut prior: Vec<Cond> = Vec::new();
+                    for (k, c) in a.clauses.iter().enumerate() {
+                        let guard = match (&c.guard, c.otherwise) {
+                            (Some(g), _) => self.cond(g),
+                            (None, Some(span)) => {
+                                if k + 1 != a.clauses.len() {
+                                    self.errors.push(Error::MisplacedElse { span });
+                                    ok = false;
+                                }
+                                Some(Cond::Not(Box::new(Cond::Or(prior.clone()))))
+                            }
+                            (None, None) => Some(Cond::True),
+                        };
+                        if let Some(g) = &guard {
+                            prior.push(g.clone());
+                        }
+                        let span = c
+                            .guard
+                            .as_ref()
+                            .map_or(c.otherwise.unwrap_or(c.span), |g| g.span());
+                        match self.clause(&a.name.name, c, guard) {
+                            Some(lowered) => {
+                                spans.extend(std::iter::repeat_n(span, lowered.len()));
+                                clauses.extend(lowered);
+                            }
                             None => ok = false,
                         }
                     }
                     if ok {
-                        let spans = a
-                            .clauses
-                            .iter()
-                            .map(|c| c.guard.as_ref().map_or(c.span, |g| g.span()))
-                            .collect();
                         self.guard_spans.entry(a.name.name.clone()).or_insert(spans);
                         self.add_action(&a.name.name, a.name.span, ActionKind::Rule { clauses });
                     }
@@ -1062,12 +1105,70 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    /// The slip of a move statement.
+    fn slip(&mut self, decl: Option<&ast::SlipDecl>) -> Option<Slip> {
+        match decl {
+            None | Some(ast::SlipDecl::None(_)) => Some(Slip::NONE),
+            Some(ast::SlipDecl::Others(p)) => self.probability(p).map(Slip::others),
+            Some(ast::SlipDecl::Sideways(p)) => self.probability(p).map(Slip::sideways),
+            Some(ast::SlipDecl::Relative(parts)) => {
+                let mut slip = Slip {
+                    forward: 0.0,
+                    ..Slip::NONE
+                };
+                let mut seen: Vec<(ast::RelDir, SourceSpan)> = Vec::new();
+                let mut ok = true;
+                for part in parts {
+                    if let Some(&(_, first)) = seen.iter().find(|(d, _)| *d == part.dir) {
+                        self.errors.push(Error::RepeatedInList {
+                            name: format!("{:?}", part.dir).to_lowercase(),
+                            list: "slip".to_string(),
+                            span: part.span,
+                            first,
+                        });
+                        ok = false;
+                        continue;
+                    }
+                    seen.push((part.dir, part.span));
+                    let Some(p) = self.probability(&part.p) else {
+                        ok = false;
+                        continue;
+                    };
+                    let slot = match part.dir {
+                        ast::RelDir::Forward => &mut slip.forward,
+                        ast::RelDir::Left => &mut slip.left,
+                        ast::RelDir::Right => &mut slip.right,
+                        ast::RelDir::Back => &mut slip.back,
+                        ast::RelDir::Stay => &mut slip.stay,
+                    };
+                    *slot = p;
+                }
+                if !ok {
+                    return None;
+                }
+                let named_forward = seen.iter().any(|(d, _)| *d == ast::RelDir::Forward);
+                let others = slip.left + slip.right + slip.back + slip.stay;
+                if !named_forward {
+                    slip.forward = 1.0 - others;
+                }
+                let sum = slip.forward + others;
+                if (sum - 1.0).abs() > 1e-9 || slip.forward < -1e-9 {
+                    let (first, last) = (parts[0].span, parts[parts.len() - 1].span);
+                    let end = last.offset() + last.len();
+                    self.errors.push(Error::SlipSum {
+                        sum: if named_forward { sum } else { others },
+                        span: SourceSpan::from((first.offset(), end - first.offset())),
+                    });
+                    return None;
+                }
+                slip.forward = slip.forward.max(0.0);
+                Some(slip)
+            }
+        }
+    }
+
     fn move_decl(&mut self, m: &ast::MoveDecl) {
-        let slip = match &m.slip {
-            None | Some(ast::SlipDecl::None(_)) => Some(Slip::None),
-            Some(ast::SlipDecl::Stay(p)) => self.probability(p).map(Slip::Stay),
-            Some(ast::SlipDecl::Others(p)) => self.probability(p).map(Slip::Others),
-        };
+        let slip = self.slip(m.slip.as_ref());
         let mut objects = Vec::new();
         for name in &m.objects {
             match self.object_index.get(&name.name) {
@@ -1126,21 +1227,32 @@ impl<'a> Lowerer<'a> {
         let Some(slip) = slip else { return };
         let single = m.objects.len() == 1;
         for &(object, obj_name) in &objects {
+            let rules = if m.into.is_empty() {
+                Vec::new()
+            } else {
+                match self.entry_rules(object, &m.into) {
+                    Some(r) => r,
+                    None => continue,
+                }
+            };
             for d in &dirs {
                 let name = if single {
                     d.word.clone()
                 } else {
                     format!("{}_{}", obj_name.name, d.word)
                 };
-                self.add_action(
-                    &name,
-                    d.span,
-                    ActionKind::Move {
-                        object,
-                        dir: lower_dir(d.dir),
-                        slip,
-                    },
-                );
+                let dir = lower_dir(d.dir);
+                if rules.is_empty() {
+                    self.add_action(&name, d.span, ActionKind::Move { object, dir, slip });
+                    continue;
+                }
+                // A move with `into` rules is lowered to guarded clauses.
+                if let Some(clauses) = self.move_clauses(object, dir, slip, &rules, m.span) {
+                    self.guard_spans
+                        .entry(name.clone())
+                        .or_insert_with(|| vec![d.span; clauses.len()]);
+                    self.add_action(&name, d.span, ActionKind::Rule { clauses });
+                }
             }
         }
     }
@@ -1160,15 +1272,79 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    fn clause(&mut self, action: &str, c: &ast::ClauseDecl) -> Option<Clause> {
-        let guard = match &c.guard {
-            Some(g) => self.cond(g),
-            None => Some(Cond::True),
+    /// The `into` rules of a move statement, for one object.
+    fn entry_rules(&mut self, object: usize, rules: &[ast::IntoRule]) -> Option<Vec<EntryRule>> {
+        let g = self.objects[object].grid;
+        let cells = self.grids[g].grid.cells() as usize;
+        let mut out = Vec::new();
+        let mut ok = true;
+        for r in rules {
+            let mut inset = vec![false; cells];
+            for v in &r.cells {
+                match self.cells_of(object, v) {
+                    Some(cs) => {
+                        for c in cs {
+                            inset[c as usize] = true;
+                        }
+                    }
+                    None => ok = false,
+                }
+            }
+            let guard = match &r.guard {
+                Some(g) => self.cond(g),
+                None => Some(Cond::True),
+            };
+            let body = match &r.body {
+                ast::IntoBody::Blocked(_) => Some(None),
+                ast::IntoBody::Outcomes(outs) => self.pre_effects("into", r.span, outs).map(Some),
+            };
+            match (guard, body) {
+                (Some(guard), Some(body)) => out.push(EntryRule {
+                    cells: inset,
+                    guard,
+                    body,
+                    span: r.span,
+                }),
+                _ => ok = false,
+            }
+        }
+        ok.then_some(out)
+    }
+
+    /// The cells of `object`'s grid a value names: a cell, a landmark or a
+    /// set.
+    fn cells_of(&mut self, object: usize, v: &ast::ValueExpr) -> Option<Vec<u32>> {
+        let g = self.objects[object].grid;
+        if let Some(n) = value_name(v) {
+            if let Some((sg, cells)) = self.sets.get(&n.name) {
+                if *sg == g {
+                    return Some(cells.clone());
+                }
+            }
+        }
+        let name = self.objects[object].name.clone();
+        let ident = ast::Ident {
+            name,
+            span: v.span(),
         };
-        let many = c.outcomes.len() > 1;
+        match self.object_at(object, &ident, CmpOp::Eq, v, v.span())? {
+            Cond::At { cell, .. } => Some(vec![cell]),
+            _ => None,
+        }
+    }
+
+    /// The outcomes of a clause, checked, before lowering.
+    fn pre_effects(
+        &mut self,
+        action: &str,
+        span: SourceSpan,
+        outcomes: &[ast::Outcome],
+    ) -> Option<Vec<PreEffect>> {
+        let many = outcomes.len() > 1;
+        let step = self.step_reward.map_or(0.0, |r| r.0);
         let mut effects = Vec::new();
-        let mut ok = guard.is_some();
-        for o in &c.outcomes {
+        let mut ok = true;
+        for o in outcomes {
             let p = match &o.prob {
                 Some(p) => self.probability(p),
                 None if many => {
@@ -1178,39 +1354,38 @@ impl<'a> Lowerer<'a> {
                 None => Some(1.0),
             };
             let reward = match &o.reward {
-                Some(r) => self.num(r),
-                None => Some(0.0),
+                Some(r) if o.reward_total => self.num(r),
+                Some(r) => self.num(r).map(|r| step + r),
+                None => Some(step),
             };
-            let mut assign: Vec<(usize, Value)> = Vec::new();
-            let mut spans: Vec<SourceSpan> = Vec::new();
+            let mut assigns: Vec<PreAssign> = Vec::new();
+            let mut targets: Vec<(Term, SourceSpan)> = Vec::new();
             let mut assigns_ok = true;
             for a in &o.assigns {
-                let Some(var) = self.var_for(&a.var) else {
+                let Some(target) = self.assign_target(&a.var) else {
                     assigns_ok = false;
                     continue;
                 };
-                if let Some(i) = assign.iter().position(|&(v, _)| v == var) {
+                if let Some(&(_, first)) = targets.iter().find(|(t, _)| *t == target) {
                     self.errors.push(Error::RepeatedInList {
                         name: a.var.name.clone(),
                         list: "outcome".to_string(),
                         span: a.var.span,
-                        first: spans[i],
+                        first,
                     });
                     assigns_ok = false;
                     continue;
                 }
-                match self.value(var, &a.value) {
-                    Some(value) => {
-                        assign.push((var, value));
-                        spans.push(a.var.span);
-                    }
+                targets.push((target, a.var.span));
+                match self.assign_value(target, &a.var, &a.value) {
+                    Some(x) => assigns.push(x),
                     None => assigns_ok = false,
                 }
             }
             match (p, reward, assigns_ok) {
-                (Some(p), Some(reward), true) => effects.push(Effect {
+                (Some(p), Some(reward), true) => effects.push(PreEffect {
                     p,
-                    assign,
+                    assigns,
                     reward,
                     terminate: o.terminate,
                     span: o.span,
@@ -1218,32 +1393,131 @@ impl<'a> Lowerer<'a> {
                 _ => ok = false,
             }
         }
-        let guard = guard?;
         if !ok {
             return None;
         }
         let sum: f64 = effects.iter().map(|e| e.p).sum();
         if (sum - 1.0).abs() > 1e-9 {
-            let (first, last) = (c.outcomes.first(), c.outcomes.last());
+            let (first, last) = (outcomes.first(), outcomes.last());
             let span = match (first, last) {
                 (Some(f), Some(l)) => {
                     let end = l.span.offset() + l.span.len();
                     SourceSpan::from((f.span.offset(), end - f.span.offset()))
                 }
-                _ => c.span,
+                _ => span,
             };
             self.sums.push(states::SumProblem {
                 action: action.to_string(),
-                guard: guard.clone(),
+                guard: Cond::True,
                 sum,
                 span,
             });
         }
-        Some(Clause {
-            guard,
-            effects,
-            span: c.span,
-        })
+        Some(effects)
+    }
+
+    /// One written clause with its lowered guard, as lowered clauses.
+    fn clause(
+        &mut self,
+        action: &str,
+        c: &ast::ClauseDecl,
+        guard: Option<Cond>,
+    ) -> Option<Vec<Clause>> {
+        let before = self.sums.len();
+        let effects = self.pre_effects(action, c.span, &c.outcomes);
+        let guard = guard?;
+        if let Some(s) = self.sums.get_mut(before) {
+            s.guard = guard.clone();
+        }
+        self.expand(guard, effects?, c.span)
+    }
+
+    /// What `VAR :=` assigns: a variable, or an encoded object's cell.
+    fn assign_target(&mut self, name: &ast::Ident) -> Option<Term> {
+        if let Some(&o) = self.object_index.get(&name.name) {
+            if matches!(self.objects[o].placement, Placement::Encoded { .. }) {
+                return Some(Term::Object(o));
+            }
+        }
+        self.var_for(name).map(Term::Var)
+    }
+
+    /// The right of `target := VALUE`: a constant, a copy of another
+    /// variable or object, or an expression over range variables.
+    fn assign_value(
+        &mut self,
+        target: Term,
+        name: &ast::Ident,
+        value: &ast::ValueExpr,
+    ) -> Option<PreAssign> {
+        if let Some(n) = value_name(value) {
+            if let Some(source) = self.term_of(&n.name) {
+                if self.is_value_of(target, &n.name) {
+                    self.errors.push(Error::AmbiguousName {
+                        name: n.name.clone(),
+                        var: name.name.clone(),
+                        other: "variable".to_string(),
+                        span: n.span,
+                    });
+                    return None;
+                }
+                return Some(PreAssign::Copy {
+                    target,
+                    source,
+                    span: value.span(),
+                });
+            }
+            if let Some((_, cells)) = self.sets.get(&n.name) {
+                self.errors.push(Error::SetAsValue {
+                    name: n.name.clone(),
+                    var: name.name.clone(),
+                    count: cells.len(),
+                    span: n.span,
+                });
+                return None;
+            }
+        }
+        if let (ast::ValueExpr::Expr(e), None) = (value, value_name(value)) {
+            let mut reads = Vec::new();
+            if !self.expr_reads(e, &mut reads) {
+                return None;
+            }
+            if !reads.is_empty() {
+                return match target {
+                    Term::Var(var) if matches!(self.vars[var].kind, VariableKind::Range { .. }) => {
+                        Some(PreAssign::Compute {
+                            var,
+                            expr: e.clone(),
+                            reads,
+                        })
+                    }
+                    _ => {
+                        self.errors.push(Error::Incomparable {
+                            left: name.name.clone(),
+                            right: source_text(e),
+                            why: format!(
+                                "arithmetic gives an integer, and `{}` is not a range variable",
+                                name.name
+                            ),
+                            span: e.span,
+                        });
+                        None
+                    }
+                };
+            }
+        }
+        match target {
+            Term::Var(var) => self
+                .value(var, value)
+                .map(|x| PreAssign::Const(vec![(var, x)])),
+            Term::Object(o) => {
+                let cell = match self.object_at(o, name, CmpOp::Eq, value, value.span())? {
+                    Cond::At { cell, .. } => cell,
+                    _ => return None,
+                };
+                Some(PreAssign::Const(self.place(o, cell)))
+            }
+        }
     }
 
     fn num(&mut self, e: &ast::Expr) -> Option<f64> {
@@ -1298,6 +1572,30 @@ impl<'a> Lowerer<'a> {
                 value,
                 span,
             } => {
+                if let Some(n) = value_name(value) {
+                    let left = self.term_of(&var.name);
+                    if let (Some(a), Some(b)) = (left, self.term_of(&n.name)) {
+                        if self.is_value_of(a, &n.name) {
+                            self.errors.push(Error::AmbiguousName {
+                                name: n.name.clone(),
+                                var: var.name.clone(),
+                                other: "variable".to_string(),
+                                span: n.span,
+                            });
+                            return None;
+                        }
+                        return self.compare_terms(a, lower_op(*op), b, *span);
+                    }
+                    if let Some((_, cells)) = self.sets.get(&n.name) {
+                        self.errors.push(Error::SetAsValue {
+                            name: n.name.clone(),
+                            var: var.name.clone(),
+                            count: cells.len(),
+                            span: n.span,
+                        });
+                        return None;
+                    }
+                }
                 if let Some(&o) = self.object_index.get(&var.name) {
                     if matches!(self.objects[o].placement, Placement::Encoded { .. }) {
                         let at = self.object_at(o, var, *op, value, *span)?;
@@ -1326,17 +1624,32 @@ impl<'a> Lowerer<'a> {
                 if let Some(&o) = self.object_index.get(&var.name) {
                     if matches!(self.objects[o].placement, Placement::Encoded { .. }) {
                         let mut alts = Vec::new();
+                        let mut ok = true;
                         for v in values {
-                            alts.push(self.object_at(o, var, CmpOp::Eq, v, v.span()));
+                            match self.cells_of(o, v) {
+                                Some(cells) => alts.extend(
+                                    cells.into_iter().map(|cell| Cond::At { object: o, cell }),
+                                ),
+                                None => ok = false,
+                            }
                         }
-                        let alts: Option<Vec<Cond>> = alts.into_iter().collect();
-                        return Some(Cond::Or(alts?));
+                        return ok.then_some(Cond::Or(alts));
                     }
                 }
                 let v = self.var_for(var)?;
                 let mut out = Vec::new();
                 let mut ok = true;
                 for value in values {
+                    if let (Some(n), VariableKind::Cell { grid, .. }) =
+                        (value_name(value), &self.vars[v].kind)
+                    {
+                        if let Some((sg, cells)) = self.sets.get(&n.name) {
+                            if sg == grid {
+                                out.extend(cells.iter().copied());
+                                continue;
+                            }
+                        }
+                    }
                     match self.value(v, value) {
                         Some(x) => out.push(x),
                         None => ok = false,
@@ -1506,21 +1819,48 @@ impl<'a> Lowerer<'a> {
 
     // ------------------------------------------- rewards, goals and start
 
+    /// The step reward, read before the actions: an outcome's reward is
+    /// lowered to the step's whole reward.
+    fn step_reward(&mut self) {
+        let file = self.file;
+        for item in &file.items {
+            let ast::Item::Reward(r) = item else { continue };
+            if let Some((_, first)) = self.step_reward {
+                self.errors.push(Error::DuplicateStatement {
+                    what: "reward … per step".to_string(),
+                    span: r.span,
+                    first,
+                });
+                continue;
+            }
+            if let Some(v) = self.num(&r.value) {
+                self.step_reward = Some((v, r.span));
+            }
+        }
+    }
+
     fn rewards_goals_start(&mut self) {
         let file = self.file;
         for item in &file.items {
             match item {
-                ast::Item::Reward(r) => {
-                    if let Some((_, first)) = self.step_reward {
+                ast::Item::Limit(lim) => {
+                    if let Some((_, first)) = self.time_limit {
                         self.errors.push(Error::DuplicateStatement {
-                            what: "reward … per step".to_string(),
-                            span: r.span,
+                            what: "limit … steps".to_string(),
+                            span: lim.span,
                             first,
                         });
                         continue;
                     }
-                    if let Some(v) = self.num(&r.value) {
-                        self.step_reward = Some((v, r.span));
+                    match self.env.num(&lim.steps) {
+                        Ok(n) if n >= 1.0 && n.fract() == 0.0 && n <= 1e15 => {
+                            self.time_limit = Some((n as u64, lim.span));
+                        }
+                        Ok(n) => self.errors.push(Error::TimeLimit {
+                            value: n.to_string(),
+                            span: lim.steps.span,
+                        }),
+                        Err(e) => self.errors.extend(e),
                     }
                 }
                 ast::Item::Goal(ast::GoalDecl::Exit { reward, span }) => {
@@ -1586,7 +1926,16 @@ impl<'a> Lowerer<'a> {
                 cond: Cond::True,
                 span: self.file.domain.span,
             }),
+            time_limit: self.time_limit.map(|t| t.0),
         }
+    }
+}
+
+/// The name if a value is a bare name.
+fn value_name(v: &ast::ValueExpr) -> Option<&ast::Ident> {
+    match v {
+        ast::ValueExpr::Expr(e) => e.as_name(),
+        ast::ValueExpr::Coord(_) => None,
     }
 }
 

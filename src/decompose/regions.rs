@@ -314,7 +314,7 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                                 return Slot::Barred;
                             }
                         }
-                        reward += e.p * (step + e.reward);
+                        reward += e.p * e.reward;
                         add_mass(&mut dist, w, e.p);
                     }
                     dist.sort_unstable_by_key(|e| e.0);

@@ -871,11 +871,11 @@ impl<'a> Writer<'a> {
         for (a, action) in m.actions.iter().enumerate() {
             let label = self.names.actions[a].clone();
             let _ = writeln!(module, "  // {}", action.name);
-            if m.step_reward != 0.0 {
-                rewards.push((a, "porl_running".to_string(), m.step_reward));
-            }
             match &action.kind {
                 ActionKind::Move { object, dir, slip } => {
+                    if m.step_reward != 0.0 {
+                        rewards.push((a, "porl_running".to_string(), m.step_reward));
+                    }
                     for (guard, r) in self.move_commands(&mut module, a, *object, *dir, *slip) {
                         rewards.push((a, guard, r));
                     }
@@ -906,6 +906,7 @@ impl<'a> Writer<'a> {
                             .map(|e| (e.p, self.effect_update(e)))
                             .collect();
                         Self::command(&mut module, &label, &guard, &branches);
+                        // An effect's reward is the step's whole reward.
                         let r: f64 = effects.iter().map(|e| e.p * e.reward).sum();
                         if r != 0.0 {
                             rewards.push((a, guard.clone(), r));
@@ -918,6 +919,9 @@ impl<'a> Writer<'a> {
                             format!("porl_running & !({})", guards.join(" | "))
                         };
                         Self::command(&mut module, &label, &guard, &[(1.0, "true".to_string())]);
+                        if m.step_reward != 0.0 {
+                            rewards.push((a, guard, m.step_reward));
+                        }
                     }
                 }
             }

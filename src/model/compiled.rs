@@ -523,14 +523,7 @@ impl Compiled {
         }
         changes.retain(|c| values[c.0] != c.1);
         changes.sort_unstable_by_key(|&(v, _)| v);
-        self.visit_land(
-            at,
-            p,
-            &changes,
-            self.model.step_reward + eff.reward,
-            eff.terminate,
-            f,
-        )
+        self.visit_land(at, p, &changes, eff.reward, eff.terminate, f)
     }
 
     /// Every outcome of `action` on decoded, non-terminal `values`, handed

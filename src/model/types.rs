@@ -65,6 +65,21 @@ impl Dir {
     pub fn index(self) -> usize {
         self as usize
     }
+
+    /// A quarter turn anticlockwise: the left of north is west.
+    pub fn left(self) -> Dir {
+        Dir::ALL[(self.index() + 3) % 4]
+    }
+
+    /// A quarter turn clockwise: the right of north is east.
+    pub fn right(self) -> Dir {
+        Dir::ALL[(self.index() + 1) % 4]
+    }
+
+    /// The opposite direction.
+    pub fn back(self) -> Dir {
+        Dir::ALL[(self.index() + 2) % 4]
+    }
 }
 
 /// A grid drawn as a map, with walls between cells and doors in the border.
@@ -78,7 +93,18 @@ pub struct Grid {
     pub steps: Vec<[Step; 4]>,
     /// Landmark names, one per cell (`None` for a plain cell).
     pub landmarks: Vec<Option<String>>,
+    /// Named sets of cells: every cell a map marks with the same letter,
+    /// named by one `cell` statement (`cell holes = H`).
+    pub sets: Vec<CellSet>,
     pub span: SourceSpan,
+}
+
+/// A named set of cells of one grid.
+#[derive(Clone, Debug)]
+pub struct CellSet {
+    pub name: String,
+    /// Cell indices, ascending.
+    pub cells: Vec<u32>,
 }
 
 impl Grid {
@@ -116,38 +142,85 @@ pub enum Placement {
     },
 }
 
-/// How a move may slip.
+/// How a move may slip: the probability of each direction relative to the
+/// intended one, and of staying put. They sum to 1 (checked).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Slip {
-    /// Always as intended.
-    None,
-    /// As intended with `1 - p`, else the object stays.
-    Stay(f64),
-    /// As intended with `1 - p`, else one of the other three directions, each
-    /// with `p / 3`.
-    Others(f64),
+pub struct Slip {
+    pub forward: f64,
+    pub left: f64,
+    pub right: f64,
+    pub back: f64,
+    pub stay: f64,
 }
 
 impl Slip {
+    /// Always as intended.
+    pub const NONE: Slip = Slip {
+        forward: 1.0,
+        left: 0.0,
+        right: 0.0,
+        back: 0.0,
+        stay: 0.0,
+    };
+
+    /// As intended with `1 - p`, else the object stays.
+    pub fn stay(p: f64) -> Slip {
+        Slip {
+            forward: 1.0 - p,
+            stay: p,
+            ..Slip::NONE
+        }
+    }
+
+    /// As intended with `1 - p`, else one of the other three directions,
+    /// each with `p / 3`.
+    pub fn others(p: f64) -> Slip {
+        Slip {
+            forward: 1.0 - p,
+            left: p / 3.0,
+            right: p / 3.0,
+            back: p / 3.0,
+            stay: 0.0,
+        }
+    }
+
+    /// As intended with `1 - p`, else one of the two perpendicular
+    /// directions, each with `p / 2` (FrozenLake's slip with `p = 2/3`).
+    pub fn sideways(p: f64) -> Slip {
+        Slip {
+            forward: 1.0 - p,
+            left: p / 2.0,
+            right: p / 2.0,
+            back: 0.0,
+            stay: 0.0,
+        }
+    }
+
+    /// The probability of going in absolute direction `d` when `dir` is
+    /// intended.
+    fn toward(self, dir: Dir, d: Dir) -> f64 {
+        if d == dir {
+            self.forward
+        } else if d == dir.left() {
+            self.left
+        } else if d == dir.right() {
+            self.right
+        } else {
+            self.back
+        }
+    }
+
     /// Where a move in `dir` goes, as `(probability, direction)` with
     /// `None` for staying put, the choices of zero probability left out:
     /// the one reading of a slip that the compiled model and the exports
-    /// share.
+    /// share. The intended direction comes first, then the other three in
+    /// compass order, then staying put: the sampler draws in this order.
     pub fn choices(self, dir: Dir) -> Vec<(f64, Option<Dir>)> {
-        let mut probs: Vec<(f64, Option<Dir>)> = Vec::new();
-        match self {
-            Slip::None => probs.push((1.0, Some(dir))),
-            Slip::Stay(p) => {
-                probs.push((1.0 - p, Some(dir)));
-                probs.push((p, None));
-            }
-            Slip::Others(p) => {
-                probs.push((1.0 - p, Some(dir)));
-                for d in Dir::ALL.into_iter().filter(|&d| d != dir) {
-                    probs.push((p / 3.0, Some(d)));
-                }
-            }
+        let mut probs: Vec<(f64, Option<Dir>)> = vec![(self.forward, Some(dir))];
+        for d in Dir::ALL.into_iter().filter(|&d| d != dir) {
+            probs.push((self.toward(dir, d), Some(d)));
         }
+        probs.push((self.stay, None));
         probs.retain(|&(p, _)| p > 0.0);
         probs
     }
@@ -196,7 +269,9 @@ pub struct Effect {
     pub p: f64,
     /// `(var, value)` pairs; an empty list means `stay`.
     pub assign: Vec<(usize, Value)>,
-    /// Added to the step reward.
+    /// The reward of the step, the step reward included (`reward R` is
+    /// lowered to the step reward plus `R`, `reward := R` to `R`); a goal
+    /// the next state satisfies adds its own.
     pub reward: f64,
     /// Ends the episode after the assignment.
     pub terminate: bool,
@@ -260,4 +335,8 @@ pub struct Model {
     /// Added when an object leaves through a door (which always terminates).
     pub exit_reward: f64,
     pub start: Start,
+    /// `limit N steps`: episodes of simulation, evaluation and learning are
+    /// cut (truncated, not terminated) after N steps. Not part of the MDP:
+    /// the exact model, the solvers and the exports ignore it.
+    pub time_limit: Option<u64>,
 }

@@ -33,6 +33,7 @@ pub enum Item {
     Reward(RewardDecl),
     Goal(GoalDecl),
     Start(StartDecl),
+    Limit(LimitDecl),
 }
 
 /// `const NAME = EXPR`.
@@ -124,13 +125,34 @@ pub struct Field {
     pub span: SourceSpan,
 }
 
-/// `move OBJ, … : DIR … [slip …]`.
+/// `move OBJ, … : DIR … [slip …] [into …]…`.
 #[derive(Clone, Debug)]
 pub struct MoveDecl {
     pub objects: Vec<Ident>,
     pub dirs: Vec<DirWord>,
     pub slip: Option<SlipDecl>,
+    /// What a move into certain cells does instead, first rule first.
+    pub into: Vec<IntoRule>,
     pub span: SourceSpan,
+}
+
+/// `into CELLS [when COND] -> blocked | OUTCOME | …`.
+#[derive(Clone, Debug)]
+pub struct IntoRule {
+    /// A landmark or cell set by name, or the values of `{…}`.
+    pub cells: Vec<ValueExpr>,
+    pub guard: Option<Cond>,
+    pub body: IntoBody,
+    pub span: SourceSpan,
+}
+
+/// What an `into` rule does.
+#[derive(Clone, Debug)]
+pub enum IntoBody {
+    /// `blocked`: the object stays where it is.
+    Blocked(SourceSpan),
+    /// Outcomes applied after the move.
+    Outcomes(Vec<Outcome>),
 }
 
 /// A direction as written (`up` or `north`).
@@ -141,12 +163,32 @@ pub struct DirWord {
     pub span: SourceSpan,
 }
 
-/// `slip none`, `slip stay P`, `slip others P`.
+/// `slip none`, `slip others P`, `slip sideways P`, or the general form
+/// `slip forward P, left P, right P, back P, stay P` (`slip stay P` is one).
 #[derive(Clone, Debug)]
 pub enum SlipDecl {
     None(SourceSpan),
-    Stay(Expr),
     Others(Expr),
+    Sideways(Expr),
+    Relative(Vec<RelSlip>),
+}
+
+/// One direction of a general slip and its probability.
+#[derive(Clone, Debug)]
+pub struct RelSlip {
+    pub dir: RelDir,
+    pub p: Expr,
+    pub span: SourceSpan,
+}
+
+/// A direction relative to the intended one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RelDir {
+    Forward,
+    Left,
+    Right,
+    Back,
+    Stay,
 }
 
 /// `action NAME CLAUSE…`.
@@ -157,10 +199,12 @@ pub struct ActionDecl {
     pub span: SourceSpan,
 }
 
-/// `[when COND] -> OUTCOME | …`.
+/// `[when COND | else] -> OUTCOME | …`.
 #[derive(Clone, Debug)]
 pub struct ClauseDecl {
     pub guard: Option<Cond>,
+    /// The span of `else`: the clause holds where no earlier one does.
+    pub otherwise: Option<SourceSpan>,
     pub outcomes: Vec<Outcome>,
     pub span: SourceSpan,
 }
@@ -173,6 +217,9 @@ pub struct Outcome {
     pub assigns: Vec<Assign>,
     pub terminate: bool,
     pub reward: Option<Expr>,
+    /// `reward := EXPR`: the reward is the step's whole reward, instead of
+    /// being added to the step reward.
+    pub reward_total: bool,
     pub span: SourceSpan,
 }
 
@@ -257,6 +304,13 @@ pub enum GoalDecl {
         reward: Expr,
         span: SourceSpan,
     },
+}
+
+/// `limit N steps`.
+#[derive(Clone, Debug)]
+pub struct LimitDecl {
+    pub steps: Expr,
+    pub span: SourceSpan,
 }
 
 /// `start uniform [when COND]` or `start COND`.

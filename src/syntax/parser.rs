@@ -21,8 +21,8 @@ pub struct PorlParser;
 const MAX_SYNTAX_ERRORS: usize = 20;
 
 /// Words that begin a statement, where parsing resumes after an error.
-const STATEMENT_KEYWORDS: [&str; 10] = [
-    "const", "grid", "cell", "var", "object", "move", "action", "reward", "goal", "start",
+const STATEMENT_KEYWORDS: [&str; 11] = [
+    "const", "grid", "cell", "var", "object", "move", "action", "reward", "goal", "start", "limit",
 ];
 
 /// The words that cannot be names (the `keyword` rule of the grammar).
@@ -391,6 +391,12 @@ fn rule_name(rule: &Rule) -> String {
         Rule::reward_decl => "`reward`".into(),
         Rule::goal_decl => "`goal`".into(),
         Rule::start_decl => "`start`".into(),
+        Rule::limit_decl => "`limit`".into(),
+        Rule::into_rule => "`into`".into(),
+        Rule::into_cells => "a cell set or `{…}`".into(),
+        Rule::rel_slip | Rule::rel_dir => {
+            "a slip direction (`forward`, `left`, `right`, `back`, `stay`)".into()
+        }
         Rule::colon => quoted(":"),
         Rule::assign_op => quoted(":="),
         Rule::eq => quoted("="),
@@ -520,6 +526,8 @@ fn is_punctuation(rule: Rule) -> bool {
             | Rule::kw_if
             | Rule::kw_then
             | Rule::kw_else
+            | Rule::kw_limit
+            | Rule::kw_steps
             | Rule::EOI
     )
 }
@@ -634,11 +642,13 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
             let mut objects = Vec::new();
             let mut dirs = Vec::new();
             let mut slip = None;
+            let mut into = Vec::new();
             for c in ch.rest() {
                 match c.as_rule() {
                     Rule::ident => objects.push(ident(c)),
                     Rule::dir_word => dirs.push(dir_word(&c)),
                     Rule::slip => slip = Some(slip_decl(c)?),
+                    Rule::into_rule => into.push(into_rule(c)?),
                     _ => return Err(internal(span_of(&c))),
                 }
             }
@@ -646,6 +656,7 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
                 objects,
                 dirs,
                 slip,
+                into,
                 span,
             })
         }
@@ -682,6 +693,10 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
                 GoalDecl::When { cond, reward, span }
             })
         }
+        Rule::limit_decl => Item::Limit(LimitDecl {
+            steps: top_expr(ch.next()?)?,
+            span,
+        }),
         Rule::start_decl => {
             let s = ch.next()?;
             let cond = if s.as_rule() == Rule::start_uniform {
@@ -720,24 +735,94 @@ fn slip_decl(p: Pair<'_, Rule>) -> Res<SlipDecl> {
     let kind = ch.next()?;
     Ok(match kind.as_rule() {
         Rule::kw_none => SlipDecl::None(span_of(&kind)),
-        Rule::kw_stay => SlipDecl::Stay(top_expr(ch.next()?)?),
-        _ => SlipDecl::Others(top_expr(ch.next()?)?),
+        Rule::kw_others => SlipDecl::Others(top_expr(ch.next()?)?),
+        Rule::kw_sideways => SlipDecl::Sideways(top_expr(ch.next()?)?),
+        _ => {
+            let mut parts = Vec::new();
+            for r in std::iter::once(kind).chain(ch.rest()) {
+                let rspan = span_of(&r);
+                let mut rc = Children::of(&r);
+                let word = rc.next()?;
+                let dir = match word.as_str() {
+                    "forward" => RelDir::Forward,
+                    "left" => RelDir::Left,
+                    "right" => RelDir::Right,
+                    "back" => RelDir::Back,
+                    _ => RelDir::Stay,
+                };
+                parts.push(RelSlip {
+                    dir,
+                    p: top_expr(rc.next()?)?,
+                    span: rspan,
+                });
+            }
+            SlipDecl::Relative(parts)
+        }
+    })
+}
+
+fn into_rule(p: Pair<'_, Rule>) -> Res<IntoRule> {
+    let span = span_of(&p);
+    let mut cells = Vec::new();
+    let mut guard = None;
+    let mut outcomes = Vec::new();
+    let mut blocked = None;
+    for c in Children::of(&p).rest() {
+        match c.as_rule() {
+            Rule::kw_into => {}
+            Rule::into_cells => {
+                for v in Children::of(&c).rest() {
+                    cells.push(match v.as_rule() {
+                        Rule::ident => name_value(v),
+                        _ => value(v, 1)?,
+                    });
+                }
+            }
+            Rule::cond => guard = Some(cond(c, 0)?),
+            Rule::kw_blocked => blocked = Some(span_of(&c)),
+            Rule::outcome => outcomes.push(outcome(c)?),
+            _ => return Err(internal(span_of(&c))),
+        }
+    }
+    let body = match blocked {
+        Some(s) => IntoBody::Blocked(s),
+        None => IntoBody::Outcomes(outcomes),
+    };
+    Ok(IntoRule {
+        cells,
+        guard,
+        body,
+        span,
+    })
+}
+
+/// A bare name as a value (`agent in holes`).
+fn name_value(p: Pair<'_, Rule>) -> ValueExpr {
+    let id = ident(p);
+    ValueExpr::Expr(Expr {
+        span: id.span,
+        kind: ExprKind::Name(id),
     })
 }
 
 fn clause(p: Pair<'_, Rule>) -> Res<ClauseDecl> {
     let span = span_of(&p);
     let mut guard = None;
+    let mut otherwise = None;
     let mut outcomes = Vec::new();
-    for c in Children::of(&p).rest() {
+    // `else` is punctuation inside `if`, so it is read from the raw pairs.
+    for c in p.clone().into_inner() {
         match c.as_rule() {
+            Rule::kw_else => otherwise = Some(span_of(&c)),
             Rule::cond => guard = Some(cond(c, 0)?),
             Rule::outcome => outcomes.push(outcome(c)?),
+            r if is_punctuation(r) => {}
             _ => return Err(internal(span_of(&c))),
         }
     }
     Ok(ClauseDecl {
         guard,
+        otherwise,
         outcomes,
         span,
     })
@@ -749,10 +834,17 @@ fn outcome(p: Pair<'_, Rule>) -> Res<Outcome> {
     let mut assigns = Vec::new();
     let mut terminate = false;
     let mut reward = None;
+    let mut reward_total = false;
     for c in Children::of(&p).rest() {
         match c.as_rule() {
             Rule::expr => prob = Some(top_expr(c)?),
-            Rule::outcome_reward => reward = Some(top_expr(Children::of(&c).next()?)?),
+            Rule::outcome_reward => {
+                reward_total = c
+                    .clone()
+                    .into_inner()
+                    .any(|r| r.as_rule() == Rule::assign_op);
+                reward = Some(top_expr(Children::of(&c).next()?)?);
+            }
             Rule::effects => {
                 for e in Children::of(&c).rest() {
                     match e.as_rule() {
@@ -779,6 +871,7 @@ fn outcome(p: Pair<'_, Rule>) -> Res<Outcome> {
         assigns,
         terminate,
         reward,
+        reward_total,
         span,
     })
 }
@@ -876,7 +969,10 @@ fn cond(p: Pair<'_, Rule>, depth: usize) -> Res<Cond> {
             let var = ident(ch.next()?);
             let mut values = Vec::new();
             for v in ch.rest() {
-                values.push(value(v, inner)?);
+                values.push(match v.as_rule() {
+                    Rule::ident => name_value(v),
+                    _ => value(v, inner)?,
+                });
             }
             Ok(Cond::In { var, values, span })
         }
