@@ -101,6 +101,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Cut an episode after this many steps (it then counts as truncated).
+    /// Default: the domain's `limit N steps`, else none.
     #[arg(long, value_name = "N")]
     pub episode_cap: Option<u64>,
 }
@@ -229,9 +230,10 @@ pub struct LearnArgs {
     /// ε of ε-greedy choices (flat: primitive actions; po-hrl: root actions).
     #[arg(long, default_value_t = 0.1)]
     pub epsilon: f64,
-    /// Cut an episode after this many primitive steps.
-    #[arg(long, value_name = "N", default_value_t = 1000)]
-    pub episode_cap: u64,
+    /// Cut an episode after this many primitive steps. Default: the
+    /// domain's `limit N steps`, else 1000.
+    #[arg(long, value_name = "N")]
+    pub episode_cap: Option<u64>,
     /// po-hrl: primitive steps of random exploration before discovery.
     #[arg(long, value_name = "N", default_value_t = 100_000)]
     pub explore_steps: u64,
@@ -282,9 +284,10 @@ pub struct SolveArgs {
     /// Seed of those episodes.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Cut an evaluation episode after this many primitive steps.
-    #[arg(long, value_name = "N", default_value_t = 100_000)]
-    pub episode_cap: u64,
+    /// Cut an evaluation episode after this many primitive steps. Default:
+    /// the domain's `limit N steps`, else 100000.
+    #[arg(long, value_name = "N")]
+    pub episode_cap: Option<u64>,
 }
 
 /// Generated domain families.

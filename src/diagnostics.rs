@@ -302,6 +302,19 @@ pub enum Error {
         span: SourceSpan,
     },
 
+    /// Arithmetic on a variable whose values are not numbers.
+    #[error("`{name}` is not a number: it takes {domain}")]
+    #[diagnostic(
+        code(porl::not_a_number),
+        help("arithmetic reads range variables and consts; compare named values with `=` or copy them with `:=`")
+    )]
+    NotANumber {
+        name: String,
+        domain: String,
+        #[label("in arithmetic")]
+        span: SourceSpan,
+    },
+
     /// A construct that lowers to too many guarded cases.
     #[error("{what} needs {count} cases, more than the {limit} allowed")]
     #[diagnostic(

@@ -369,3 +369,23 @@ fn breakfast_is_recovered_in_twenty_million_steps() {
         "recovered for seeds {good:?} only"
     );
 }
+
+/// The domains written after Gymnasium's grid worlds and MiniGrid's
+/// DoorKey: sampled discovery at its default budget finds the hierarchy
+/// exact discovery finds, for three seeds each.
+#[test]
+fn sampled_discovery_agrees_on_the_grid_world_domains() {
+    for name in ["taxi", "frozenlake8x8", "cliffwalking", "doorkey"] {
+        let cm = common::load(name);
+        let e = exact(&cm);
+        for seed in 0..3 {
+            let s = sampled(&cm, seed);
+            assert!(
+                e.same_structure(&s),
+                "{name}, seed {seed}: sampled differs from exact\nexact:\n{}\nsampled:\n{}",
+                render_text(&cm, &e, None),
+                render_text(&cm, &s, None)
+            );
+        }
+    }
+}

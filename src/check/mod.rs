@@ -1491,13 +1491,23 @@ impl<'a> Lowerer<'a> {
                             reads,
                         })
                     }
-                    _ => {
-                        self.errors.push(Error::Incomparable {
-                            left: name.name.clone(),
-                            right: source_text(e),
-                            why: format!(
-                                "arithmetic gives an integer, and `{}` is not a range variable",
-                                name.name
+                    Term::Var(var) => {
+                        self.errors.push(Error::ValueOutOfDomain {
+                            var: name.name.clone(),
+                            value: source_text(e),
+                            domain: self.describe_domain(var),
+                            span: e.span,
+                        });
+                        None
+                    }
+                    Term::Object(o) => {
+                        let grid = &self.grids[self.objects[o].grid].grid;
+                        self.errors.push(Error::ValueOutOfDomain {
+                            var: name.name.clone(),
+                            value: source_text(e),
+                            domain: format!(
+                                "a cell of grid `{}`: `(x, y)` or a landmark",
+                                grid.name
                             ),
                             span: e.span,
                         });

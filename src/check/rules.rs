@@ -266,14 +266,9 @@ impl Lowerer<'_> {
                                 out.push(v);
                             }
                         } else {
-                            self.errors.push(Error::Incomparable {
-                                left: id.name.clone(),
-                                right: "a number".to_string(),
-                                why: format!(
-                                    "`{}` takes {}, and arithmetic needs integers",
-                                    id.name,
-                                    self.describe_domain(v)
-                                ),
+                            self.errors.push(Error::NotANumber {
+                                name: id.name.clone(),
+                                domain: self.describe_domain(v),
                                 span: id.span,
                             });
                             ok = false;
@@ -293,6 +288,7 @@ impl Lowerer<'_> {
                 }
             }
         }
+        out.sort_unstable();
         ok
     }
 

@@ -32,8 +32,8 @@ fn validate(a: &LearnArgs) -> Result<()> {
     if !(a.root_alpha > 0.0 && a.root_alpha <= 1.0) {
         return Err(CliError::option("root-alpha", "in (0, 1]", a.root_alpha).into());
     }
-    if a.episode_cap == 0 {
-        return Err(CliError::option("episode-cap", "at least 1", a.episode_cap).into());
+    if a.episode_cap == Some(0) {
+        return Err(CliError::option("episode-cap", "at least 1", 0).into());
     }
     Ok(())
 }
@@ -61,10 +61,11 @@ pub fn run(a: LearnArgs) -> Result<()> {
     let cm = super::load_domain(&a.domain)?;
     cm.sample_start(&mut porl::model::rng(0))
         .ok_or_else(|| super::simulate::no_start_found(&cm))?;
+    let episode_cap = a.episode_cap.or(cm.model.time_limit).unwrap_or(1000);
     let opts = LearnOptions {
         steps: a.steps,
         epsilon: a.epsilon,
-        episode_cap: a.episode_cap,
+        episode_cap,
         explore_steps: a.explore_steps,
         root_alpha: a.root_alpha,
         strict_subtasks: a.strict_subtasks,
@@ -178,7 +179,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
         a.steps,
         a.seed,
         a.epsilon,
-        a.episode_cap
+        episode_cap
     );
     match &opt {
         Ok(v) => say!(

@@ -20,7 +20,8 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     let (mut episodes, mut truncated) = (0u64, 0u64);
     let (mut sum_ret, mut sum_len, mut ended_len) = (0.0f64, 0u64, 0u64);
     let t0 = Instant::now();
-    let limits = Limits::steps(a.steps, a.episode_cap.unwrap_or(u64::MAX));
+    let cap = a.episode_cap.or(cm.model.time_limit);
+    let limits = Limits::steps(a.steps, cap.unwrap_or(u64::MAX));
     let done = episode::run(
         &cm,
         &mut RandomController,
@@ -51,7 +52,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         format!("{:.0}", a.steps as f64 / secs.max(1e-9)),
     );
     line("episodes completed", episodes.to_string());
-    if a.episode_cap.is_some() {
+    if cap.is_some() {
         line("episodes truncated", truncated.to_string());
     }
     if episodes > 0 {

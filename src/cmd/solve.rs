@@ -26,11 +26,12 @@ pub fn run(a: SolveArgs) -> Result<()> {
     if a.max_sweeps == 0 {
         return Err(CliError::option("max-sweeps", "at least 1", a.max_sweeps).into());
     }
-    if a.episode_cap == 0 {
-        return Err(CliError::option("episode-cap", "at least 1", a.episode_cap).into());
+    if a.episode_cap == Some(0) {
+        return Err(CliError::option("episode-cap", "at least 1", 0).into());
     }
     super::output::preflight(a.policy.as_deref())?;
     let cm = super::load_domain(&a.domain)?;
+    let episode_cap = a.episode_cap.or(cm.model.time_limit).unwrap_or(100_000);
     let limit = a.domain.max_states;
     let start = cm.start_states(limit).map_err(porl::Error::from)?;
     if start.is_empty() {
@@ -207,7 +208,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
     }
     if episodes > 0 {
         let mut g = porl::model::rng(a.seed);
-        let eps = evaluate(&cm, &h, &hs.policy, episodes, a.episode_cap, &mut g)?;
+        let eps = evaluate(&cm, &h, &hs.policy, episodes, episode_cap, &mut g)?;
         let n = eps.len() as f64;
         let mean = eps.iter().map(|e| e.ret).sum::<f64>() / n;
         let var = eps.iter().map(|e| (e.ret - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
