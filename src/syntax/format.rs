@@ -631,15 +631,16 @@ impl Printer<'_> {
         match item {
             Item::Grid(g) => self.grid(g),
             Item::Object(o) => self.object(o),
+            Item::Move(m) => self.move_decl(m),
             Item::Action(a) => self.action(a),
             // One line each, as written.
             Item::Const(_)
             | Item::Cell(_)
             | Item::Var(_)
-            | Item::Move(_)
             | Item::Reward(_)
             | Item::Goal(_)
-            | Item::Start(_) => {}
+            | Item::Start(_)
+            | Item::Limit(_) => {}
         }
         self.upto(span.offset() + span.len());
     }
@@ -665,6 +666,24 @@ impl Printer<'_> {
         }
     }
 
+    /// `move OBJ, … : DIR … [slip …]`, then each `into` rule on a line of
+    /// its own, indented by two.
+    fn move_decl(&mut self, m: &MoveDecl) {
+        for r in &m.into {
+            self.start_line(2, r.span.offset());
+            self.into_rule(r);
+        }
+    }
+
+    /// `into CELLS [when COND] -> blocked`, or `-> OUTCOME | …` laid out as
+    /// a clause's outcomes are.
+    fn into_rule(&mut self, r: &IntoRule) {
+        match &r.body {
+            IntoBody::Blocked(_) => {}
+            IntoBody::Outcomes(outcomes) => self.outcomes(r.span, outcomes),
+        }
+    }
+
     /// `action NAME`, then one clause per line.
     fn action(&mut self, a: &ActionDecl) {
         self.upto(a.name.span.offset() + a.name.span.len());
@@ -674,15 +693,21 @@ impl Printer<'_> {
         }
     }
 
-    /// `[when COND] -> OUTCOME | …` on one line. Wider than [`MAX_WIDTH`]:
-    /// `->` on a line of its own first if the widest outcome would not fit
-    /// after the guard, and then, if there are several outcomes and they
-    /// still do not fit, one outcome per line, aligned after `->`.
+    /// `[when COND | else] -> OUTCOME | …`.
     fn clause(&mut self, c: &ClauseDecl) {
-        let Some((first, rest)) = c.outcomes.split_first() else {
+        self.outcomes(c.span, &c.outcomes);
+    }
+
+    /// A clause or `into` rule (`span`) whose `outcomes` follow `->`: on one
+    /// line. Wider than [`MAX_WIDTH`]: `->` on the next line first if the
+    /// widest outcome would not fit after what precedes it, and then, if
+    /// there are several outcomes and they still do not fit, one outcome per
+    /// line, aligned after `->`.
+    fn outcomes(&mut self, span: SourceSpan, list: &[Outcome]) {
+        let Some((first, rest)) = list.split_first() else {
             return;
         };
-        let (start, end) = (c.span.offset(), c.span.offset() + c.span.len());
+        let (start, end) = (span.offset(), span.offset() + span.len());
         let outcomes = first.span.offset();
         let arrow = self
             .toks
@@ -691,8 +716,7 @@ impl Printer<'_> {
         let arrow = arrow.filter(|&i| self.text(i) == "->" && self.toks[i].start > start);
         if let Some(arrow) = arrow {
             let head = self.indent + self.width(start, outcomes) + 1;
-            let widest = c
-                .outcomes
+            let widest = list
                 .iter()
                 .map(|o| self.width(o.span.offset(), o.span.offset() + o.span.len()))
                 .max()
@@ -747,10 +771,20 @@ impl Printer<'_> {
                     self.mark_expr(&f.expr);
                 }
             }
-            Item::Move(m) => match &m.slip {
-                Some(SlipDecl::Stay(p) | SlipDecl::Others(p)) => self.mark_expr(p),
-                Some(SlipDecl::None(_)) | None => {}
-            },
+            Item::Move(m) => {
+                match &m.slip {
+                    Some(SlipDecl::Others(p) | SlipDecl::Sideways(p)) => self.mark_expr(p),
+                    Some(SlipDecl::Relative(parts)) => {
+                        for r in parts {
+                            self.mark_expr(&r.p);
+                        }
+                    }
+                    Some(SlipDecl::None(_)) | None => {}
+                }
+                for r in &m.into {
+                    self.mark_into(r);
+                }
+            }
             Item::Action(a) => {
                 for c in &a.clauses {
                     self.mark_clause(c);
@@ -769,6 +803,24 @@ impl Printer<'_> {
             Item::Start(s) => {
                 if let Some(c) = &s.cond {
                     self.mark_cond(c);
+                }
+            }
+            Item::Limit(l) => self.mark_expr(&l.steps),
+        }
+    }
+
+    fn mark_into(&mut self, r: &IntoRule) {
+        for v in &r.cells {
+            self.mark_value(v);
+        }
+        if let Some(g) = &r.guard {
+            self.mark_cond(g);
+        }
+        match &r.body {
+            IntoBody::Blocked(_) => {}
+            IntoBody::Outcomes(outcomes) => {
+                for o in outcomes {
+                    self.mark_outcome(o);
                 }
             }
         }
@@ -885,6 +937,7 @@ fn item_span(item: &Item) -> SourceSpan {
         Item::Reward(d) => d.span,
         Item::Goal(GoalDecl::When { span, .. } | GoalDecl::Exit { span, .. }) => *span,
         Item::Start(d) => d.span,
+        Item::Limit(d) => d.span,
     }
 }
 
@@ -1056,6 +1109,23 @@ mod tests {
         assert_eq!(
             fmt(src),
             "domain d\nvar x : 0..1  # c\n\naction a\n  -> stay\n"
+        );
+    }
+
+    #[test]
+    fn the_constructs_of_rules_and_moves() {
+        let src = "domain d\ngrid g 3 x 1\ncell c = (1, 0)\nvar a : g\nvar x : 0..3\nvar m : p | q\n\
+                   move a : east west slip forward 0.8,left 0.1 , right 0.1 into c when m = p -> blocked \
+                   into {(2, 0)} -> 0.5 : a := c reward := -10 | 0.5 : stay\n\
+                   action dec when x > 0 -> x := x-1 else -> m := p reward := - 1\n\
+                   goal when a in {c} & m != q\nlimit  5*2 steps\n";
+        assert_eq!(
+            fmt(src),
+            "domain d\ngrid g 3 x 1\ncell c = (1, 0)\nvar a : g\nvar x : 0..3\nvar m : p | q\n\
+             move a : east west slip forward 0.8, left 0.1, right 0.1\n  into c when m = p -> blocked\n  \
+             into {(2, 0)} -> 0.5: a := c reward := -10 | 0.5: stay\n\
+             action dec\n  when x > 0 -> x := x - 1\n  else -> m := p reward := -1\n\
+             goal when a in {c} & m != q\nlimit 5 * 2 steps\n"
         );
     }
 
