@@ -1492,9 +1492,8 @@ impl<'a> Lowerer<'a> {
                         })
                     }
                     Term::Var(var) => {
-                        self.errors.push(Error::ValueOutOfDomain {
-                            var: name.name.clone(),
-                            value: source_text(e),
+                        self.errors.push(Error::NotANumber {
+                            name: name.name.clone(),
                             domain: self.describe_domain(var),
                             span: e.span,
                         });

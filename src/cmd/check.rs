@@ -49,5 +49,12 @@ pub fn run(a: CheckArgs) -> Result<()> {
         .checked_mul(actions)
         .map_or_else(|| "more than 2^128".to_string(), group);
     let _ = writeln!(out, "flat |S|×|A|       {flat}");
+    if let Some(n) = m.time_limit {
+        let _ = writeln!(
+            out,
+            "time limit         {} steps per episode (outside the MDP)",
+            group(u128::from(n))
+        );
+    }
     super::emit(None, &out)
 }
