@@ -671,13 +671,13 @@ impl Printer<'_> {
     fn move_decl(&mut self, m: &MoveDecl) {
         for r in &m.into {
             self.start_line(2, r.span.offset());
-            self.into_rule(r);
+            self.move_rule(r);
         }
     }
 
     /// `into CELLS [when COND] -> blocked`, or `-> OUTCOME | …` laid out as
     /// a clause's outcomes are.
-    fn into_rule(&mut self, r: &IntoRule) {
+    fn move_rule(&mut self, r: &IntoRule) {
         match &r.body {
             IntoBody::Blocked(_) => {}
             IntoBody::Outcomes(outcomes) => self.outcomes(r.span, outcomes),
