@@ -304,3 +304,48 @@ fn breakfast_policy_earns_at_least_its_hierarchical_value() {
     );
     eprintln!("breakfast: hierarchical value {value}, executed mean {mean} ± {se}");
 }
+
+/// The hierarchy restricts the policies, so its value never passes the flat
+/// optimum: on every bundled domain of at most 10^5 states and every valid
+/// fixture. A subtask that may step into a goal worth less than another
+/// (a hole beside the goal) once made the hierarchical value of the
+/// `cell_set` fixture 10 where the flat optimum is 0.
+#[test]
+fn the_hierarchical_value_never_passes_the_flat_optimum() {
+    let mut domains: Vec<(String, Compiled)> = Vec::new();
+    for name in common::bundled() {
+        let cm = load(&name, &[]);
+        if cm.space.len() <= 100_000 {
+            domains.push((name, cm));
+        }
+    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    for path in files {
+        let src = std::fs::read_to_string(&path).unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        domains.push((
+            name.clone(),
+            porl::compile(&name, &src, &[]).expect("valid fixture"),
+        ));
+    }
+    for (name, cm) in &domains {
+        let h = hierarchy(cm);
+        let starts = cm.start_states(LIMIT).unwrap();
+        let flat = solve_flat(cm, &tol(1e-10), LIMIT).expect("solves");
+        let hs = solve_h(cm, &h, 1e-10);
+        let (f, v) = (
+            flat.mean_value(cm, &starts),
+            hs.policy.mean_value(cm, &h, &starts),
+        );
+        assert!(
+            v <= f + 1e-6 * f.abs().max(1.0) || (f.is_infinite() && v == f),
+            "{name}: hierarchical value {v} passes the flat optimum {f}"
+        );
+    }
+}

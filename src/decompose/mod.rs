@@ -19,7 +19,7 @@ use smallvec::SmallVec;
 
 pub use evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 pub use exact::discover_exact;
-pub use regions::{Slot, SubtaskRules};
+pub use regions::{tolerated_goals, Slot, SubtaskRules};
 pub use sample::{default_explore_steps, discover_sampled, SampleOptions};
 pub use sample::{discover_sampled_with_models, PairModel, VarModels};
 pub use structure::{discover_structure, Rules};

@@ -20,8 +20,10 @@
 //!   `C ∧ case` bars it, as does one that ends the episode outside a goal.
 //!
 //! Rewards are the step reward and the effect's reward: a step into a goal
-//! state is tolerated without the goal's reward (see [`crate::solve`]'s
-//! hierarchical module docs), so the goal never changes what a slot holds.
+//! state is tolerated without the goal's reward where the goal is one of
+//! [`tolerated_goals`] (see [`crate::solve`]'s hierarchical module docs),
+//! so the goal never changes what a slot holds; a step that may enter any
+//! other goal state bars the action, as the spec's rule says.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -33,6 +35,38 @@ use super::structure::{add_mass, Rules};
 use super::Hierarchy;
 use crate::model::{ActionKind, Step, Value};
 use crate::numeric::{same_dist, SAME};
+
+/// Per goal: may a subtask step into it? Only where ending the episode
+/// there is at least as good as any way of going on: no step can earn a
+/// positive reward (the step reward and every outcome's reward are at most
+/// 0), and the goal's reward is the largest any episode can end with (every
+/// goal's, and the exit reward where a grid has a door). Then a subtask
+/// that ends the task early only shortens the episode, and its value is a
+/// lower estimate of what the policy earns. Elsewhere (a hole of
+/// FrozenLake beside a goal worth more, or a domain that pays on the way)
+/// stepping into a goal state bars the action, as spec §9 says.
+pub fn tolerated_goals(cm: &crate::model::Compiled) -> Vec<bool> {
+    let m = &cm.model;
+    let pays = m.step_reward > 0.0
+        || m.actions.iter().any(|a| match &a.kind {
+            ActionKind::Rule { clauses } => clauses
+                .iter()
+                .flat_map(|c| &c.effects)
+                .any(|e| e.p > 0.0 && e.reward > 0.0),
+            ActionKind::Move { .. } => false,
+        });
+    let doors = m
+        .grids
+        .iter()
+        .any(|g| g.steps.iter().flatten().any(|s| *s == Step::Door));
+    let best = m
+        .goals
+        .iter()
+        .map(|g| g.reward)
+        .chain(doors.then_some(m.exit_reward))
+        .fold(f64::NEG_INFINITY, f64::max);
+    m.goals.iter().map(|g| !pays && g.reward >= best).collect()
+}
 
 /// What is known of one projected pair `(u, a)` of variable `i` at an
 /// abstract state (spec §9).
@@ -246,7 +280,10 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                                                 && rules.var_value(j, x) != rules.var_value(j, to)
                                         });
                                         let w = rules.var_value(i, to);
-                                        if others_change || !in_region(w) {
+                                        if others_change
+                                            || !in_region(w)
+                                            || rules.untolerated_after_move(c, f, x, to)
+                                        {
                                             barred = true;
                                         }
                                         add_mass(&mut dist, w, p);
@@ -300,6 +337,17 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
                             }
                         }
                         if !in_region(w) {
+                            return Slot::Barred;
+                        }
+                        // A step into a goal state is tolerated only into
+                        // a tolerated goal.
+                        let untolerated = if w == u {
+                            rules.mk_false()
+                        } else {
+                            cc.and(&rules.untolerated_after_set(&cc, i, w))
+                        };
+                        rules.ask();
+                        if !untolerated.is_false() {
                             return Slot::Barred;
                         }
                         if e.terminate {

@@ -91,6 +91,9 @@ pub struct Rules<'a> {
     place: Vec<(usize, usize)>,
     /// Some goal holds.
     goal: Bdd,
+    /// Valid, and the goal that holds first is one a subtask may not step
+    /// into (see [`super::regions::tolerated_goals`]).
+    untolerated: Bdd,
     /// Valid and not a goal state: where the domain acts.
     nt: Bdd,
     /// `sig[f][x]`: the signature class of value `x` of factor `f` (which
@@ -170,6 +173,7 @@ impl<'a> Rules<'a> {
         let mut rules = Rules {
             cm,
             goal: set.mk_false(),
+            untolerated: set.mk_false(),
             nt: set.mk_false(),
             set,
             factors,
@@ -186,9 +190,18 @@ impl<'a> Rules<'a> {
         }
         let mut atoms: Vec<Vec<Atom>> = vec![Vec::new(); rules.factors.len()];
         let mut goal = rules.set.mk_false();
-        for g in &model.goals {
-            goal = goal.or(&rules.cond_atoms(&g.cond, &mut atoms));
+        let mut untolerated = rules.set.mk_false();
+        let tolerated = super::regions::tolerated_goals(cm);
+        for (k, g) in model.goals.iter().enumerate() {
+            let holds = rules.cond_atoms(&g.cond, &mut atoms);
+            if !tolerated[k] {
+                // The first goal that holds gives the reward: this one,
+                // where no earlier one holds.
+                untolerated = untolerated.or(&holds.and_not(&goal));
+            }
+            goal = goal.or(&holds);
         }
+        rules.untolerated = untolerated.and(&valid);
         rules.goal = goal.and(&valid);
         rules.nt = valid.and_not(&rules.goal);
         let support = goal.support_set();
@@ -453,10 +466,31 @@ impl<'a> Rules<'a> {
     /// The states of `within` (all with one value of `i`) that, with
     /// `s^i = w` put in place, are valid goal states.
     pub(super) fn goal_after_set(&self, within: &Bdd, i: usize, w: Value) -> Bdd {
+        self.after_set(&self.goal, within, i, w)
+    }
+
+    /// The states of `within` where setting `s^i = w` enters a goal state
+    /// that a subtask may not step into.
+    pub(super) fn untolerated_after_set(&self, within: &Bdd, i: usize, w: Value) -> Bdd {
+        self.after_set(&self.untolerated, within, i, w)
+    }
+
+    /// Whether some state of `within` with factor `f` at `x` enters a goal
+    /// state that a subtask may not step into when the factor moves to `to`.
+    pub(super) fn untolerated_after_move(&self, within: &Bdd, f: usize, x: u32, to: u32) -> bool {
+        self.ask();
+        !within
+            .and(&self.is(f, x))
+            .and(&self.fix(&self.untolerated, f, to))
+            .is_false()
+    }
+
+    /// The states of `within` where setting `s^i = w` enters `target`.
+    fn after_set(&self, target: &Bdd, within: &Bdd, i: usize, w: Value) -> Bdd {
         let (f, k) = self.place[i];
         let fac = &self.factors[f];
         let Some(codes) = &fac.codes else {
-            return self.fix(&self.goal, f, w);
+            return self.fix(target, f, w);
         };
         let mut out = self.set.mk_false();
         for x in self.factor_values(within, f) {
@@ -464,7 +498,7 @@ impl<'a> Rules<'a> {
             code[k] = w;
             // A code that names no cell is no state, so no goal state.
             if let Some(to) = codes.iter().position(|c| *c == code) {
-                out = out.or(&self.is(f, x).and(&self.fix(&self.goal, f, to as u32)));
+                out = out.or(&self.is(f, x).and(&self.fix(target, f, to as u32)));
             }
         }
         out

@@ -32,9 +32,13 @@
 //! so a subtask belongs to an abstract state; the spec's table counts
 //! `(region, target)` pairs, which can serve several abstract states.
 //!
-//! **Goal steps are tolerated.** An outcome that ends the episode by
-//! entering a goal state does not bar its action: the region MDP sees the
-//! move it makes (the projected next value), without the goal's reward. The
+//! **Goal steps are tolerated, where that is safe.** An outcome that ends
+//! the episode by entering the state of a *tolerated* goal
+//! ([`crate::decompose::tolerated_goals`]: no step pays a positive reward,
+//! and the goal's reward is the largest an episode can end with) does not
+//! bar its action: the region MDP sees the move it makes (the projected
+//! next value), without the goal's reward. A step that may enter any other
+//! goal state (a hole beside a goal worth more) bars its action. The
 //! spec's rule bars every terminating action, and on stochastic breakfast
 //! that leaves no hierarchy at all: after eating, every move of the bowl
 //! next to the sink may slip into it, which ends the episode when the milk
@@ -191,6 +195,7 @@ impl RegionModels {
             (2 * threads as u128 + 1) * total as u128 * std::mem::size_of::<Slot>() as u128,
         )?;
         let empty = vec![Slot::Unseen; total];
+        let tolerated = crate::decompose::tolerated_goals(cm);
         let size = cm.space.len() as u64;
         let chunks: Vec<(u64, u64)> = (0..size)
             .step_by(CHUNK as usize)
@@ -249,6 +254,7 @@ impl RegionModels {
                                         i,
                                         regions[i],
                                         &h.projections[i].region_of,
+                                        &tolerated,
                                     )
                                 });
                                 let old = std::mem::replace(&mut slots[k], Slot::Unseen);
@@ -293,6 +299,7 @@ impl RegionModels {
 
 /// What the outcomes `deltas` of one (state, action) say about variable `i`
 /// in region `region`: barred, or allowed with this reward and projection.
+#[allow(clippy::too_many_arguments)]
 fn judge(
     cm: &Compiled,
     s: State,
@@ -301,6 +308,7 @@ fn judge(
     i: usize,
     region: usize,
     region_of: &[Option<usize>],
+    tolerated: &[bool],
 ) -> Slot {
     let mut reward = 0.0;
     let mut dist: SmallVec<[(Value, f64); 4]> = SmallVec::new();
@@ -321,8 +329,8 @@ fn judge(
         let mut r = d.reward;
         if d.terminal {
             match cm.goal_of(cm.apply(s, values, &d.changes)) {
-                Some(g) => r -= cm.model.goals[g].reward,
-                None => return Slot::Barred,
+                Some(g) if tolerated[g] => r -= cm.model.goals[g].reward,
+                _ => return Slot::Barred,
             }
         }
         reward += d.p * r;
