@@ -87,7 +87,7 @@ pub enum Error {
     PolicyJson(String),
 
     /// A policy file of another format or version.
-    #[error("expected a policy file of format `{expected}` version {version}, found `{found}` version {found_version}")]
+    #[error("expected a policy file of format `{expected}`, version 1 to {version}, found `{found}` version {found_version}")]
     #[diagnostic(
         code(porl::policy_format),
         help("write the policy again with this version of `porl solve --policy FILE`")

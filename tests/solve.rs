@@ -208,6 +208,90 @@ fn policy_json_round_trips_and_replays() {
     assert!(err.to_string().contains("does not match"), "{err}");
 }
 
+/// Version 2 names the root's side: each abstract state's regions by their
+/// values' labels and its greedy multi-tasking action (issue 14, policies by
+/// name). Version 1 files still load; other versions and edited names are
+/// refused with a reason.
+#[test]
+fn policy_file_names_the_root_choice() {
+    use porl::solve::policy_file::{PolicyFile, VERSION};
+    let cm = load("maze_a", &[]);
+    let h = hierarchy(&cm);
+    let hs = solve_h(&cm, &h, 1e-9);
+    let file = hs.policy.to_file(&cm, &h);
+    assert_eq!(file.version, VERSION);
+    assert_eq!(file.abstract_states.len(), 4);
+    for (k, st) in file.abstract_states.iter().enumerate() {
+        // Each room is x ∈ [0..4] or [5..9] and y likewise, by name.
+        assert_eq!(st.region_names.len(), 2);
+        for (i, r) in st.region_names.iter().enumerate() {
+            assert_eq!(r.var_name, ["x", "y"][i]);
+            assert_eq!(r.region, h.abstract_states[k].regions[i]);
+            let lo = 5 * r.region;
+            let want: Vec<String> = (lo..lo + 5).map(|v| v.to_string()).collect();
+            assert_eq!(r.value_labels, want);
+        }
+        let g = st.greedy.as_ref().expect("every room has a way out");
+        let best = hs.policy.root_q[k]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(g.entry.q, Some(best));
+        assert_eq!(g.entry, st.actions[g.mta]);
+        assert_eq!(g.entry.target_labels.len(), 2);
+    }
+    // The top-left room (x ∈ [0..4], y ∈ [5..9]) leaves by the goal door,
+    // north of (0, 9): one step that succeeds 80% of the time, -1.25.
+    let top_left = file
+        .abstract_states
+        .iter()
+        .find(|st| st.regions == [0, 1])
+        .expect("the top-left room");
+    let g = top_left.greedy.as_ref().expect("a choice");
+    assert_eq!(g.entry.target_labels, ["0", "9"]);
+    assert_eq!(g.entry.action_name, "north");
+    assert_eq!(g.entry.q, Some(-1.25));
+
+    // A version 1 file (no root names) loads to the same policy.
+    let mut v1: PolicyFile = file.clone();
+    v1.version = 1;
+    for st in &mut v1.abstract_states {
+        st.region_names.clear();
+        st.greedy = None;
+    }
+    let json = serde_json::to_string(&v1).expect("serializes");
+    assert!(!json.contains("region_names\":[{"), "{json}");
+    let back = HierarchicalPolicy::from_json(&json, &cm, &h).expect("version 1 loads");
+    assert_eq!(back, hs.policy);
+
+    // A later version is refused by its code, and so are edited names.
+    let refuse = |f: &PolicyFile| {
+        let json = serde_json::to_string(f).expect("serializes");
+        let err = HierarchicalPolicy::from_json(&json, &cm, &h).unwrap_err();
+        let code = miette::Diagnostic::code(&err).map(|c| c.to_string());
+        (code.unwrap_or_default(), err.to_string())
+    };
+    let mut v3 = file.clone();
+    v3.version = VERSION + 1;
+    let (code, msg) = refuse(&v3);
+    assert_eq!(code, "porl::policy_format", "{msg}");
+    assert!(msg.contains("version 1 to 2"), "{msg}");
+    let mut renamed = file.clone();
+    renamed.abstract_states[0].region_names[0].value_labels[0] = "7".into();
+    let (code, msg) = refuse(&renamed);
+    assert_eq!(code, "porl::policy_mismatch", "{msg}");
+    assert!(msg.contains("hold other values"), "{msg}");
+    let mut regreedy = file.clone();
+    let other = (regreedy.abstract_states[1].greedy.as_ref().unwrap().mta + 1)
+        % regreedy.abstract_states[1].actions.len();
+    let entry = regreedy.abstract_states[1].actions[other].clone();
+    regreedy.abstract_states[1].greedy =
+        Some(porl::solve::policy_file::RootChoice { mta: other, entry });
+    let (code, msg) = refuse(&regreedy);
+    assert_eq!(code, "porl::policy_mismatch", "{msg}");
+    assert!(msg.contains("greedy"), "{msg}");
+}
+
 #[test]
 fn policy_built_from_other_values_is_executed_as_given() {
     // The learning path builds policies from its own values: with every root

@@ -5,6 +5,11 @@
 //! Loading checks the file against the domain and its hierarchy (same
 //! variables, actions, abstract states and multi-tasking actions), so a
 //! replayed policy means what it meant when it was written.
+//!
+//! Version 2 names the root's side as well: each abstract state lists its
+//! regions by their values' labels and its greedy multi-tasking action.
+//! Version 1 files (without those) are still read: the loader takes the
+//! values from the indices and checks the names only where they are given.
 
 use serde::{Deserialize, Serialize};
 
@@ -15,8 +20,11 @@ use crate::model::{Compiled, Value};
 
 /// The `format` field of a policy file.
 pub const FORMAT: &str = "porl-hierarchical-policy";
-/// The `version` field this code writes and reads.
-pub const VERSION: u32 = 1;
+/// The `version` field this code writes.
+pub const VERSION: u32 = 2;
+/// The versions this code reads: 1 lacks the root's names, which are
+/// derived data, so it loads the same.
+pub const READS: [u32; 2] = [1, 2];
 
 /// A policy file.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -43,7 +51,38 @@ pub struct RootState {
     pub index: usize,
     /// One region index per variable.
     pub regions: Vec<usize>,
+    /// The same regions by name, one per variable (version 2; empty in
+    /// version 1 files).
+    #[serde(default)]
+    pub region_names: Vec<RegionName>,
     pub actions: Vec<RootEntry>,
+    /// The root table's greedy choice (version 2): the multi-tasking action
+    /// with the largest root value `Q(m)`, ties to the first; `null` when no
+    /// action can be completed. At a state `s` of the abstract state the
+    /// policy adds the subtask values `Σ_i V_{i,v_i}(s^i)` to `Q(m)` (spec
+    /// §9), so this is its choice where those costs are equal.
+    #[serde(default)]
+    pub greedy: Option<RootChoice>,
+}
+
+/// One variable's region of an abstract state, by name.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RegionName {
+    pub var_name: String,
+    /// The region's index (`R0`, `R1`, … of `porl compile`).
+    pub region: usize,
+    /// The labels of the region's values, ascending by index.
+    pub value_labels: Vec<String>,
+}
+
+/// The greedy multi-tasking action of an abstract state.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RootChoice {
+    /// Its index in the abstract state's `actions`.
+    pub mta: usize,
+    /// Its targets, exit action and root value, as in `actions`.
+    #[serde(flatten)]
+    pub entry: RootEntry,
 }
 
 /// One multi-tasking action and its root value `Q(m)`.
@@ -86,6 +125,39 @@ fn unfinite(x: Option<f64>) -> f64 {
     x.unwrap_or(f64::NEG_INFINITY)
 }
 
+/// The regions of an abstract state by name.
+fn region_names(cm: &Compiled, h: &Hierarchy, regions: &[usize]) -> Vec<RegionName> {
+    regions
+        .iter()
+        .enumerate()
+        .map(|(i, &r)| RegionName {
+            var_name: cm.model.vars[i].name.clone(),
+            region: r,
+            value_labels: h.projections[i].regions[r]
+                .values
+                .iter()
+                .map(|&v| cm.model.label(i, v).to_string())
+                .collect(),
+        })
+        .collect()
+}
+
+/// The entry with the largest finite root value, ties to the first.
+fn greedy(actions: &[RootEntry]) -> Option<RootChoice> {
+    let mut best: Option<(usize, f64)> = None;
+    for (j, e) in actions.iter().enumerate() {
+        if let Some(q) = e.q {
+            if best.is_none_or(|b| q > b.1) {
+                best = Some((j, q));
+            }
+        }
+    }
+    best.map(|(j, _)| RootChoice {
+        mta: j,
+        entry: actions[j].clone(),
+    })
+}
+
 impl HierarchicalPolicy {
     /// The policy as a file, labelled from `cm` and `h`.
     pub fn to_file(&self, cm: &Compiled, h: &Hierarchy) -> PolicyFile {
@@ -107,10 +179,8 @@ impl HierarchicalPolicy {
                 .abstract_states
                 .iter()
                 .enumerate()
-                .map(|(k, st)| RootState {
-                    index: k,
-                    regions: st.regions.clone(),
-                    actions: st
+                .map(|(k, st)| {
+                    let actions: Vec<RootEntry> = st
                         .actions
                         .iter()
                         .enumerate()
@@ -124,14 +194,16 @@ impl HierarchicalPolicy {
                                 .collect(),
                             action: mta.action,
                             action_name: m.actions[mta.action].name.clone(),
-                            q: self
-                                .root_q
-                                .get(k)
-                                .and_then(|r| r.get(j))
-                                .copied()
-                                .and_then(finite),
+                            q: finite(self.q(k, j)),
                         })
-                        .collect(),
+                        .collect();
+                    RootState {
+                        index: k,
+                        regions: st.regions.clone(),
+                        region_names: region_names(cm, h, &st.regions),
+                        greedy: greedy(&actions),
+                        actions,
+                    }
                 })
                 .collect(),
             subtasks: self
@@ -188,7 +260,7 @@ impl HierarchicalPolicy {
         cm: &Compiled,
         h: &Hierarchy,
     ) -> Result<HierarchicalPolicy, Error> {
-        if f.format != FORMAT || f.version != VERSION {
+        if f.format != FORMAT || !READS.contains(&f.version) {
             return Err(Error::PolicyFormat {
                 expected: FORMAT,
                 version: VERSION,
@@ -240,6 +312,17 @@ impl HierarchicalPolicy {
             if !same {
                 return Err(bad(format!(
                     "abstract state {k} has other regions or multi-tasking actions"
+                )));
+            }
+            // The names, where the file has them, must say the same.
+            if !fs.region_names.is_empty() && fs.region_names != region_names(cm, h, &st.regions) {
+                return Err(bad(format!(
+                    "the regions of abstract state {k} hold other values"
+                )));
+            }
+            if fs.greedy.is_some() && fs.greedy != greedy(&fs.actions) {
+                return Err(bad(format!(
+                    "the greedy action of abstract state {k} is not its best root value"
                 )));
             }
             root_q.push(fs.actions.iter().map(|e| unfinite(e.q)).collect());
