@@ -34,6 +34,8 @@ pub enum Command {
     Solve(SolveArgs),
     /// Learn from experience: flat Q-learning and po-hrl, with curves.
     Learn(LearnArgs),
+    /// Draw every grid as SVG, with the hierarchy (and a policy) over it.
+    Draw(DrawArgs),
 }
 
 /// Options every command that reads a domain shares.
@@ -285,6 +287,34 @@ pub struct SolveArgs {
     /// Cut an evaluation episode after this many primitive steps.
     #[arg(long, value_name = "N", default_value_t = 100_000)]
     pub episode_cap: u64,
+}
+
+/// `porl draw`.
+#[derive(Args, Debug)]
+pub struct DrawArgs {
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    #[command(flatten)]
+    pub discovery: DiscoveryArgs,
+    /// A policy written by `porl solve --policy`: draw its first primitive
+    /// action from each cell.
+    #[arg(long, value_name = "P.json")]
+    pub policy: Option<PathBuf>,
+    /// With `--policy`, the value of a variable that a panel does not draw,
+    /// by its label: `--context milk=fridge` (repeatable; the others come
+    /// from the first start state that agrees).
+    #[arg(long, value_name = "VAR=VALUE", value_parser = parse_context, requires = "policy")]
+    pub context: Vec<(String, String)>,
+    /// Write the SVG here (whole or not at all) instead of standard output.
+    #[arg(short, long, value_name = "OUT.svg")]
+    pub output: Option<PathBuf>,
+}
+
+fn parse_context(s: &str) -> Result<(String, String), String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected VAR=VALUE, found `{s}`"))?;
+    Ok((name.trim().to_string(), value.trim().to_string()))
 }
 
 /// Generated domain families.

@@ -122,6 +122,20 @@ pub enum Error {
     )]
     InvalidNextState { action: String, effect: usize },
 
+    /// A `--context` that names no variable or value, or puts an object
+    /// on no cell.
+    #[error("bad context: {what}")]
+    #[diagnostic(code(porl::context), help("{help}"))]
+    Context { what: String, help: String },
+
+    /// A domain without a grid has nothing to draw.
+    #[error("{domain} has no grid to draw")]
+    #[diagnostic(
+        code(porl::no_grid),
+        help("`porl draw` pictures grids; `porl compile --format dot` draws any hierarchy as a graph")
+    )]
+    NoGrid { domain: String },
+
     /// Writing an output failed.
     #[error("cannot write {what}: {source}")]
     #[diagnostic(
@@ -195,10 +209,12 @@ mod tests {
             Error::Write { .. } => 10,
             Error::MemoryBudget { .. } => 11,
             Error::InvalidNextState { .. } => 12,
+            Error::Context { .. } => 13,
+            Error::NoGrid { .. } => 14,
         }
     }
 
-    const VARIANTS: usize = 13;
+    const VARIANTS: usize = 15;
 
     fn examples() -> Vec<Error> {
         vec![
@@ -246,6 +262,11 @@ mod tests {
                 action: "jump".into(),
                 effect: 1,
             },
+            Error::Context {
+                what: "`z` is not a variable".into(),
+                help: "the variables are `x`, `y`".into(),
+            },
+            Error::NoGrid { domain: "d".into() },
         ]
     }
 

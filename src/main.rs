@@ -33,6 +33,7 @@ fn main() -> ExitCode {
         args::Command::Stats(a) => cmd::stats::run(a),
         args::Command::Solve(a) => cmd::solve::run(a),
         args::Command::Learn(a) => cmd::learn::run(a),
+        args::Command::Draw(a) => cmd::draw::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! The errors the command line itself can give: options out of range,
-//! command lines that do not parse, pictures it cannot draw. Each has a `porl::` code.
+//! command lines that do not parse, files it cannot read, pictures it
+//! cannot draw. Each has a `porl::` code.
 
 use miette::Diagnostic;
 use thiserror::Error;
@@ -23,6 +24,19 @@ pub enum CliError {
         help("`porl help` lists the commands, `porl help COMMAND` their options")
     )]
     Usage { message: String },
+
+    /// An input file other than the domain that cannot be read.
+    #[error("cannot read {what} {path}: {reason}")]
+    #[diagnostic(
+        code(porl::unreadable),
+        help("check the path and its permissions; {written_by}")
+    )]
+    Unreadable {
+        what: &'static str,
+        path: String,
+        reason: String,
+        written_by: &'static str,
+    },
 
     /// A plot that cannot be drawn.
     #[error("cannot draw {what}: {why}")]
@@ -54,6 +68,7 @@ mod tests {
             CliError::InvalidOption { .. } => 0,
             CliError::Draw { .. } => 1,
             CliError::Usage { .. } => 2,
+            CliError::Unreadable { .. } => 3,
         }
     }
 
@@ -114,8 +129,14 @@ mod tests {
             CliError::Usage {
                 message: "unexpected argument '--x'".into(),
             },
+            CliError::Unreadable {
+                what: "the policy",
+                path: "p.json".into(),
+                reason: "No such file or directory".into(),
+                written_by: "policy files are written by `porl solve --policy FILE`",
+            },
         ];
-        let mut seen = [false; 3];
+        let mut seen = [false; 4];
         for e in &all {
             seen[variant(e)] = true;
             assert_coded(e);

@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod compile;
+pub mod draw;
 pub mod error;
 pub mod export;
 pub mod generate;

@@ -1,5 +1,8 @@
 //! Writing a [`Hierarchy`] as text (for a person), DOT (for Graphviz) or
-//! JSON (stable, serde-derived).
+//! JSON (stable, serde-derived), and drawing it over the domain's grids as
+//! SVG ([`draw`]).
+
+pub mod draw;
 
 use std::fmt::Write;
 
@@ -8,6 +11,8 @@ use serde::Serialize;
 use crate::baseline::hexq::Hexq;
 use crate::decompose::{ChangedSet, Discovery, Hierarchy, MultiTaskAction, Stats};
 use crate::model::{Compiled, Value, VariableKind};
+
+pub use draw::{context_state, draw_svg, PolicyOverlay};
 
 /// The variables' names, in declaration order.
 fn names(cm: &Compiled) -> Vec<String> {
