@@ -38,9 +38,9 @@ use svg::node::element::{Circle, Group, Line, Path, Polygon, Rectangle, Text, Ti
 use svg::Document;
 
 use super::{render_mta, render_values};
-use crate::decompose::Hierarchy;
+use crate::decompose::{ChangedSet, Hierarchy};
 use crate::error::Error;
-use crate::model::{ActionKind, Compiled, Dir, Placement, State, Step, Value};
+use crate::model::{ActionKind, Compiled, Dir, Grid, Placement, State, Step, Value, VariableKind};
 use crate::solve::policy::Next;
 use crate::solve::HierarchicalPolicy;
 
@@ -680,6 +680,20 @@ fn swatch(s: &Swatch, x: f64, y: f64) -> Option<Group> {
     })
 }
 
+/// A legend: swatches and their lines, in order.
+type Legend = Vec<(Swatch, String)>;
+
+/// What every part of one panel reads.
+struct Panel<'a> {
+    cm: &'a Compiled,
+    h: &'a Hierarchy,
+    grid: &'a Grid,
+    piece: Option<&'a Piece>,
+    frame: Frame,
+    /// The panel's number, which prefixes its groups' ids.
+    k: usize,
+}
+
 /// Draw one panel: grid `g`, with `piece`'s regions and marks when it has
 /// an object. Returns the group, its width and its height.
 fn draw_panel(
@@ -691,12 +705,63 @@ fn draw_panel(
     g: usize,
     piece: Option<&Piece>,
 ) -> (Group, f64, f64) {
-    let m = &cm.model;
-    let grid = &m.grids[g];
-    let id = |part: &str| format!("p{k}-{part}");
-    let names: Vec<String> = m.vars.iter().map(|v| v.name.clone()).collect();
+    let grid = &cm.model.grids[g];
+    let (head, head_width, bottom) = heading(cm, h, grid, piece, overlay, k);
+    let panel = Panel {
+        cm,
+        h,
+        grid,
+        piece,
+        frame: Frame {
+            x0: MARGIN + 12.0,
+            y0: bottom + 18.0,
+            width: grid.width,
+            height: grid.height,
+        },
+        k,
+    };
+    let mut legend = Legend::new();
+    let tuples = panel.tuples();
+    let fills = panel.regions(&tuples, &mut legend);
+    let (borders, walls, doors) = panel.walls(&tuples, &mut legend);
+    let marks = panel.landmarks(&mut legend);
+    let (exits, mtas) = panel.hierarchy(&mut legend);
+    let pol = match overlay {
+        Some(ov) => panel.policy(ov, codes, &mut legend),
+        None => Group::new().set("id", panel.id("policy")),
+    };
+    let f = &panel.frame;
+    let lx = f.x0 + grid.width as f64 * CELL + MARGIN + 12.0;
+    let (leg, legend_width, legend_bottom) =
+        legend_group(&legend, lx, f.y0 + 4.0, panel.id("legend"));
+    let group = Group::new()
+        .set("id", format!("panel-{k}"))
+        .add(head)
+        .add(fills)
+        .add(borders)
+        .add(exits)
+        .add(walls)
+        .add(doors)
+        .add(marks)
+        .add(mtas)
+        .add(pol)
+        .add(leg);
+    let width = (lx + legend_width + MARGIN).max(head_width + MARGIN);
+    let height = (f.y0 + grid.height as f64 * CELL + 18.0).max(legend_bottom) + MARGIN;
+    (group, width, height)
+}
 
-    // Title and subtitle.
+/// The title and subtitle lines of a panel: the group, its width and
+/// where it ends.
+fn heading(
+    cm: &Compiled,
+    h: &Hierarchy,
+    grid: &Grid,
+    piece: Option<&Piece>,
+    overlay: Option<&PolicyOverlay<'_>>,
+    k: usize,
+) -> (Group, f64, f64) {
+    let m = &cm.model;
     let mut title = format!(
         "{}: grid {} ({} × {})",
         m.name, grid.name, grid.width, grid.height
@@ -723,7 +788,7 @@ fn draw_panel(
         });
         // Values off the grid (a cell variable's extras).
         for &v in &p.vars {
-            if let crate::model::VariableKind::Cell { extras, .. } = m.vars[v].kind {
+            if let VariableKind::Cell { extras, .. } = m.vars[v].kind {
                 let cells = grid.cells();
                 let off: Vec<String> = (cells..cells + extras as u32)
                     .map(|x| {
@@ -744,7 +809,13 @@ fn draw_panel(
         if let Some(ov) = overlay {
             let others: Vec<String> = (0..m.vars.len())
                 .filter(|i| !p.vars.contains(i))
-                .map(|i| format!("{}={}", names[i], m.label(i, cm.space.get(ov.context, i))))
+                .map(|i| {
+                    format!(
+                        "{}={}",
+                        m.vars[i].name,
+                        m.label(i, cm.space.get(ov.context, i))
+                    )
+                })
                 .collect();
             sub.push(if others.is_empty() {
                 "Arrows: the policy's first primitive action from each cell.".to_string()
@@ -759,7 +830,7 @@ fn draw_panel(
         sub.push("No object stands on this grid.".to_string());
     }
     let sub: Vec<String> = sub.iter().flat_map(|s| wrap(s, 90, "")).collect();
-    let mut head = Group::new().set("id", id("title")).add(
+    let mut head = Group::new().set("id", format!("p{k}-title")).add(
         text(MARGIN, MARGIN + TITLE_SIZE - 3.0, TITLE_SIZE, title.clone())
             .set("font-weight", "bold"),
     );
@@ -768,58 +839,97 @@ fn draw_panel(
         y += LINE;
         head = head.add(text(MARGIN, y - 5.0, TEXT_SIZE, s.as_str()).set("fill", "#333333"));
     }
-    let head_width = MARGIN
+    let width = MARGIN
         + text_width(&title, TITLE_SIZE).max(
             sub.iter()
                 .map(|s| text_width(s, TEXT_SIZE))
                 .fold(0.0, f64::max),
         );
+    (head, width, y)
+}
 
-    let frame = Frame {
-        x0: MARGIN + 12.0,
-        y0: y + 18.0,
-        width: grid.width,
-        height: grid.height,
-    };
-    let cells = grid.cells();
-    let gw = grid.width as f64 * CELL;
-    let gh = grid.height as f64 * CELL;
-    let mut legend: Vec<(Swatch, String)> = Vec::new();
-
-    // Regions.
-    let tuples: Vec<Vec<Option<usize>>> = (0..cells)
-        .map(|c| match piece {
-            Some(p) => p
-                .vars
-                .iter()
-                .zip(&p.codes[c as usize])
-                .map(|(&v, &x)| h.projections[v].region_of[x as usize])
-                .collect(),
-            None => Vec::new(),
-        })
-        .collect();
-    let distinct: BTreeSet<&Vec<Option<usize>>> = tuples.iter().collect();
-    let colour = colours(&frame, &tuples, &distinct);
-    let mut fills = Group::new().set("id", id("cells"));
-    for c in 0..cells {
-        let (x, yy) = frame.corner(c);
-        let fill = if piece.is_none() {
-            "#ffffff"
+/// The legend's lines from `(x, y)` down: the group, its width and where
+/// it ends.
+fn legend_group(legend: &Legend, x: f64, y: f64, id: String) -> (Group, f64, f64) {
+    let mut ly = y;
+    let mut leg = Group::new().set("id", id);
+    let mut width: f64 = 0.0;
+    for (s, label) in legend {
+        let indent = if matches!(s, Swatch::Heading | Swatch::None) {
+            0.0
         } else {
-            colour[&tuples[c as usize]]
+            28.0
         };
-        fills = fills.add(
-            Rectangle::new()
-                .set("x", r(x))
-                .set("y", r(yy))
-                .set("width", CELL)
-                .set("height", CELL)
-                .set("fill", fill)
-                .set("stroke", "#a0a0a0")
-                .set("stroke-width", 0.5),
-        );
+        if matches!(s, Swatch::Heading) && ly > y + 6.0 {
+            ly += 6.0;
+        }
+        let mid = ly + LINE / 2.0;
+        if let Some(sw) = swatch(s, x, mid) {
+            leg = leg.add(sw);
+        }
+        let mut t = text(x + indent, mid + 4.5, TEXT_SIZE, label.as_str());
+        if matches!(s, Swatch::Heading) {
+            t = t.set("font-weight", "bold");
+        }
+        leg = leg.add(t);
+        width = width.max(indent + text_width(label, TEXT_SIZE));
+        ly += LINE;
     }
-    if let Some(p) = piece {
+    (leg, width, ly)
+}
+
+impl Panel<'_> {
+    fn id(&self, part: &str) -> String {
+        format!("p{}-{part}", self.k)
+    }
+
+    /// Whether a move from `c` towards `d` is blocked by a wall.
+    fn blocked(&self, c: u32, d: Dir) -> bool {
+        self.grid.steps[c as usize][d.index()] == Step::Blocked
+    }
+
+    /// Each cell's tuple of regions of the object's variables (empty
+    /// without an object).
+    fn tuples(&self) -> Vec<Vec<Option<usize>>> {
+        (0..self.grid.cells())
+            .map(|c| match self.piece {
+                Some(p) => p
+                    .vars
+                    .iter()
+                    .zip(&p.codes[c as usize])
+                    .map(|(&v, &x)| self.h.projections[v].region_of[x as usize])
+                    .collect(),
+                None => Vec::new(),
+            })
+            .collect()
+    }
+
+    /// The cells, filled with their region tuple's colour, and the legend of
+    /// the regions.
+    fn regions(&self, tuples: &[Vec<Option<usize>>], legend: &mut Legend) -> Group {
+        let (cm, h, m) = (self.cm, self.h, &self.cm.model);
+        let distinct: BTreeSet<&Vec<Option<usize>>> = tuples.iter().collect();
+        let colour = colours(&self.frame, tuples, &distinct);
+        let mut fills = Group::new().set("id", self.id("cells"));
+        for c in 0..self.grid.cells() {
+            let (x, y) = self.frame.corner(c);
+            let fill = if self.piece.is_none() {
+                "#ffffff"
+            } else {
+                colour[&tuples[c as usize]]
+            };
+            fills = fills.add(
+                Rectangle::new()
+                    .set("x", r(x))
+                    .set("y", r(y))
+                    .set("width", CELL)
+                    .set("height", CELL)
+                    .set("fill", fill)
+                    .set("stroke", "#a0a0a0")
+                    .set("stroke-width", 0.5),
+            );
+        }
+        let Some(p) = self.piece else { return fills };
         legend.push((Swatch::Heading, "Regions".to_string()));
         let vars: Vec<&str> = p.vars.iter().map(|&v| m.vars[v].name.as_str()).collect();
         let real: Vec<&&Vec<Option<usize>>> = distinct
@@ -834,6 +944,8 @@ fn draw_panel(
                     .map(|(reg, v)| format!("{v} ∈ R{}", reg.unwrap_or(0)))
                     .collect();
                 let mut label = parts.join(", ");
+                // Where the object's variables are all the variables, a
+                // tuple is an abstract state.
                 let states: Vec<usize> = h
                     .abstract_states
                     .iter()
@@ -875,97 +987,107 @@ fn draw_panel(
                 legend.push((Swatch::None, l));
             }
         }
+        fills
     }
 
-    // Region borders (where no wall stands) and walls.
-    let blocked = |c: u32, d: Dir| grid.steps[c as usize][d.index()] == Step::Blocked;
-    let mut borders = Group::new().set("id", id("borders"));
-    let mut walls = Group::new().set("id", id("walls"));
-    let mut doors = Group::new().set("id", id("doors"));
-    let mut any_border = false;
-    let mut any_door = false;
-    for c in 0..cells {
-        for d in Dir::ALL {
-            let (a, b) = frame.edge(c, d, 0.0);
-            match frame.neighbour(c, d) {
-                Some(n) => {
-                    // Each inner edge once: from its north or east cell.
-                    if !matches!(d, Dir::North | Dir::East) {
-                        continue;
+    /// Region borders (where no wall stands), walls and doors.
+    fn walls(&self, tuples: &[Vec<Option<usize>>], legend: &mut Legend) -> (Group, Group, Group) {
+        let (grid, frame) = (self.grid, &self.frame);
+        let mut borders = Group::new().set("id", self.id("borders"));
+        let mut walls = Group::new().set("id", self.id("walls"));
+        let mut doors = Group::new().set("id", self.id("doors"));
+        let mut any_border = false;
+        let mut any_door = false;
+        for c in 0..grid.cells() {
+            for d in Dir::ALL {
+                let (a, b) = frame.edge(c, d, 0.0);
+                match frame.neighbour(c, d) {
+                    Some(n) => {
+                        // Each inner edge once: from its north or east cell.
+                        let back = match d {
+                            Dir::North => Dir::South,
+                            Dir::East => Dir::West,
+                            _ => continue,
+                        };
+                        if self.blocked(c, d) || self.blocked(n, back) {
+                            walls =
+                                walls.add(line(a, b, WALL, 4.0).set("stroke-linecap", "square"));
+                        } else if self.piece.is_some() && tuples[c as usize] != tuples[n as usize] {
+                            any_border = true;
+                            borders = borders
+                                .add(line(a, b, "#555555", 1.5).set("stroke-dasharray", "4 3"));
+                        }
                     }
-                    let back = match d {
-                        Dir::North => Dir::South,
-                        _ => Dir::West,
-                    };
-                    if blocked(c, d) || blocked(n, back) {
-                        walls = walls.add(line(a, b, WALL, 4.0).set("stroke-linecap", "square"));
-                    } else if piece.is_some() && tuples[c as usize] != tuples[n as usize] {
-                        any_border = true;
-                        borders =
-                            borders.add(line(a, b, "#555555", 1.5).set("stroke-dasharray", "4 3"));
-                    }
-                }
-                None => match grid.steps[c as usize][d.index()] {
-                    Step::Door => {
-                        any_door = true;
-                        let (p, q) = part(a, b, 0.12, 0.88);
-                        let (ux, uy) = unit(d);
-                        let mid = ((a.0 + b.0) / 2.0 + ux * 5.0, (a.1 + b.1) / 2.0 + uy * 5.0);
-                        let label = format!("door {} of {}", dir_name(d), cell_name(grid, c));
-                        doors =
-                            doors
-                                .add(with_title(line(p, q, DOOR, 5.0), &label))
-                                .add(with_title(
+                    None => match grid.steps[c as usize][d.index()] {
+                        Step::Door => {
+                            any_door = true;
+                            let (p, q) = part(a, b, 0.12, 0.88);
+                            let (ux, uy) = unit(d);
+                            let mid = ((a.0 + b.0) / 2.0 + ux * 5.0, (a.1 + b.1) / 2.0 + uy * 5.0);
+                            let label = format!("door {} of {}", dir_name(d), cell_name(grid, c));
+                            doors = doors.add(with_title(line(p, q, DOOR, 5.0), &label)).add(
+                                with_title(
                                     edge_triangle(mid, d, 6.0, 5.0).set("fill", DOOR),
                                     &label,
-                                ));
-                    }
-                    _ => {
-                        walls = walls.add(line(a, b, WALL, 4.0).set("stroke-linecap", "square"));
-                    }
-                },
+                                ),
+                            );
+                        }
+                        _ => {
+                            walls =
+                                walls.add(line(a, b, WALL, 4.0).set("stroke-linecap", "square"));
+                        }
+                    },
+                }
             }
         }
-    }
-    legend.push((Swatch::Heading, "The grid".to_string()));
-    legend.push((Swatch::Wall, "wall".to_string()));
-    if any_door {
-        legend.push((Swatch::Door, "door in the outer wall".to_string()));
-    }
-    if any_border {
-        legend.push((Swatch::Border, "border between regions".to_string()));
-    }
-
-    // Landmarks.
-    let mut marks = Group::new().set("id", id("landmarks"));
-    let letters = landmark_letters(grid);
-    for (c, name) in grid.landmarks.iter().enumerate() {
-        if name.is_some() {
-            let (x, yy) = frame.corner(c as u32);
-            let l = &letters[&(c as u32)];
-            marks = marks
-                .add(landmark_box(x, yy))
-                .add(landmark_letter(x, yy, l));
+        legend.push((Swatch::Heading, "The grid".to_string()));
+        legend.push((Swatch::Wall, "wall".to_string()));
+        if any_door {
+            legend.push((Swatch::Door, "door in the outer wall".to_string()));
         }
-    }
-    // In reading order: the top row first.
-    let mut by_letter: Vec<(&String, u32)> = letters.iter().map(|(&c, l)| (l, c)).collect();
-    by_letter.sort_by_key(|&(_, c)| (grid.height - 1 - c / grid.width, c % grid.width));
-    for (l, c) in by_letter {
-        let name = grid.landmarks[c as usize].as_deref().unwrap_or_default();
-        let (x, yy) = grid.coords(c);
-        legend.push((Swatch::Landmark(l.clone()), format!("{name} ({x},{yy})")));
+        if any_border {
+            legend.push((Swatch::Border, "border between regions".to_string()));
+        }
+        (borders, walls, doors)
     }
 
-    // Exits and multi-tasking actions.
-    let mut exits = Group::new().set("id", id("exits"));
-    let mut mtas = Group::new().set("id", id("mtas"));
-    if let Some(p) = piece {
+    /// The landmarks: a framed cell with a letter, named in the legend in
+    /// reading order (the top row first).
+    fn landmarks(&self, legend: &mut Legend) -> Group {
+        let grid = self.grid;
+        let mut marks = Group::new().set("id", self.id("landmarks"));
+        let letters = landmark_letters(grid);
+        for (&c, l) in &letters {
+            let (x, y) = self.frame.corner(c);
+            marks = marks.add(landmark_box(x, y)).add(landmark_letter(x, y, l));
+        }
+        let mut by_letter: Vec<(&String, u32)> = letters.iter().map(|(&c, l)| (l, c)).collect();
+        by_letter.sort_by_key(|&(_, c)| (grid.height - 1 - c / grid.width, c % grid.width));
+        for (l, c) in by_letter {
+            let (x, y) = grid.coords(c);
+            legend.push((
+                Swatch::Landmark(l.clone()),
+                format!("{} ({x},{y})", cell_name(grid, c)),
+            ));
+        }
+        marks
+    }
+
+    /// The exits of the object's variables and the multi-tasking actions
+    /// at their targets' cells (see the module docs).
+    fn hierarchy(&self, legend: &mut Legend) -> (Group, Group) {
+        let mut exits = Group::new().set("id", self.id("exits"));
+        let mut mtas = Group::new().set("id", self.id("mtas"));
+        let Some(p) = self.piece else {
+            return (exits, mtas);
+        };
+        let (cm, h, m, frame) = (self.cm, self.h, &self.cm.model, &self.frame);
+        let names: Vec<String> = m.vars.iter().map(|v| v.name.clone()).collect();
         let mut bars: BTreeMap<(u32, usize), Vec<String>> = BTreeMap::new();
         let mut dots: BTreeMap<u32, Vec<String>> = BTreeMap::new();
         let mut others = 0usize;
         // Per variable of the object: its exits by (value, action).
-        let mut by_pair: Vec<BTreeMap<(Value, usize), Vec<crate::decompose::ChangedSet>>> =
+        let mut by_pair: Vec<BTreeMap<(Value, usize), Vec<ChangedSet>>> =
             vec![BTreeMap::new(); p.vars.len()];
         for (j, &v) in p.vars.iter().enumerate() {
             for e in &h.projections[v].exits {
@@ -979,9 +1101,7 @@ fn draw_panel(
                 }
             }
         }
-        let several = p.vars.len() > 1;
-        let own: Vec<usize> = p.vars.clone();
-        for c in 0..cells {
+        for c in 0..self.grid.cells() {
             let code = &p.codes[c as usize];
             for a in 0..m.actions.len() {
                 let k = kind(cm, a, p.object);
@@ -989,7 +1109,7 @@ fn draw_panel(
                     continue;
                 }
                 // Every variable of the object must have an exit here by `a`.
-                let sets: Option<Vec<&Vec<crate::decompose::ChangedSet>>> = by_pair
+                let sets: Option<Vec<&Vec<ChangedSet>>> = by_pair
                     .iter()
                     .zip(code)
                     .map(|(pairs, &x)| pairs.get(&(x, a)))
@@ -1003,8 +1123,7 @@ fn draw_panel(
                     .flat_map(|((&v, &x), cs)| cs.iter().map(move |ch| (v, x, *ch)))
                     .map(|(v, x, ch)| {
                         format!(
-                            "exit of {}: ({}={}, {}, {})",
-                            m.vars[v].name,
+                            "exit of {0}: ({0}={1}, {2}, {3})",
                             m.vars[v].name,
                             m.label(v, x),
                             m.actions[a].name,
@@ -1014,15 +1133,16 @@ fn draw_panel(
                     .collect();
                 match k {
                     Kind::Own(d) => {
-                        // One variable's exit spans a row or a column of
-                        // cells: where it meets a wall it is not crossed.
-                        if several && blocked(c, d) {
+                        // One variable's exit of an encoded object spans a
+                        // row or a column of cells: where it meets a wall
+                        // it is not crossed.
+                        if p.vars.len() > 1 && self.blocked(c, d) {
                             continue;
                         }
                         let moves_object = sets
                             .iter()
                             .flat_map(|cs| cs.iter())
-                            .any(|ch| own.iter().any(|&v| ch.contains(v)));
+                            .any(|ch| p.vars.iter().any(|&v| ch.contains(v)));
                         if moves_object {
                             bars.entry((c, d.index())).or_default().extend(what);
                         }
@@ -1037,11 +1157,8 @@ fn draw_panel(
             exits = exits.add(with_title(line(a, b, EXIT, 3.0), &what.join("\n")));
         }
         for (&c, what) in &dots {
-            let (x, yy) = frame.corner(c);
-            exits = exits.add(with_title(
-                dot((x + 7.0, yy + CELL - 7.0)),
-                &what.join("\n"),
-            ));
+            let (x, y) = frame.corner(c);
+            exits = exits.add(with_title(dot((x + 7.0, y + CELL - 7.0)), &what.join("\n")));
         }
         let mut tris: BTreeMap<(u32, usize), Vec<String>> = BTreeMap::new();
         let mut dias: BTreeMap<u32, Vec<String>> = BTreeMap::new();
@@ -1064,33 +1181,37 @@ fn draw_panel(
             ));
         }
         for (&c, what) in &dias {
-            let (x, yy) = frame.corner(c);
+            let (x, y) = frame.corner(c);
             mtas = mtas.add(with_title(
-                diamond((x + CELL - 8.0, yy + CELL - 8.0), 5.0),
+                diamond((x + CELL - 8.0, y + CELL - 8.0), 5.0),
                 &what.join("\n"),
             ));
         }
         legend.push((Swatch::Heading, "The hierarchy".to_string()));
-        if !bars.is_empty() {
-            legend.push((
+        let lines = [
+            (
+                !bars.is_empty(),
                 Swatch::ExitBar,
-                "exit by this object's move, on its side".to_string(),
-            ));
-        }
-        if !dots.is_empty() {
-            legend.push((Swatch::ExitDot, "exit by another action".to_string()));
-        }
-        if !tris.is_empty() {
-            legend.push((
+                "exit by this object's move, on its side",
+            ),
+            (!dots.is_empty(), Swatch::ExitDot, "exit by another action"),
+            (
+                !tris.is_empty(),
                 Swatch::MtaTriangle,
-                "multi-tasking action: its targets, then this move".to_string(),
-            ));
-        }
-        if !dias.is_empty() {
-            legend.push((
+                "multi-tasking action: its targets, then this move",
+            ),
+            (
+                !dias.is_empty(),
                 Swatch::MtaDiamond,
-                "multi-tasking action: its targets, then another action".to_string(),
-            ));
+                "multi-tasking action: its targets, then another action",
+            ),
+        ];
+        let mut none = true;
+        for (shown, s, what) in lines {
+            if shown {
+                none = false;
+                legend.push((s, what.to_string()));
+            }
         }
         if others > 0 {
             legend.push((
@@ -1098,25 +1219,29 @@ fn draw_panel(
                 format!("{others} exits by other objects' moves are not drawn."),
             ));
         }
-        if bars.is_empty() && dots.is_empty() && tris.is_empty() && dias.is_empty() {
+        if none {
             legend.push((
                 Swatch::None,
                 "no exit or multi-tasking action on the grid".to_string(),
             ));
         }
+        (exits, mtas)
     }
 
-    // The policy.
-    let mut pol = Group::new().set("id", id("policy"));
-    if let (Some(p), Some(ov)) = (piece, overlay) {
+    /// What the policy does first from each cell, the other variables at
+    /// the overlay's context.
+    fn policy(&self, ov: &PolicyOverlay<'_>, codes: &[String], legend: &mut Legend) -> Group {
+        let mut pol = Group::new().set("id", self.id("policy"));
+        let Some(p) = self.piece else { return pol };
+        let (cm, h) = (self.cm, self.h);
         let mut used: BTreeSet<usize> = BTreeSet::new();
         let (mut arrows, mut goals, mut stuck) = (false, false, false);
-        for c in 0..cells {
+        for c in 0..self.grid.cells() {
             let s = p.place(cm, ov.context, c);
             if !cm.is_valid(s) {
                 continue;
             }
-            let centre = frame.centre(c);
+            let centre = self.frame.centre(c);
             if cm.is_terminal(s) {
                 goals = true;
                 pol = pol.add(ring(centre));
@@ -1150,7 +1275,10 @@ fn draw_panel(
             legend.push((Swatch::Arrow, "this object's move".to_string()));
         }
         for a in used {
-            legend.push((Swatch::Glyph(codes[a].clone()), m.actions[a].name.clone()));
+            legend.push((
+                Swatch::Glyph(codes[a].clone()),
+                cm.model.actions[a].name.clone(),
+            ));
         }
         if goals {
             legend.push((Swatch::Goal, "goal state".to_string()));
@@ -1161,50 +1289,8 @@ fn draw_panel(
                 "no multi-tasking action available".to_string(),
             ));
         }
+        pol
     }
-
-    // The legend, right of the grid.
-    let lx = frame.x0 + gw + MARGIN + 12.0;
-    let mut ly = frame.y0 + 4.0;
-    let mut leg = Group::new().set("id", id("legend"));
-    let mut legend_width: f64 = 0.0;
-    for (s, label) in &legend {
-        let indent = if matches!(s, Swatch::Heading | Swatch::None) {
-            0.0
-        } else {
-            28.0
-        };
-        if matches!(s, Swatch::Heading) && ly > frame.y0 + 10.0 {
-            ly += 6.0;
-        }
-        let mid = ly + LINE / 2.0;
-        if let Some(sw) = swatch(s, lx, mid) {
-            leg = leg.add(sw);
-        }
-        let mut t = text(lx + indent, mid + 4.5, TEXT_SIZE, label.as_str());
-        if matches!(s, Swatch::Heading) {
-            t = t.set("font-weight", "bold");
-        }
-        leg = leg.add(t);
-        legend_width = legend_width.max(indent + text_width(label, TEXT_SIZE));
-        ly += LINE;
-    }
-
-    let group = Group::new()
-        .set("id", format!("panel-{k}"))
-        .add(head)
-        .add(fills)
-        .add(borders)
-        .add(exits)
-        .add(walls)
-        .add(doors)
-        .add(marks)
-        .add(mtas)
-        .add(pol)
-        .add(leg);
-    let width = (lx + legend_width + MARGIN).max(head_width + MARGIN);
-    let height = (frame.y0 + gh + 18.0).max(ly) + MARGIN;
-    (group, width, height)
 }
 
 /// A colour per region tuple: each its own while the palette lasts, else
@@ -1269,7 +1355,7 @@ fn colours<'t>(
 }
 
 /// A cell by name: its landmark, else `(x,y)`.
-fn cell_name(grid: &crate::model::Grid, cell: u32) -> String {
+fn cell_name(grid: &Grid, cell: u32) -> String {
     match &grid.landmarks[cell as usize] {
         Some(name) => name.clone(),
         None => {
@@ -1281,7 +1367,7 @@ fn cell_name(grid: &crate::model::Grid, cell: u32) -> String {
 
 /// A unique short label per landmark cell: its name's first letter, upper
 /// case, or more letters when two share it.
-fn landmark_letters(grid: &crate::model::Grid) -> BTreeMap<u32, String> {
+fn landmark_letters(grid: &Grid) -> BTreeMap<u32, String> {
     let mut out = BTreeMap::new();
     let mut taken: BTreeSet<String> = BTreeSet::new();
     for (c, name) in grid.landmarks.iter().enumerate() {
