@@ -1070,6 +1070,25 @@ impl Panel<'_> {
                 format!("{} ({x},{y})", cell_name(grid, c)),
             ));
         }
+        // A cell set: each of its cells framed with the set's initial in
+        // lower case, so that it never reads as a landmark's.
+        for set in &grid.sets {
+            let l: String = set
+                .name
+                .chars()
+                .take(1)
+                .flat_map(char::to_lowercase)
+                .collect();
+            for &c in &set.cells {
+                let (x, y) = self.frame.corner(c);
+                marks = marks.add(landmark_box(x, y)).add(landmark_letter(x, y, &l));
+            }
+            let n = set.cells.len();
+            legend.push((
+                Swatch::Landmark(l),
+                format!("{} (a set of {n} cells)", set.name),
+            ));
+        }
         marks
     }
 
