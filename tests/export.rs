@@ -198,3 +198,297 @@ fn policy_file_names_region_values() {
     }
     assert!(door.iter().any(|l| l == "shut"), "{door:?}");
 }
+
+/// The JSON export of `cm`, parsed.
+fn json(cm: &Compiled) -> serde_json::Value {
+    let mut out = Vec::new();
+    porl::export::write_flat_json(cm, LIMIT, &mut out).expect("JSON export");
+    serde_json::from_slice(&out).expect("valid JSON")
+}
+
+/// The flat export's outcome contract (docs/language.md, "The flat
+/// export"), checked on every (state, action) of `cm`: one outcome per
+/// distinct `(next, reward, terminal)`, summing to 1; `next` is `null` only
+/// for an outcome through a door; a terminal state's every action is
+/// `{p: 1, next: itself, reward: 0, terminal: true}`. Returns how many
+/// terminal outcomes enter a state, and how many leave through a door.
+fn check_outcome_contract(name: &str, cm: &Compiled, json: &serde_json::Value) -> (usize, usize) {
+    let states = cm.valid_states(LIMIT).expect("fits");
+    let transitions = json["transitions"].as_array().expect("transitions");
+    assert_eq!(transitions.len(), states.len() * cm.num_actions(), "{name}");
+    let (mut entering, mut leaving) = (0, 0);
+    for t in transitions {
+        let k = t["state"].as_u64().expect("state") as usize;
+        let a = t["action"].as_u64().expect("action") as usize;
+        let s = states[k];
+        let outcomes = t["outcomes"].as_array().expect("outcomes");
+        let at = format!("{name}: {} {}", cm.show(s), cm.model.actions[a].name);
+        if cm.is_terminal(s) {
+            assert_eq!(
+                outcomes,
+                &vec![serde_json::json!({ "p": 1.0, "next": k, "reward": 0.0, "terminal": true })],
+                "{at}: a terminal state is absorbing"
+            );
+            continue;
+        }
+        let total: f64 = outcomes.iter().map(|o| o["p"].as_f64().expect("p")).sum();
+        assert!((total - 1.0).abs() < 1e-12, "{at}: sums to {total}");
+        let mut door = false;
+        cm.for_each_delta(s, &cm.space.values(s), a, |d| door |= d.left);
+        for (i, o) in outcomes.iter().enumerate() {
+            let key = |o: &serde_json::Value| {
+                (
+                    o["next"].clone(),
+                    o["reward"].clone(),
+                    o["terminal"].clone(),
+                )
+            };
+            assert!(
+                outcomes[i + 1..].iter().all(|other| key(other) != key(o)),
+                "{at}: two outcomes share (next, reward, terminal): {outcomes:?}"
+            );
+            let terminal = o["terminal"].as_bool().expect("terminal");
+            if o["next"].is_null() {
+                assert!(terminal && door, "{at}: next null but no door: {o}");
+                leaving += 1;
+            } else if terminal {
+                entering += 1;
+            }
+        }
+    }
+    (entering, leaving)
+}
+
+/// Issue 11: a terminal outcome that enters a state names it, as
+/// Gymnasium's `P` does; two effects that end in two states stay two
+/// outcomes, and two that end in the same one are one. Before, `next` was
+/// `null` for every terminal outcome, so `smash` and `switch` listed the
+/// same `(null, reward, true)` twice.
+#[test]
+fn terminal_outcomes_name_the_state_they_enter() {
+    use serde_json::json as j;
+    let cm = fixture("terminals");
+    let flat = json(&cm);
+    let states = flat["states"].as_array().expect("states");
+    // Export index of (agent cell, lamp, count), value indices.
+    let at = |cell: u64, lamp: u64, count: u64| -> u64 {
+        states
+            .iter()
+            .position(|s| s == &j!([cell, lamp, count]))
+            .expect("a valid state") as u64
+    };
+    let row = |s: u64, action: &str| -> serde_json::Value {
+        let a = cm
+            .model
+            .actions
+            .iter()
+            .position(|x| x.name == action)
+            .expect("an action");
+        let t = &flat["transitions"][(s as usize) * cm.num_actions() + a];
+        assert_eq!(
+            (t["state"].as_u64(), t["action"].as_u64()),
+            (Some(s), Some(a as u64))
+        );
+        t["outcomes"].clone()
+    };
+    let (off, on, broken) = (0, 1, 2);
+    let s = at(0, off, 0);
+    // Terminations that assign (two different states) and one that stays.
+    assert_eq!(
+        row(s, "smash"),
+        j!([
+            { "p": 0.25, "next": at(0, broken, 0), "reward": -1.0, "terminal": true },
+            { "p": 0.25, "next": at(0, off, 2), "reward": 0.0, "terminal": true },
+            { "p": 0.5, "next": s, "reward": -1.0, "terminal": true },
+        ])
+    );
+    // The lamp already broken: breaking it stays, and merges with `terminate`.
+    let b = at(1, broken, 1);
+    assert_eq!(
+        row(b, "smash"),
+        j!([
+            { "p": 0.75, "next": b, "reward": -1.0, "terminal": true },
+            { "p": 0.25, "next": at(1, broken, 2), "reward": 0.0, "terminal": true },
+        ])
+    );
+    // Two effects entering two goal states, with the goal's reward.
+    assert_eq!(
+        row(s, "switch"),
+        j!([
+            { "p": 0.5, "next": at(0, on, 0), "reward": 4.0, "terminal": true },
+            { "p": 0.5, "next": at(0, on, 2), "reward": 4.0, "terminal": true },
+        ])
+    );
+    // ... and into the same goal state: one outcome.
+    let two = at(2, off, 2);
+    assert_eq!(
+        row(two, "switch"),
+        j!([{ "p": 1.0, "next": at(2, on, 2), "reward": 4.0, "terminal": true }])
+    );
+    // Through the door: the only `null`.
+    assert_eq!(
+        row(two, "north"),
+        j!([{ "p": 1.0, "next": null, "reward": 1.0, "terminal": true }])
+    );
+    // A goal state is absorbing on itself, as Gymnasium's `(1.0, s, 0, True)`.
+    let goal = at(1, on, 1);
+    for a in ["north", "east", "smash", "bump"] {
+        assert_eq!(
+            row(goal, a),
+            j!([{ "p": 1.0, "next": goal, "reward": 0.0, "terminal": true }]),
+            "{a}"
+        );
+    }
+    let (entering, leaving) = check_outcome_contract("terminals", &cm, &flat);
+    // North from (2, 0) in each of its 6 non-goal states.
+    assert!(entering > 0 && leaving == 6, "{entering} {leaving}");
+}
+
+/// The same contract on every valid fixture, the small bundled domains and
+/// 200 random domains (which have rules with several terminations, goals
+/// and doors: issue 11 found repeated terminal outcomes in many of them).
+#[test]
+fn every_export_merges_outcomes_and_names_next_states() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid");
+    let mut domains: Vec<(String, Compiled)> = std::fs::read_dir(dir)
+        .expect("fixtures")
+        .filter_map(|e| Some(e.ok()?.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "dom"))
+        .map(|p| {
+            let name = p.file_stem().expect("stem").to_string_lossy().into_owned();
+            (name.clone(), fixture(&name))
+        })
+        .collect();
+    for name in ["one_room", "rooms_2", "maze_e", "maze_f"] {
+        domains.push((name.to_string(), common::load(name)));
+    }
+    for seed in 0..200 {
+        let src = porl::generate::random_domain(seed);
+        let cm = porl::compile(&format!("random_{seed}.dom"), &src, &[])
+            .unwrap_or_else(|e| panic!("seed {seed} compiles: {e:?}"));
+        domains.push((format!("random {seed}"), cm));
+    }
+    let (mut entering, mut leaving) = (0, 0);
+    for (name, cm) in &domains {
+        let (e, l) = check_outcome_contract(name, cm, &json(cm));
+        entering += e;
+        leaving += l;
+    }
+    assert!(entering > 1000 && leaving > 100, "{entering} {leaving}");
+}
+
+/// Whether `v` holds to `schema`, for the keywords `docs/export.schema.json`
+/// uses; the first violation, with its path.
+fn schema_violation(
+    schema: &serde_json::Value,
+    v: &serde_json::Value,
+    path: &str,
+) -> Option<String> {
+    use serde_json::Value;
+    let fail = |what: &str| Some(format!("{path}: {what} ({v})"));
+    if let Some(t) = schema.get("type") {
+        let types: Vec<&str> = match t {
+            Value::String(s) => vec![s.as_str()],
+            Value::Array(a) => a.iter().filter_map(Value::as_str).collect(),
+            _ => return fail("a schema type"),
+        };
+        let ok = types.iter().any(|t| match *t {
+            "object" => v.is_object(),
+            "array" => v.is_array(),
+            "string" => v.is_string(),
+            "integer" => v.is_u64() || v.is_i64(),
+            "number" => v.is_number(),
+            "boolean" => v.is_boolean(),
+            "null" => v.is_null(),
+            _ => false,
+        });
+        if !ok {
+            return fail(&format!("not of type {t}"));
+        }
+    }
+    if let Some(x) = v.as_f64() {
+        let bound = |k: &str| schema.get(k).and_then(Value::as_f64);
+        if bound("minimum").is_some_and(|m| x < m)
+            || bound("exclusiveMinimum").is_some_and(|m| x <= m)
+            || bound("maximum").is_some_and(|m| x > m)
+        {
+            return fail("out of bounds");
+        }
+    }
+    if let Some(o) = v.as_object() {
+        for r in schema["required"].as_array().into_iter().flatten() {
+            if !o.contains_key(r.as_str().expect("a key")) {
+                return fail(&format!("missing {r}"));
+            }
+        }
+        for (k, x) in o {
+            match schema["properties"].get(k) {
+                Some(s) => {
+                    if let Some(e) = schema_violation(s, x, &format!("{path}.{k}")) {
+                        return Some(e);
+                    }
+                }
+                None if schema["additionalProperties"] == false => {
+                    return fail(&format!("{k} is not in the schema"))
+                }
+                None => {}
+            }
+        }
+    }
+    if let Some(a) = v.as_array() {
+        if schema["minItems"]
+            .as_u64()
+            .is_some_and(|m| (a.len() as u64) < m)
+        {
+            return fail("too few items");
+        }
+        let prefix = schema["prefixItems"]
+            .as_array()
+            .map_or(&[][..], Vec::as_slice);
+        for (i, x) in a.iter().enumerate() {
+            let s = match prefix.get(i) {
+                Some(s) => s,
+                None if schema["items"] == false => return fail("too many items"),
+                None => match schema.get("items") {
+                    Some(s) => s,
+                    None => continue,
+                },
+            };
+            if let Some(e) = schema_violation(s, x, &format!("{path}[{i}]")) {
+                return Some(e);
+            }
+        }
+    }
+    None
+}
+
+/// The exports hold to the schema in `docs/export.schema.json`, which
+/// names every field they write and no other.
+#[test]
+fn json_export_holds_to_its_schema() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/export.schema.json");
+    let schema: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("the schema")).expect("JSON");
+    for cm in [
+        fixture("terminals"),
+        fixture("rules"),
+        fixture("kitchen"),
+        common::load("one_room"),
+    ] {
+        if let Some(e) = schema_violation(&schema, &json(&cm), "") {
+            panic!("{}: {e}", cm.model.name);
+        }
+    }
+    // It catches what it should: a missing field, a field it does not
+    // know, a wrong type.
+    let mut bad = json(&fixture("terminals"));
+    bad["transitions"][0]["outcomes"][0]["next"] = serde_json::json!("7");
+    assert!(schema_violation(&schema, &bad, "").is_some());
+    bad["transitions"][0]["outcomes"][0]["next"] = serde_json::json!(7);
+    bad["extra"] = serde_json::json!(1);
+    assert!(schema_violation(&schema, &bad, "").is_some());
+    bad.as_object_mut().expect("an object").remove("extra");
+    assert!(schema_violation(&schema, &bad, "").is_none());
+    bad.as_object_mut().expect("an object").remove("start");
+    assert!(schema_violation(&schema, &bad, "").is_some());
+}

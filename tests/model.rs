@@ -173,7 +173,8 @@ fn seeded_runs_repeat() {
 
 /// The JSON export of one_room follows the contract: 100 states in
 /// mixed-radix order, 400 transition entries state-major, merged outcomes,
-/// `next` null exactly for terminal outcomes.
+/// `next` null exactly for the outcomes through the door, its only terminal
+/// outcomes.
 #[test]
 fn one_room_export_follows_the_contract() {
     let cm = common::load("one_room");

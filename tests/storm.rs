@@ -205,8 +205,8 @@ fn storm_agrees_on_every_small_domain() {
         let name = format!("fixture_{}", p.file_stem().expect("stem").to_string_lossy());
         checked.push(cross_check(&py, &name, &fixture(&p), dir.path()));
     }
-    // The nine mazes and rooms, and the five fixtures.
-    assert!(checked.len() >= 14, "checked only {checked:#?}");
+    // The nine mazes and rooms, and the six fixtures.
+    assert!(checked.len() >= 15, "checked only {checked:#?}");
     eprintln!("{}", checked.join("\n"));
 }
 
@@ -229,7 +229,7 @@ fn numpy_reads_the_npz_export_as_the_json() {
     let dir = tempfile::tempdir().expect("temp dir");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/npz_check.py");
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid");
-    let domains: Vec<(String, Compiled)> = ["rules", "kitchen", "doc_map"]
+    let domains: Vec<(String, Compiled)> = ["rules", "kitchen", "doc_map", "terminals"]
         .iter()
         .map(|n| (n.to_string(), fixture(&fixtures.join(format!("{n}.dom")))))
         .chain(

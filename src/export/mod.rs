@@ -3,11 +3,18 @@
 //! PRISM language ([`prism`]) written from the rules; Storm's explicit DRN
 //! ([`drn`]).
 //!
-//! The JSON export:
+//! The JSON export (its schema is `docs/export.schema.json`):
 //! States are the valid states in mixed-radix order (first variable most
 //! significant); a state's index is its position in `states`. There is one
-//! `transitions` entry per (state, action), state-major, with merged
-//! outcomes; `next` is `null` for a terminal outcome.
+//! `transitions` entry per (state, action), state-major. Outcomes are
+//! merged, one per distinct `(next, reward, terminal)` with the
+//! probabilities summed ([`Compiled::outcomes_into`]). A terminal outcome
+//! that enters a state (a goal reached, a `terminate` that assigns or
+//! stays) names that state as `next`, as Gymnasium's `P` does; `next` is
+//! `null` only when the outcome leaves the state space (a door). A terminal
+//! state is absorbing: each of its actions has the one outcome
+//! `{p: 1, next: itself, reward: 0, terminal: true}`, Gymnasium's
+//! `(1.0, s, 0, True)`.
 
 use std::io::Write;
 
@@ -150,11 +157,7 @@ fn json_transitions(
                 .iter()
                 .map(|o| OutcomeOut {
                     p: o.p,
-                    next: if o.terminal {
-                        None
-                    } else {
-                        o.next.map(|n| ex.dense(n))
-                    },
+                    next: o.next.map(|n| ex.dense(n)),
                     reward: o.reward,
                     terminal: o.terminal,
                 })

@@ -12,7 +12,7 @@
 //! - `offsets` (`N·|A| + 1`, `u32`, or `u64` past 2^32 outcomes): the outcomes of (state `s`, action `a`)
 //!   are `offsets[s·|A| + a] .. offsets[s·|A| + a + 1]`;
 //! - `next` (`u32`): the next state's index, `4294967295` where the JSON
-//!   export has `null` (a terminal outcome);
+//!   export has `null` (an outcome that leaves the state space: a door);
 //! - `kind` (`u8`/`u16`/`u32`): the outcome's row in the `kind_*` tables;
 //! - `meta.json`: the domain, variable and action names (read it with
 //!   `json.loads(npz["meta.json"])`).
@@ -97,11 +97,8 @@ fn write<W: Write>(
                     (table.len() - 1) as u32
                 });
                 kind_ids.push(id);
-                // As in the JSON export: no next state for a terminal outcome.
-                nexts.push(match (o.terminal, o.next) {
-                    (false, Some(t)) => ex.dense(t) as u32,
-                    _ => u32::MAX,
-                });
+                // As in the JSON export: no next state only through a door.
+                nexts.push(o.next.map_or(u32::MAX, |t| ex.dense(t) as u32));
             }
             offsets.push(nexts.len() as u64);
         }

@@ -27,8 +27,10 @@ use super::types::{ActionKind, Dir, Effect, Grid, Model, Placement, Step, Value}
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
     pub p: f64,
-    /// The next state, or `None` when the episode ends outside the state
-    /// space (through a door, or from an absorbing terminal state).
+    /// The next state, or `None` when the episode leaves the state space
+    /// (through a door). A terminal outcome that enters a state (a goal
+    /// reached, a `terminate` that assigns or stays) names that state, and
+    /// a terminal state's own outcome names the state itself.
     pub next: Option<State>,
     pub reward: f64,
     pub terminal: bool,
@@ -647,15 +649,18 @@ impl Compiled {
     }
 
     /// The exact, merged outcome distribution of `action` in `state`, into
-    /// `out` (cleared first).
+    /// `out` (cleared first): one outcome per distinct `(next, reward,
+    /// terminal)`, probabilities summed. A terminal state is absorbing: its
+    /// one outcome is `(1, Some(state), 0, terminal)`.
     pub fn outcomes_into(&self, state: State, action: usize, out: &mut Vec<Outcome>) {
         out.clear();
         let mut values: SmallVec<[Value; 8]> = SmallVec::from_elem(0, self.num_vars());
         self.space.decode(state, &mut values);
+        // Absorbing, as Gymnasium's `P[s][a] = [(1.0, s, 0, True)]`.
         if self.is_terminal_values(state, &values) {
             out.push(Outcome {
                 p: 1.0,
-                next: None,
+                next: Some(state),
                 reward: 0.0,
                 terminal: true,
             });
