@@ -97,7 +97,8 @@ def row_col(values, nrow, prefix=""):
 # domain has one name per action; the direction words' synonyms are listed).
 
 # Taxi: Gymnasium's state is ((taxi_row * 5 + taxi_col) * 5 + passenger) * 4
-# + destination, row 0 the top row; passenger 0-3 is R, G, Y, B (the stands
+# + destination, row 0 the top row, read from `taxi_row` and `taxi_col` (or
+# `taxi_x` and `taxi_y`); passenger 0-3 is R, G, Y, B (the stands
 # at (row, col) (0,0), (0,4), (4,0), (4,3)) and 4 is in the taxi;
 # destination 0-3 is R, G, Y, B.
 TAXI_PASSENGER = {"R": 0, "G": 1, "Y": 2, "B": 3, "in_taxi": 4}
@@ -122,10 +123,11 @@ TAXI_ACTIONS = {
 
 
 # FrozenLake: Gymnasium's state is row * ncol + col, row 0 the top row (the
-# map's first line); the actions are 0 LEFT, 1 DOWN, 2 RIGHT, 3 UP.
+# map's first line), read from `agent_row` and `agent_col` (or `agent_x`
+# and `agent_y`); the actions are 0 LEFT, 1 DOWN, 2 RIGHT, 3 UP.
 def frozenlake_state(values, env):
     nrow, ncol = env.nrow, env.ncol
-    row, col = row_col(values, nrow)
+    row, col = row_col(values, nrow, prefix="agent_")
     return row * ncol + col
 
 
@@ -138,10 +140,11 @@ FROZENLAKE_ACTIONS = {
 
 
 # CliffWalking: a 4 x 12 grid, Gymnasium's state row * 12 + col, row 0 the
-# top row; the actions are 0 UP, 1 RIGHT, 2 DOWN, 3 LEFT.
+# top row, read from `agent_row` and `agent_col` (or `agent_x` and
+# `agent_y`); the actions are 0 UP, 1 RIGHT, 2 DOWN, 3 LEFT.
 def cliffwalking_state(values, env):
     nrow, ncol = env.shape
-    row, col = row_col(values, nrow)
+    row, col = row_col(values, nrow, prefix="agent_")
     return row * ncol + col
 
 
