@@ -135,7 +135,11 @@ fn formatting_keeps_the_model_of_every_bundled_domain() {
 
 #[test]
 fn formatting_keeps_the_model_of_every_valid_and_warning_fixture() {
-    for dir in ["tests/fixtures/valid", "tests/fixtures/warning"] {
+    for dir in [
+        "tests/fixtures/valid",
+        "tests/fixtures/warning",
+        "tests/fixtures/gym",
+    ] {
         for path in dom_files(dir) {
             check_file(&path);
         }
