@@ -120,6 +120,27 @@ fn valid_fixtures_lower() {
     });
 }
 
+/// A clause that reads an encoded object whole (`b := a`) and one of its
+/// variables alone (`d := x`) lowers: the cases where the two disagree are
+/// no state, so the guard on the variable covers the copy. Found by the
+/// random generator, which got `porl::value_out_of_domain` on `d := x`.
+#[test]
+fn an_object_read_whole_and_by_its_variable_lowers() {
+    let src = "domain r\ngrid g 2 x 1\nvar x : 0..1\nobject a on g : x = col\nvar b : g\n\
+               var d : 0..0\naction t when x = 0 -> b := a, d := x\n";
+    let cm = compile("r.dom", src, &[]).unwrap_or_else(|e| panic!("{e:?}"));
+    let mut out = Vec::new();
+    // (x, b, d): the agent on (0, 0), b on (1, 0); b follows it.
+    cm.outcomes_into(cm.space.encode(&[0, 1, 0]), 0, &mut out);
+    assert_eq!(out.len(), 1);
+    assert_eq!(out[0].next, Some(cm.space.encode(&[0, 0, 0])));
+    // Where x = 1 no clause applies.
+    let s = cm.space.encode(&[1, 0, 0]);
+    cm.outcomes_into(s, 0, &mut out);
+    assert_eq!(out.len(), 1);
+    assert_eq!(out[0].next, Some(s));
+}
+
 fn compile_domain(name: &str) -> Model {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("domains")

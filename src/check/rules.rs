@@ -8,9 +8,10 @@
 //! whose outcomes read variables is split into one clause per combination
 //! of the values they read (a *case*), each guarded by the clause's guard
 //! and that combination; cases the guard rules out on the values of the
-//! case alone are dropped. The cases of one clause are disjoint, so the
-//! lowered clauses of an action never overlap where the written ones do
-//! not.
+//! case alone are dropped, and so are cases no state has (an encoded
+//! object and one of its own variables, both read, disagreeing). The cases
+//! of one clause are disjoint, so the lowered clauses of an action never
+//! overlap where the written ones do not.
 
 use std::collections::HashMap;
 
@@ -398,7 +399,13 @@ impl Lowerer<'_> {
         let mut reported = false;
         'cases: loop {
             let known: Vec<(Term, u32)> = dims.iter().copied().zip(combo.iter().copied()).collect();
-            let holds = self.eval3(&guard, &known);
+            // A case that no state has (an object and one of its encoded
+            // variables, both read, disagreeing) is dropped, unresolved.
+            let holds = if self.consistent(&known) {
+                self.eval3(&guard, &known)
+            } else {
+                Some(false)
+            };
             if holds != Some(false) {
                 let mut lowered = Vec::with_capacity(effects.len());
                 let mut ok = true;
@@ -521,6 +528,22 @@ impl Lowerer<'_> {
                 Ok(vec![(*var, (v.clamp(lo, hi) - lo) as Value)])
             }
         }
+    }
+
+    /// Whether some state has the values of a case: an encoded object read
+    /// whole and one of its variables read alone agree.
+    fn consistent(&self, known: &[(Term, u32)]) -> bool {
+        known.iter().all(|&(t, k)| {
+            let Term::Object(o) = t else { return true };
+            let Placement::Encoded { vars, codes } = &self.objects[o].placement else {
+                return true;
+            };
+            vars.iter().zip(&codes[k as usize]).all(|(&v, &x)| {
+                known
+                    .iter()
+                    .all(|&(u, value)| u != Term::Var(v) || value == x)
+            })
+        })
     }
 
     /// The value of `cond` where only the values in `known` are known:
