@@ -359,6 +359,141 @@ fn random_domains_cover_the_language() {
             s.lines()
                 .any(|l| l.starts_with("start ") && !l.starts_with("start uniform"))
         }),
+        ("`else`", |s| s.contains(" else -> ")),
+        ("`=` or `!=` between variables by value name", |s| {
+            let d = Decls::of(s);
+            relations(s).any(|(_, a, op, b)| {
+                matches!(op, "=" | "!=" | "==") && !(d.is_range(a) && d.is_range(b))
+            })
+        }),
+        ("`<` between range variables", |s| {
+            let d = Decls::of(s);
+            relations(s).any(|(_, a, op, b)| {
+                matches!(op, "<" | "<=" | ">" | ">=") && d.is_range(a) && d.is_range(b)
+            })
+        }),
+        ("an object against a variable of landmark names", |s| {
+            let d = Decls::of(s);
+            relations(s).any(|(_, a, _, b)| {
+                d.objects.contains(a) && d.names_landmarks(b)
+                    || d.objects.contains(b) && d.names_landmarks(a)
+            })
+        }),
+        ("a comparison between variables in a guard", |s| {
+            relations(s).any(|(l, ..)| {
+                l.starts_with("action ") || l.starts_with("  when ") || l.starts_with("  into ")
+            })
+        }),
+        ("a comparison between variables in a goal", |s| {
+            relations(s).any(|(l, ..)| l.starts_with("goal "))
+        }),
+        ("a comparison between variables in a start condition", |s| {
+            relations(s).any(|(l, ..)| l.starts_with("start "))
+        }),
+        ("a copy", |s| copies(s).next().is_some()),
+        ("a copy that needs its guard", |s| {
+            let d = Decls::of(s);
+            copies(s).any(|(t, src)| match (d.values(t), d.values(src)) {
+                (Some(t), Some(src)) => src.iter().any(|v| !t.contains(v)),
+                _ => false,
+            })
+        }),
+        (
+            "a copy between an object and a variable of landmark names",
+            |s| {
+                let d = Decls::of(s);
+                copies(s).any(|(t, src)| {
+                    d.objects.contains(t) && d.names_landmarks(src)
+                        || d.objects.contains(src) && d.names_landmarks(t)
+                })
+            },
+        ),
+        ("a swap", |s| {
+            s.lines().map(tokens).any(|t| {
+                t.windows(7).any(|w| {
+                    w[1] == ":=" && w[3] == "," && w[5] == ":=" && w[0] == w[6] && w[2] == w[4]
+                })
+            })
+        }),
+        ("an assignment from an expression", |s| {
+            let d = Decls::of(s);
+            s.lines().map(tokens).any(|t| {
+                (1..t.len()).any(|i| {
+                    t[i] == ":=" && d.is_range(t[i - 1]) && {
+                        let rhs: Vec<&str> = t[i + 1..]
+                            .iter()
+                            .copied()
+                            .take_while(|x| !matches!(*x, "," | "|" | "reward"))
+                            .collect();
+                        rhs.iter().any(|x| d.is_range(x))
+                            && rhs
+                                .iter()
+                                .any(|x| matches!(*x, "+" | "-" | "*" | "/" | "%"))
+                    }
+                })
+            })
+        }),
+        ("`reward :=`", |s| s.contains("reward := ")),
+        ("slip sideways", |s| s.contains("slip sideways")),
+        ("a general slip without forward", |s| {
+            s.lines().any(|l| {
+                l.starts_with("move ")
+                    && !l.contains("forward")
+                    && ["slip left", "slip right", "slip back"]
+                        .iter()
+                        .any(|w| l.contains(w))
+            })
+        }),
+        ("a general slip with forward", |s| s.contains("forward ")),
+        ("a cell set", |s| !Decls::of(s).sets.is_empty()),
+        ("a cell set used with `in`", |s| {
+            let d = Decls::of(s);
+            s.lines().map(tokens).any(|t| {
+                (0..t.len()).any(|i| {
+                    t[i] == "in"
+                        && t[i + 1..]
+                            .iter()
+                            .take_while(|x| **x != "}")
+                            .enumerate()
+                            .any(|(k, x)| d.sets.contains(*x) && (k == 0 || t[i + 1] == "{"))
+                })
+            })
+        }),
+        ("`into … -> blocked`", |s| {
+            s.lines()
+                .any(|l| l.starts_with("  into ") && l.ends_with("-> blocked"))
+        }),
+        ("`into … -> OUTCOMES`", |s| {
+            s.lines()
+                .any(|l| l.starts_with("  into ") && !l.ends_with("-> blocked"))
+        }),
+        ("`into … when`", |s| {
+            s.lines()
+                .any(|l| l.starts_with("  into ") && l.contains(" when "))
+        }),
+        ("`into` a cell set", |s| {
+            let d = Decls::of(s);
+            s.lines()
+                .map(tokens)
+                .any(|t| t.first() == Some(&"into") && t.iter().any(|x| d.sets.contains(*x)))
+        }),
+        ("an `into` rule that moves its object", |s| {
+            let mut moved: Vec<&str> = Vec::new();
+            s.lines().any(|l| {
+                let t = tokens(l);
+                if t.first() == Some(&"move") {
+                    moved = t[1..]
+                        .iter()
+                        .copied()
+                        .take_while(|x| *x != ":")
+                        .filter(|x| *x != ",")
+                        .collect();
+                }
+                t.first() == Some(&"into")
+                    && t.windows(2).any(|w| w[1] == ":=" && moved.contains(&w[0]))
+            })
+        }),
+        ("`limit N steps`", |s| s.contains("\nlimit ")),
     ];
     for seed in 0..SEEDS {
         let src = random_domain(seed);
@@ -389,9 +524,165 @@ fn map_lines(src: &str) -> impl Iterator<Item = &str> {
     })
 }
 
+/// The tokens of one line: names and numbers, two-character operators,
+/// other characters one by one; a comment ends the line.
+fn tokens(line: &str) -> Vec<&str> {
+    let line = line.split('#').next().unwrap_or("");
+    let b = line.as_bytes();
+    let word = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let start = i;
+        if b[i].is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        if word(b[i]) {
+            while i < b.len() && word(b[i]) {
+                i += 1;
+            }
+        } else if i + 1 < b.len() && [":=", "!=", "<=", ">=", "==", "->"].contains(&&line[i..i + 2])
+        {
+            i += 2;
+        } else {
+            i += 1;
+        }
+        out.push(&line[start..i]);
+    }
+    out
+}
+
+/// What a domain declares: its operands and their values, its landmarks
+/// and its cell sets (a letter that marks several cells).
+struct Decls {
+    ranges: BTreeMap<String, (i64, i64)>,
+    named: BTreeMap<String, Vec<String>>,
+    /// Encoded objects and cell variables.
+    objects: std::collections::BTreeSet<String>,
+    landmarks: std::collections::BTreeSet<String>,
+    sets: std::collections::BTreeSet<String>,
+}
+
+impl Decls {
+    fn of(src: &str) -> Decls {
+        let mut consts: BTreeMap<&str, i64> = BTreeMap::new();
+        let mut grids = Vec::new();
+        let mut d = Decls {
+            ranges: BTreeMap::new(),
+            named: BTreeMap::new(),
+            objects: Default::default(),
+            landmarks: Default::default(),
+            sets: Default::default(),
+        };
+        let map: String = map_lines(src).collect();
+        for l in src.lines() {
+            let t = tokens(l);
+            match t.first().copied() {
+                Some("const") => {
+                    if let Some(Ok(v)) = l.split_once(" = ").map(|(_, x)| x.parse()) {
+                        consts.insert(t[1], v);
+                    }
+                }
+                Some("grid") => grids.push(t[1]),
+                Some("object") => {
+                    d.objects.insert(t[1].to_string());
+                }
+                Some("cell") => {
+                    let last = t[t.len() - 1];
+                    let letter = last.len() == 1 && last.chars().all(|c| c.is_ascii_uppercase());
+                    if letter && map.matches(last).count() >= 2 {
+                        d.sets.insert(t[1].to_string());
+                    } else {
+                        d.landmarks.insert(t[1].to_string());
+                    }
+                }
+                Some("var") if l.contains("..") => {
+                    let (_, dom) = l.split_once(" : ").expect("a domain");
+                    let (lo, hi) = dom.split_once("..").expect("a range");
+                    let int = |x: &str| x.parse().unwrap_or_else(|_| consts[x]);
+                    d.ranges.insert(t[1].to_string(), (int(lo), int(hi)));
+                }
+                Some("var") => {
+                    let (_, dom) = l.split_once(" : ").expect("a domain");
+                    let values: Vec<String> = dom.split(" | ").map(String::from).collect();
+                    if grids.contains(&values[0].as_str()) {
+                        d.objects.insert(t[1].to_string());
+                    } else {
+                        d.named.insert(t[1].to_string(), values);
+                    }
+                }
+                _ => {}
+            }
+        }
+        d
+    }
+
+    fn is_range(&self, name: &str) -> bool {
+        self.ranges.contains_key(name)
+    }
+
+    fn is_operand(&self, name: &str) -> bool {
+        self.is_range(name) || self.named.contains_key(name) || self.objects.contains(name)
+    }
+
+    /// Whether `name` is a variable with named values, some of them
+    /// landmarks' names.
+    fn names_landmarks(&self, name: &str) -> bool {
+        self.named
+            .get(name)
+            .is_some_and(|vs| vs.iter().any(|v| self.landmarks.contains(v)))
+    }
+
+    /// The values of a range or named variable, by name.
+    fn values(&self, name: &str) -> Option<Vec<String>> {
+        if let Some(&(lo, hi)) = self.ranges.get(name) {
+            return Some((lo..=hi).map(|i| i.to_string()).collect());
+        }
+        self.named.get(name).cloned()
+    }
+}
+
+/// The comparisons between two operands in `src`: the line, both names
+/// and the operator.
+fn relations(src: &str) -> impl Iterator<Item = (&str, &str, &str, &str)> {
+    let d = Decls::of(src);
+    let mut out = Vec::new();
+    for l in src.lines() {
+        let t = tokens(l);
+        for w in t.windows(3) {
+            if matches!(w[1], "=" | "==" | "!=" | "<" | "<=" | ">" | ">=")
+                && d.is_operand(w[0])
+                && d.is_operand(w[2])
+            {
+                out.push((l, w[0], w[1], w[2]));
+            }
+        }
+    }
+    out.into_iter()
+}
+
+/// The copies `TARGET := SOURCE` in `src`.
+fn copies(src: &str) -> impl Iterator<Item = (&str, &str)> {
+    let d = Decls::of(src);
+    let mut out = Vec::new();
+    for l in src.lines() {
+        let t = tokens(l);
+        for i in 1..t.len().saturating_sub(1) {
+            let end = t
+                .get(i + 2)
+                .is_none_or(|x| matches!(*x, "," | "|" | "reward"));
+            if t[i] == ":=" && d.is_operand(t[i - 1]) && d.is_operand(t[i + 1]) && end {
+                out.push((t[i - 1], t[i + 1]));
+            }
+        }
+    }
+    out.into_iter()
+}
+
 /// Exact discovery runs on the random domains, and finds structure in
 /// most of them: several variables, abstract states and subtasks (on seeds
-/// 0..300: 259 with two variables or more, 272 with subtasks, 250 with two
+/// 0..300: 273 with two variables or more, 272 with subtasks, 260 with two
 /// abstract states or more).
 #[test]
 fn exact_discovery_reads_random_domains() {

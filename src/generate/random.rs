@@ -8,23 +8,39 @@
 //!
 //! - grids with and without a map, inner walls and doors in the outer wall;
 //!   landmarks by letter and by coordinates, with and without the grid's
-//!   name;
+//!   name; cell sets, a letter that marks several cells (`cell holes = H`),
+//!   used with `in` (`box in holes`, `agent in {holes, (0, 1)}`);
 //! - cell variables with and without extra values; encoded objects in four
 //!   encodings: `x = col, y = row` (with spare values), one index
 //!   `col + W * row`, maze (e)'s position and room (`%`, `/`), maze (f)'s
 //!   halves (`if`), and shifted or flipped coordinates (negative ranges);
 //! - range variables (offset, negative, bounded by a const) and named
-//!   variables, and variables with a single value;
+//!   variables, and variables with a single value; named variables that
+//!   share values with another, and Taxi's kind, whose values are landmark
+//!   names (and maybe one more, as `in_taxi`);
+//! - comparisons between operands in guards, goals and start conditions:
+//!   `a = b`, `a != b` by value name (an object against a variable of
+//!   landmark names among them), `x < y` between range variables;
 //! - `move` of one or several objects, with direction words and their
-//!   synonyms, `slip stay P`, `slip others P`, `slip none` or no slip;
+//!   synonyms, `slip stay P`, `slip others P`, `slip sideways P`, the
+//!   general form (`slip left 0.1, right 0.05, stay 0.1`, with and without
+//!   `forward`), `slip none` or no slip; on grids without doors, `into`
+//!   rules (a landmark, a set or a list of cells, maybe `when C`) that are
+//!   `blocked` or have outcomes, which may move the object itself;
 //! - rule actions with one or several guarded clauses (guards never
-//!   overlap), one to three outcomes with probabilities (even, extreme such
-//!   as 0.999 / 0.001, zero, or from a const as `p` and `1 - p`), effects
-//!   that assign one or two variables, teleport an encoded object, `stay`,
-//!   `terminate` or assign and terminate, with and without rewards;
+//!   overlap), the last maybe `else`, one to three outcomes with
+//!   probabilities (even, extreme such as 0.999 / 0.001, zero, or from a
+//!   const as `p` and `1 - p`), effects that assign one or two variables,
+//!   teleport an encoded object (by its variables or its name), copy
+//!   another operand by value name (`a := b`, swaps `a := b, b := a`),
+//!   assign an integer expression over range variables (`x := x - 1`,
+//!   `y := (x + 1) % 3`, clamped to the range), `stay`, `terminate` or
+//!   assign and terminate, with and without rewards (`reward R` and
+//!   `reward := R`);
 //! - `const`s, plain and computed (`+ - * /`, `if`), used in sizes, bounds,
-//!   probabilities and rewards; a step reward or none; zero to three goals
-//!   with and without rewards, and `goal exit`;
+//!   probabilities, rewards and expressions; a step reward or none; zero to
+//!   three goals with and without rewards, and `goal exit`; `limit N steps`
+//!   now and then;
 //! - every start form: none (the default), `start uniform`,
 //!   `start uniform when C`, `start C` and a fixed state.
 //!
@@ -37,14 +53,20 @@
 //!
 //! [`RandomOptions::min_probability`] keeps every outcome at least that
 //! likely, for tests of sampled discovery, which needs many steps to see a
-//! rare outcome.
+//! rare outcome: each way a slip can go, and an `into` rule's outcome
+//! times the least likely way of its move.
 //!
 //! Every domain compiles: the generator picks one valid state first, makes
 //! every goal false there and every start condition true, splits each
-//! action's clauses on disjoint sets of values, and only ever gives an
-//! encoded object the whole code of one of its cells. `tests/generate.rs`
-//! compiles 2,000 seeds, runs exact discovery on 300, and checks that the
-//! constructs above occur.
+//! action's clauses on disjoint sets of values (or on `x < y`, `x = y`,
+//! `x > y`), only ever gives an encoded object the whole code of one of
+//! its cells, and narrows the guard of a clause that copies a source which
+//! can hold a value the target has no name for to the source's other
+//! values (an `else` clause copies only where every value has a name);
+//! the cases a clause reads stay few (at most 256, 16 in an `into` rule).
+//! `tests/generate.rs` compiles 2,000 seeds, runs exact discovery on 300,
+//! and checks that the constructs above occur; `tests/random.rs` checks
+//! that discovery from the rules equals exact discovery on them.
 //!
 //! The text depends only on the seed and the options, through the ChaCha8
 //! stream: a change to the generator changes the domains of every seed.
@@ -63,8 +85,10 @@ pub struct RandomOptions {
     /// below [`MIN_STATES`] are read as [`MIN_STATES`].
     pub max_states: u64,
     /// The smallest nonzero probability a written outcome may have: a
-    /// clause's outcome, a move's intended direction, and each slip
-    /// outcome (`slip others P` gives each other direction P / 3). `0`
+    /// clause's outcome, a move's intended direction, each slip outcome
+    /// (`slip others P` gives each other direction P / 3, `slip sideways
+    /// P` each side P / 2), and an `into` rule's outcome times the least
+    /// likely way its move can go. `0`
     /// (the default) allows any, down to 0.001, which exact discovery must
     /// see and sampled discovery rarely does; a test that compares sampled
     /// discovery with exact can ask for 0.05. Read as at most
@@ -111,6 +135,8 @@ pub fn random_domain_with(seed: u64, opts: &RandomOptions) -> String {
         vars: Vec::new(),
         encs: Vec::new(),
         s0: Vec::new(),
+        eq_pairs: Vec::new(),
+        ord_pairs: Vec::new(),
     };
     g.draw();
     g.write(seed)
@@ -157,6 +183,17 @@ struct Mark {
     qualified: bool,
 }
 
+/// A map letter that marks several cells, and the set its `cell`
+/// statement names.
+struct CellSet {
+    name: String,
+    letter: char,
+    /// Sorted.
+    cells: Vec<u32>,
+    /// Whether the statement names the grid.
+    qualified: bool,
+}
+
 struct Grid {
     name: String,
     w: u32,
@@ -165,6 +202,8 @@ struct Grid {
     w_const: Option<String>,
     walls: Option<Walls>,
     marks: Vec<Mark>,
+    /// Cell sets, only on a grid with a map; disjoint from the landmarks.
+    sets: Vec<CellSet>,
 }
 
 impl Grid {
@@ -176,6 +215,15 @@ impl Grid {
         self.walls
             .as_ref()
             .is_some_and(|m| m.has_door(self.w, self.h))
+    }
+
+    /// The label of a cell, as the checker gives it: its landmark's name,
+    /// or `(x,y)`.
+    fn label(&self, cell: u32) -> String {
+        match self.marks.iter().find(|m| m.cell == cell) {
+            Some(m) => m.name.clone(),
+            None => format!("({},{})", cell % self.w, cell / self.w),
+        }
     }
 }
 
@@ -210,6 +258,14 @@ struct Enc {
     codes: Vec<Vec<u32>>,
 }
 
+/// An operand of a comparison or a copy: a variable (a cell variable
+/// included), or an encoded object, whose values are the cells of its grid.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum T {
+    Var(usize),
+    Obj(usize),
+}
+
 /// A comparison as written.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Op {
@@ -235,7 +291,7 @@ impl Op {
         }
     }
 
-    fn holds(self, a: u32, b: u32) -> bool {
+    fn holds<N: Ord>(self, a: N, b: N) -> bool {
         match self {
             Op::Eq | Op::EqEq => a == b,
             Op::Ne => a != b,
@@ -267,6 +323,11 @@ enum C {
     In(usize, Vec<u32>),
     /// An encoded object on (`true`) or off a cell.
     At(usize, u32, bool),
+    /// An encoded object on one of the cells (sorted).
+    AtIn(usize, Vec<u32>),
+    /// Two operands compared: `=` and `!=` by value name, the others by
+    /// integer (range variables only).
+    Rel(T, Op, T),
     And(Vec<C>),
     Or(Vec<C>),
     Not(Box<C>),
@@ -289,6 +350,42 @@ struct Gen {
     /// One valid state: a value index per variable. Goals are false here and
     /// start conditions true.
     s0: Vec<u32>,
+    /// Ordered pairs of distinct operands with a value name in common:
+    /// those `=` and `!=` compare and a copy may read.
+    eq_pairs: Vec<(T, T)>,
+    /// Ordered pairs of distinct range variables, which `<` compares.
+    ord_pairs: Vec<(usize, usize)>,
+}
+
+/// What the outcomes of one clause (or one `into` rule) may do, and what
+/// they need of its guard.
+struct Ctx {
+    /// Whether the clause has a guard that conditions may be added to (not
+    /// an `else`): a copy whose source can hold a value the target has no
+    /// name for needs one.
+    guarded: bool,
+    /// Conditions the guard must include, one per guarded copy.
+    reqs: Vec<C>,
+    /// The operands the outcomes read, and the product of their sizes (the
+    /// cases the clause is lowered to), at most `limit`.
+    reads: Vec<T>,
+    product: u64,
+    limit: u64,
+    /// The objects an `into` rule's move moves.
+    moved: Vec<T>,
+}
+
+impl Ctx {
+    fn new(guarded: bool, limit: u64, moved: Vec<T>) -> Ctx {
+        Ctx {
+            guarded,
+            reqs: Vec::new(),
+            reads: Vec::new(),
+            product: 1,
+            limit,
+            moved,
+        }
+    }
 }
 
 /// Words for names, drawn without repeats so that no two things share one.
@@ -308,6 +405,7 @@ const NAMED: &[&str] = &["light", "valve", "mode", "phase", "weather", "signal"]
 const CELL_OBJECTS: &[&str] = &["box", "ball", "key", "cart", "coin", "crate"];
 const ENC_OBJECTS: &[&str] = &["agent", "robot", "mouse", "rover"];
 const GRIDS: &[&str] = &["room", "yard", "hall", "field"];
+const SETS: &[&str] = &["holes", "pits", "traps", "puddles", "mud"];
 const RULES: &[&str] = &[
     "push", "pull", "flip", "press", "toggle", "kick", "grab", "drop", "tap", "ring", "nudge",
 ];
@@ -421,6 +519,7 @@ impl Gen {
             self.draw_objects(g);
         }
         self.draw_plain_vars();
+        self.draw_pairs();
         self.draw_start_state();
     }
 
@@ -526,6 +625,7 @@ impl Gen {
             w_const,
             walls,
             marks: Vec::new(),
+            sets: Vec::new(),
         };
         // Landmarks: up to three distinct cells.
         let mut cells: Vec<u32> = (0..grid.cells()).collect();
@@ -546,6 +646,42 @@ impl Gen {
                 letter,
                 qualified,
             });
+        }
+        // Cell sets: a letter on several cells that no landmark names, now
+        // and then two.
+        let free = &cells[count..];
+        if grid.walls.is_some() && free.len() >= 2 && self.chance(0.35) {
+            let sets = if free.len() >= 4 && self.chance(0.25) {
+                2
+            } else {
+                1
+            };
+            let letters = if self.grids.is_empty() {
+                ['H', 'K']
+            } else {
+                ['W', 'X']
+            };
+            let mut rest = free;
+            for (k, letter) in letters.into_iter().enumerate().take(sets) {
+                let room = if k + 1 < sets {
+                    rest.len() - 2
+                } else {
+                    rest.len()
+                };
+                let size = self.rng.gen_range(2..=room.min(4));
+                let (taken, tail) = rest.split_at(size);
+                rest = tail;
+                let mut set: Vec<u32> = taken.to_vec();
+                set.sort_unstable();
+                let name = self.fresh(SETS);
+                let qualified = self.chance(0.3);
+                grid.sets.push(CellSet {
+                    name,
+                    letter,
+                    cells: set,
+                    qualified,
+                });
+            }
         }
         self.grids.push(grid);
     }
@@ -695,6 +831,9 @@ impl Gen {
                 enc: None,
             });
         }
+        if self.chance(0.35) {
+            self.draw_landmark_var();
+        }
         let count = self.rng.gen_range(0..=3);
         for _ in 0..count {
             if self.chance(0.55) {
@@ -723,10 +862,27 @@ impl Gen {
                     continue;
                 }
                 let name = self.fresh(NAMED);
-                let first = self.first_value();
-                let values = std::iter::once(first)
-                    .chain((1..n).map(|_| self.fresh(VALUES)))
+                // Now and then some values of another named variable, which
+                // comparisons and copies between the two match by name.
+                let others: Vec<usize> = (0..self.vars.len())
+                    .filter(|&v| matches!(self.vars[v].kind, Kind::Named(_)))
                     .collect();
+                let mut values: Vec<String> = match others.choose(&mut self.rng) {
+                    Some(&o) if self.chance(0.5) => {
+                        let Kind::Named(theirs) = &self.vars[o].kind else {
+                            unreachable!("a named variable")
+                        };
+                        let mut theirs = theirs.clone();
+                        theirs.shuffle(&mut self.rng);
+                        theirs.truncate(self.rng.gen_range(1..=theirs.len().min(n as usize)));
+                        theirs
+                    }
+                    _ => vec![self.first_value()],
+                };
+                while (values.len() as u64) < n {
+                    values.push(self.fresh(VALUES));
+                }
+                self.safe_first(&mut values);
                 self.add_var(Var {
                     name,
                     kind: Kind::Named(values),
@@ -745,6 +901,137 @@ impl Gen {
                 },
                 enc: None,
             });
+        }
+    }
+
+    /// A variable whose values are landmark names of one grid, and maybe
+    /// one more (Taxi's `passenger : R | G | Y | B | in_taxi`): objects on
+    /// that grid compare with it and copy from and to it by name.
+    fn draw_landmark_var(&mut self) {
+        let grids: Vec<usize> = (0..self.grids.len())
+            .filter(|&g| !self.grids[g].marks.is_empty())
+            .collect();
+        let Some(&g) = grids.choose(&mut self.rng) else {
+            return;
+        };
+        let mut values: Vec<String> = self.grids[g].marks.iter().map(|m| m.name.clone()).collect();
+        values.shuffle(&mut self.rng);
+        values.truncate(self.rng.gen_range(1..=values.len()));
+        let extra = self.chance(0.5);
+        if !self.fits(values.len() as u64 + u64::from(extra)) {
+            return;
+        }
+        let name = self.fresh(NAMED);
+        if extra {
+            values.push(self.fresh(VALUES));
+        }
+        self.safe_first(&mut values);
+        self.add_var(Var {
+            name,
+            kind: Kind::Named(values),
+            enc: None,
+        });
+    }
+
+    /// Puts first a value that is no typo of a grid's name (see
+    /// [`Gen::first_value`]), or replaces the first by a fresh one.
+    fn safe_first(&mut self, values: &mut [String]) {
+        let grids: Vec<String> = self.grids.iter().map(|g| g.name.clone()).collect();
+        match values
+            .iter()
+            .position(|n| crate::check::suggest(n, grids.iter()).is_none())
+        {
+            Some(k) => values.swap(0, k),
+            None => values[0] = self.first_value(),
+        }
+    }
+
+    /// Every operand: the variables, then the encoded objects.
+    fn terms(&self) -> Vec<T> {
+        (0..self.vars.len())
+            .map(T::Var)
+            .chain((0..self.encs.len()).map(T::Obj))
+            .collect()
+    }
+
+    /// The labels of an operand's values, as the checker gives them.
+    fn labels(&self, t: T) -> Vec<String> {
+        match t {
+            T::Var(v) => match &self.vars[v].kind {
+                Kind::Range { lo, n, .. } => {
+                    (0..i64::from(*n)).map(|k| (lo + k).to_string()).collect()
+                }
+                Kind::Named(values) => values.clone(),
+                Kind::Cell { grid, extras } => {
+                    let g = &self.grids[*grid];
+                    (0..g.cells())
+                        .map(|c| g.label(c))
+                        .chain(extras.iter().cloned())
+                        .collect()
+                }
+            },
+            T::Obj(e) => {
+                let g = &self.grids[self.encs[e].grid];
+                (0..g.cells()).map(|c| g.label(c)).collect()
+            }
+        }
+    }
+
+    fn term_size(&self, t: T) -> u32 {
+        match t {
+            T::Var(v) => self.var_size(v),
+            T::Obj(e) => self.encs[e].codes.len() as u32,
+        }
+    }
+
+    fn term_name(&self, t: T) -> &str {
+        match t {
+            T::Var(v) => &self.vars[v].name,
+            T::Obj(e) => &self.encs[e].name,
+        }
+    }
+
+    /// Whether `t` may be assigned: a variable outside any encoding, or an
+    /// encoded object (its whole code).
+    fn assignable(&self, t: T) -> bool {
+        match t {
+            T::Var(v) => self.vars[v].enc.is_none(),
+            T::Obj(_) => true,
+        }
+    }
+
+    /// The grid an operand's values are cells of, if any.
+    fn term_grid(&self, t: T) -> Option<usize> {
+        match t {
+            T::Var(v) => match self.vars[v].kind {
+                Kind::Cell { grid, .. } => Some(grid),
+                _ => None,
+            },
+            T::Obj(e) => Some(self.encs[e].grid),
+        }
+    }
+
+    /// The pairs of operands that comparisons and copies may relate.
+    fn draw_pairs(&mut self) {
+        let terms = self.terms();
+        let labels: Vec<BTreeSet<String>> = terms
+            .iter()
+            .map(|&t| self.labels(t).into_iter().collect())
+            .collect();
+        for (i, &a) in terms.iter().enumerate() {
+            for (j, &b) in terms.iter().enumerate() {
+                if i != j && !labels[i].is_disjoint(&labels[j]) {
+                    self.eq_pairs.push((a, b));
+                }
+            }
+        }
+        let ranges: Vec<usize> = (0..self.vars.len()).filter(|&v| self.is_range(v)).collect();
+        for &a in &ranges {
+            for &b in &ranges {
+                if a != b {
+                    self.ord_pairs.push((a, b));
+                }
+            }
         }
     }
 
@@ -783,17 +1070,127 @@ impl Gen {
             C::Cmp(v, op, x) => op.holds(st[*v], *x),
             C::In(v, xs) => xs.contains(&st[*v]),
             C::At(e, cell, on) => (self.cell_of(*e, st) == Some(*cell)) == *on,
+            C::AtIn(e, cells) => self.cell_of(*e, st).is_some_and(|c| cells.contains(&c)),
+            C::Rel(a, op, b) => self.relates(*a, *op, *b, st),
             C::And(cs) => cs.iter().all(|c| self.eval(c, st)),
             C::Or(cs) => cs.iter().any(|c| self.eval(c, st)),
             C::Not(c) => !self.eval(c, st),
         }
     }
 
+    /// The label of an operand's value in the state `st`: none for an
+    /// encoded object whose code no cell has.
+    fn label_at(&self, t: T, st: &[u32]) -> Option<String> {
+        match t {
+            T::Var(v) => self.labels(t).into_iter().nth(st[v] as usize),
+            T::Obj(e) => self
+                .cell_of(e, st)
+                .map(|c| self.grids[self.encs[e].grid].label(c)),
+        }
+    }
+
+    /// `a OP b` in the state `st`, as the checker lowers it.
+    fn relates(&self, a: T, op: Op, b: T, st: &[u32]) -> bool {
+        if matches!(op, Op::Eq | Op::EqEq | Op::Ne) {
+            let same = match (self.label_at(a, st), self.label_at(b, st)) {
+                (Some(x), Some(y)) => x == y,
+                _ => false,
+            };
+            return same == (op != Op::Ne);
+        }
+        let int = |t: T| match t {
+            T::Var(v) => match self.vars[v].kind {
+                Kind::Range { lo, .. } => lo + i64::from(st[v]),
+                _ => unreachable!("only range variables are ordered"),
+            },
+            T::Obj(_) => unreachable!("only range variables are ordered"),
+        };
+        op.holds(int(a), int(b))
+    }
+
+    /// A comparison between two operands, if any two are comparable:
+    /// by value name, or by integer between range variables.
+    fn relation(&mut self) -> Option<C> {
+        if !self.ord_pairs.is_empty() && (self.eq_pairs.is_empty() || self.chance(0.35)) {
+            let &(a, b) = self.ord_pairs.choose(&mut self.rng).expect("nonempty");
+            let op = *[Op::Lt, Op::Le, Op::Gt, Op::Ge]
+                .choose(&mut self.rng)
+                .expect("nonempty");
+            return Some(C::Rel(T::Var(a), op, T::Var(b)));
+        }
+        // Pairs matched by name rather than integer, mostly.
+        let named: Vec<(T, T)> = self
+            .eq_pairs
+            .iter()
+            .copied()
+            .filter(|&(a, b)| !(self.is_term_range(a) && self.is_term_range(b)))
+            .collect();
+        let pool = if !named.is_empty() && self.chance(0.7) {
+            named
+        } else {
+            self.eq_pairs.clone()
+        };
+        let &(a, b) = pool.choose(&mut self.rng)?;
+        let op = match self.rng.gen_range(0..10) {
+            0..=5 => Op::Eq,
+            6..=8 => Op::Ne,
+            _ => Op::EqEq,
+        };
+        Some(C::Rel(a, op, b))
+    }
+
+    fn is_term_range(&self, t: T) -> bool {
+        matches!(t, T::Var(v) if self.is_range(v))
+    }
+
+    /// An operand on a grid with cell sets in one of them (and maybe one
+    /// more cell), if there is such an operand.
+    fn set_atom(&mut self) -> Option<C> {
+        let cands: Vec<(T, usize)> = self
+            .terms()
+            .into_iter()
+            .filter_map(|t| self.term_grid(t).map(|g| (t, g)))
+            .filter(|&(_, g)| !self.grids[g].sets.is_empty())
+            .collect();
+        let &(t, g) = cands.choose(&mut self.rng)?;
+        let k = self.rng.gen_range(0..self.grids[g].sets.len());
+        let mut cells = self.grids[g].sets[k].cells.clone();
+        if self.chance(0.3) {
+            let other = self.rng.gen_range(0..self.grids[g].cells());
+            if !cells.contains(&other) {
+                cells.push(other);
+                cells.sort_unstable();
+            }
+        }
+        Some(match t {
+            T::Var(v) => C::In(v, cells),
+            T::Obj(e) => C::AtIn(e, cells),
+        })
+    }
+
     /// A random atom over any variable or encoded object.
     fn atom(&mut self) -> C {
+        if self.chance(0.12) {
+            if let Some(c) = self.relation() {
+                return c;
+            }
+        }
+        if self.chance(0.1) {
+            if let Some(c) = self.set_atom() {
+                return c;
+            }
+        }
         if !self.encs.is_empty() && self.chance(0.15) {
             let e = self.rng.gen_range(0..self.encs.len());
-            let cell = self.rng.gen_range(0..self.encs[e].codes.len() as u32);
+            let cells = self.encs[e].codes.len() as u32;
+            if cells >= 3 && self.chance(0.25) {
+                let mut xs: Vec<u32> = (0..cells).collect();
+                xs.shuffle(&mut self.rng);
+                xs.truncate(self.rng.gen_range(2..cells as usize));
+                xs.sort_unstable();
+                return C::AtIn(e, xs);
+            }
+            let cell = self.rng.gen_range(0..cells);
             return C::At(e, cell, self.chance(0.7));
         }
         let v = self.rng.gen_range(0..self.vars.len());
@@ -827,6 +1224,7 @@ impl Gen {
             C::False => C::True,
             C::Cmp(v, op, x) if self.chance(0.7) => C::Cmp(v, op.negated(), x),
             C::At(e, cell, on) if self.chance(0.7) => C::At(e, cell, !on),
+            C::Rel(a, op, b) if self.chance(0.7) => C::Rel(a, op.negated(), b),
             other => C::Not(Box::new(other)),
         }
     }
@@ -961,18 +1359,31 @@ impl Gen {
         })
     }
 
-    /// The guards of an action's clauses: disjoint, some maybe never true.
-    fn guards(&mut self, clauses: usize) -> Vec<Option<C>> {
+    /// The guards of an action's clauses: disjoint, some maybe never true;
+    /// and whether the last must be written `else` (its guard is then
+    /// `None`: it holds where no other does).
+    fn guards(&mut self, clauses: usize) -> (Vec<Option<C>>, bool) {
         if clauses == 1 {
-            return vec![match self.rng.gen_range(0..10) {
+            let guard = match self.rng.gen_range(0..10) {
                 0..=2 => None,
                 3 => Some(self.never()),
                 _ => {
                     let want = self.chance(0.5);
                     Some(self.cond_with(want, 2))
                 }
-            }];
+            };
+            return (vec![guard], false);
         }
+        if clauses == 2 && self.chance(0.15) {
+            // Any condition, and `else` for the rest.
+            let want = self.chance(0.5);
+            return (vec![Some(self.cond_with(want, 2)), None], true);
+        }
+        let split = if self.chance(0.25) {
+            self.relation_split(clauses)
+        } else {
+            None
+        };
         let keyed: Vec<usize> = (0..self.vars.len())
             .filter(|&v| self.var_size(v) >= 2)
             .collect();
@@ -981,7 +1392,9 @@ impl Gen {
             .copied()
             .filter(|&v| self.var_size(v) <= 5)
             .collect();
-        let mut out: Vec<Option<C>> = if small.len() >= 2 && self.chance(0.4) {
+        let mut out: Vec<Option<C>> = if let Some(split) = split {
+            split
+        } else if small.len() >= 2 && self.chance(0.4) {
             // Two variables jointly: each clause a set of value pairs.
             let mut pair = small.clone();
             pair.shuffle(&mut self.rng);
@@ -1056,7 +1469,59 @@ impl Gen {
             let k = self.rng.gen_range(0..clauses);
             out[k] = Some(self.never());
         }
-        out
+        (out, false)
+    }
+
+    /// Clauses split on a comparison between two operands (`x < y`,
+    /// `x = y`, `x > y`; `a = b`, `a != b`), if two are comparable.
+    fn relation_split(&mut self, clauses: usize) -> Option<Vec<Option<C>>> {
+        let ordered = !self.ord_pairs.is_empty()
+            && (clauses == 3 || self.eq_pairs.is_empty() || self.chance(0.4));
+        let mut parts = if ordered {
+            let &(x, y) = self.ord_pairs.choose(&mut self.rng).expect("nonempty");
+            let (x, y) = (T::Var(x), T::Var(y));
+            if clauses == 3 {
+                // `=` needs an integer in common (`porl::incomparable`).
+                let eq = if self.eq_pairs.contains(&(x, y)) {
+                    C::Rel(x, Op::Eq, y)
+                } else {
+                    C::And(vec![C::Rel(x, Op::Le, y), C::Rel(x, Op::Ge, y)])
+                };
+                vec![C::Rel(x, Op::Lt, y), eq, C::Rel(x, Op::Gt, y)]
+            } else if self.chance(0.5) {
+                vec![C::Rel(x, Op::Lt, y), C::Rel(x, Op::Ge, y)]
+            } else {
+                vec![C::Rel(x, Op::Le, y), C::Rel(x, Op::Gt, y)]
+            }
+        } else {
+            let &(a, b) = self.eq_pairs.choose(&mut self.rng)?;
+            let ne = C::Rel(a, Op::Ne, b);
+            let mut parts = vec![C::Rel(a, Op::Eq, b)];
+            if clauses == 3 {
+                let extra = self.atom();
+                parts.push(C::And(vec![ne.clone(), extra.clone()]));
+                parts.push(C::And(vec![ne, C::Not(Box::new(extra))]));
+            } else {
+                parts.push(ne);
+            }
+            parts
+        };
+        parts.shuffle(&mut self.rng);
+        Some(parts.into_iter().map(Some).collect())
+    }
+
+    /// `guard` with the conditions `reqs` a clause's outcomes need.
+    fn with_reqs(&mut self, guard: Option<C>, reqs: Vec<C>) -> Option<C> {
+        if reqs.is_empty() {
+            return guard;
+        }
+        let mut parts: Vec<C> = guard.into_iter().chain(reqs).collect();
+        parts.shuffle(&mut self.rng);
+        Some(if parts.len() == 1 {
+            parts.pop().expect("one part")
+        } else {
+            C::And(parts)
+        })
     }
 
     /// The pairs `set` of values of `y` and `z`, grouped by `y`.
@@ -1138,14 +1603,33 @@ impl Gen {
                 format!("{} {} {value}", self.vars[*v].name, op.text())
             }
             C::In(v, xs) => {
+                let name = self.vars[*v].name.clone();
+                if let Kind::Cell { grid, .. } = self.vars[*v].kind {
+                    let cells = self.grids[grid].cells();
+                    let (on, off): (Vec<u32>, Vec<u32>) = xs.iter().partition(|&&x| x < cells);
+                    let extras: Vec<String> = off.iter().map(|&x| self.value(*v, x)).collect();
+                    return self.in_text(&name, grid, &on, extras);
+                }
                 let values: Vec<String> = xs.iter().map(|&x| self.value(*v, x)).collect();
-                format!("{} in {{{}}}", self.vars[*v].name, values.join(", "))
+                format!("{name} in {{{}}}", values.join(", "))
             }
             C::At(e, cell, on) => {
                 let g = self.encs[*e].grid;
                 let text = self.cell_text(g, *cell);
                 let op = if *on { "=" } else { "!=" };
                 format!("{} {op} {text}", self.encs[*e].name)
+            }
+            C::AtIn(e, cells) => {
+                let name = self.encs[*e].name.clone();
+                self.in_text(&name, self.encs[*e].grid, cells, Vec::new())
+            }
+            C::Rel(a, op, b) => {
+                format!(
+                    "{} {} {}",
+                    self.term_name(*a),
+                    op.text(),
+                    self.term_name(*b)
+                )
             }
             C::And(cs) => cs
                 .iter()
@@ -1165,6 +1649,31 @@ impl Gen {
                 _ => format!("!{}", self.cond_text(c)),
             },
         }
+    }
+
+    /// `NAME in {…}` over cells of grid `g` (and extra values): a cell set
+    /// whose cells are all in the list is written by its name, mostly, and
+    /// a list of one set alone as `NAME in SET` now and then.
+    fn in_text(&mut self, name: &str, g: usize, cells: &[u32], extras: Vec<String>) -> String {
+        let mut rest = cells.to_vec();
+        let mut parts = Vec::new();
+        for k in 0..self.grids[g].sets.len() {
+            let set = &self.grids[g].sets[k];
+            if set.cells.iter().all(|c| rest.contains(c)) && self.rng.gen_bool(0.8) {
+                rest.retain(|c| !set.cells.contains(c));
+                parts.push(set.name.clone());
+            }
+        }
+        let sets = parts.len();
+        for c in rest {
+            let text = self.cell_text(g, c);
+            parts.push(text);
+        }
+        parts.extend(extras);
+        if sets == 1 && parts.len() == 1 && self.chance(0.6) {
+            return format!("{name} in {}", parts[0]);
+        }
+        format!("{name} in {{{}}}", parts.join(", "))
     }
 
     /// A number written as a literal or with a const.
@@ -1196,34 +1705,107 @@ impl Gen {
         }
     }
 
-    fn slip_text(&mut self) -> String {
-        // The outcomes of slip `p`: the intended move and the stay, or the
-        // intended move and each of the three others.
-        let fine = |g: &Gen, p: f64| g.allowed(1.0 - p) && g.allowed(p) && g.allowed(p / 3.0);
+    /// A move's slip clause, and the smallest nonzero probability of the
+    /// ways a move can go.
+    fn slip_text(&mut self) -> (String, f64) {
         let slip = self
             .consts
             .iter()
             .find(|c| c.name == "slip")
             .and_then(|c| c.p);
-        let p = match slip {
-            Some(v) if fine(self, v) && self.chance(0.5) => "slip".to_string(),
+        let kind = self.rng.gen_range(0..20);
+        let (word, ways) = match kind {
+            0..=3 => return (String::new(), 1.0),
+            4..=5 => return (" slip none".into(), 1.0),
+            6..=10 => ("stay", 1.0),
+            11..=12 => ("others", 3.0),
+            13..=15 => ("sideways", 2.0),
+            _ => return self.relative_slip(slip),
+        };
+        // Slip `p`: the intended move with `1 - p`, each of the `ways`
+        // others with `p / ways`.
+        let fine = |g: &Gen, p: f64| g.allowed(1.0 - p) && g.allowed(p / ways);
+        let (text, p) = match slip {
+            Some(v) if fine(self, v) && self.chance(0.5) => ("slip".to_string(), v),
             _ => {
-                let options: Vec<f64> = [0.2, 0.1, 0.01, 0.5, 0.0, 1.0]
+                let mut options: Vec<(String, f64)> = [0.2, 0.1, 0.01, 0.5, 0.0, 1.0]
                     .into_iter()
-                    .filter(|&v| fine(self, v))
+                    .map(|v| (v.to_string(), v))
                     .collect();
+                if word == "sideways" {
+                    // FrozenLake's slippery ice.
+                    options.push(("2 / 3".into(), 2.0 / 3.0));
+                }
+                options.retain(|&(_, v)| fine(self, v));
                 options
                     .choose(&mut self.rng)
                     .expect("0 and 1 are always allowed")
-                    .to_string()
+                    .clone()
             }
         };
-        match self.rng.gen_range(0..20) {
-            0..=4 => String::new(),
-            5..=6 => " slip none".into(),
-            7..=13 => format!(" slip stay {p}"),
-            _ => format!(" slip others {p}"),
+        let least = [1.0 - p, p / ways]
+            .into_iter()
+            .filter(|&q| q > 0.0)
+            .fold(1.0, f64::min);
+        (format!(" slip {word} {text}"), least)
+    }
+
+    /// The general slip: some of `left`, `right`, `back` and `stay` with
+    /// their probabilities, now and then with `forward` (then the list sums
+    /// to 1), or all off the intended way (`left 0.5, right 0.5`).
+    fn relative_slip(&mut self, slip: Option<f64>) -> (String, f64) {
+        let floor = self.min_p * 1000.0 - 1e-6;
+        let options: Vec<u32> = [10, 50, 100, 150, 200, 250]
+            .into_iter()
+            .filter(|&t| f64::from(t) >= floor)
+            .collect();
+        let mut dirs = vec!["left", "right", "back", "stay"];
+        dirs.shuffle(&mut self.rng);
+        let mut parts: Vec<(&str, String, u32)> = Vec::new();
+        let mut total = 0;
+        if self.chance(0.1) {
+            parts.push(("left", "0.5".into(), 500));
+            parts.push(("right", "0.5".into(), 500));
+            total = 1000;
+        } else {
+            let take = self.rng.gen_range(1..=dirs.len());
+            for (k, d) in dirs.into_iter().take(take).enumerate() {
+                let (text, t) = match slip {
+                    Some(v) if k == 0 && self.allowed(v) && self.chance(0.25) => {
+                        ("slip".to_string(), (v * 1000.0).round() as u32)
+                    }
+                    _ => {
+                        let t = *options.choose(&mut self.rng).expect("0.25 is allowed");
+                        (self.probability_text(t), t)
+                    }
+                };
+                if k > 0 && total + t > 700 {
+                    break;
+                }
+                total += t;
+                parts.push((d, text, t));
+            }
         }
+        let forward = 1000 - total;
+        let least = std::iter::once(forward)
+            .chain(parts.iter().map(|p| p.2))
+            .filter(|&t| t > 0)
+            .map(|t| f64::from(t) / 1000.0)
+            .fold(1.0, f64::min);
+        let mut texts: Vec<String> = parts
+            .into_iter()
+            .map(|(d, text, _)| format!("{d} {text}"))
+            .collect();
+        if self.chance(0.35) {
+            let at = self.rng.gen_range(0..=texts.len());
+            let p = if forward == 0 {
+                "0".to_string()
+            } else {
+                self.probability_text(forward)
+            };
+            texts.insert(at, format!("forward {p}"));
+        }
+        (format!(" slip {}", texts.join(", ")), least)
     }
 
     fn write(&mut self, seed: u64) -> String {
@@ -1272,6 +1854,14 @@ impl Gen {
                 };
                 let _ = writeln!(s, "cell {} = {grid}{at}", m.name);
             }
+            for set in &g.sets {
+                let grid = if set.qualified {
+                    format!("{} ", g.name)
+                } else {
+                    String::new()
+                };
+                let _ = writeln!(s, "cell {} = {grid}{}", set.name, set.letter);
+            }
             s.push('\n');
         }
     }
@@ -1309,12 +1899,11 @@ impl Gen {
     /// The move statements; returns how many actions they declare.
     fn write_moves(&mut self, s: &mut String) -> usize {
         // Every object: cell variables by name, encoded objects by theirs.
-        let mut objects: Vec<String> = self
-            .vars
-            .iter()
-            .filter(|v| matches!(v.kind, Kind::Cell { .. }))
-            .map(|v| v.name.clone())
-            .chain(self.encs.iter().map(|e| e.name.clone()))
+        let mut objects: Vec<(String, T)> = self
+            .terms()
+            .into_iter()
+            .filter(|&t| self.term_grid(t).is_some())
+            .map(|t| (self.term_name(t).to_string(), t))
             .collect();
         objects.retain(|_| self.rng.gen_bool(0.85));
         objects.shuffle(&mut self.rng);
@@ -1325,6 +1914,7 @@ impl Gen {
             let take = self.rng.gen_range(1..=rest.len().min(3));
             let (group, tail) = rest.split_at(take);
             rest = tail;
+            let (names, moved): (Vec<String>, Vec<T>) = group.iter().cloned().unzip();
             let mut dirs: Vec<usize> = (0..4).filter(|_| self.rng.gen_bool(0.7)).collect();
             if dirs.is_empty() {
                 dirs.push(self.rng.gen_range(0..4));
@@ -1349,13 +1939,80 @@ impl Gen {
                 continue;
             }
             actions += words.len() * group.len();
-            let slip = self.slip_text();
-            let _ = writeln!(s, "move {} : {}{slip}", group.join(", "), words.join(" "));
+            let (slip, least) = self.slip_text();
+            let _ = writeln!(s, "move {} : {}{slip}", names.join(", "), words.join(" "));
+            // `into` rules, on a grid without doors (`porl::into_door`).
+            let grid = self.term_grid(moved[0]).expect("an object");
+            let one_grid = moved.iter().all(|&t| self.term_grid(t) == Some(grid));
+            if one_grid && !self.grids[grid].has_door() && self.chance(0.35) {
+                // A rule's outcomes happen after one of the move's ways.
+                let floor = self.min_p / least;
+                for _ in 0..self.rng.gen_range(1..=2) {
+                    let rule = self.entry_rule(grid, &moved, floor);
+                    s.push_str(&rule);
+                }
+            }
         }
         if actions > 0 {
             s.push('\n');
         }
         actions
+    }
+
+    /// One `into` rule of a move of `moved` on grid `g`: `blocked`, or
+    /// outcomes each at least `floor` likely, maybe guarded.
+    fn entry_rule(&mut self, g: usize, moved: &[T], floor: f64) -> String {
+        let cells = self.entry_cells(g);
+        let mut guard = if self.chance(0.4) {
+            let want = self.chance(0.5);
+            Some(self.cond_with(want, 1))
+        } else {
+            None
+        };
+        let body = if self.chance(0.3) {
+            "blocked".to_string()
+        } else {
+            let mut ctx = Ctx::new(true, 16, moved.to_vec());
+            let text = self.outcomes(&mut ctx, floor);
+            guard = self.with_reqs(guard, ctx.reqs);
+            text
+        };
+        let when = match guard {
+            Some(c) => format!(" when {}", self.cond_text(&c)),
+            None => String::new(),
+        };
+        format!("  into {cells}{when} -> {body}\n")
+    }
+
+    /// The cells of an `into` rule: a landmark, a cell set, or a list of
+    /// cells, landmarks and sets of grid `g`.
+    fn entry_cells(&mut self, g: usize) -> String {
+        let grid = &self.grids[g];
+        let mut named: Vec<String> = grid
+            .marks
+            .iter()
+            .map(|m| m.name.clone())
+            .chain(grid.sets.iter().map(|s| s.name.clone()))
+            .collect();
+        // Cells no name covers, by coordinates.
+        let plain: Vec<u32> = (0..grid.cells())
+            .filter(|&c| {
+                !grid.marks.iter().any(|m| m.cell == c)
+                    && !grid.sets.iter().any(|s| s.cells.contains(&c))
+            })
+            .collect();
+        let w = grid.w;
+        if !named.is_empty() && self.chance(0.5) {
+            return named.choose(&mut self.rng).expect("nonempty").clone();
+        }
+        let mut items: Vec<String> = plain
+            .into_iter()
+            .map(|c| format!("({}, {})", c % w, c / w))
+            .collect();
+        items.append(&mut named);
+        items.shuffle(&mut self.rng);
+        items.truncate(self.rng.gen_range(1..=3));
+        format!("{{{}}}", items.join(", "))
     }
 
     /// The rule actions: at least one when no move declared any.
@@ -1368,36 +2025,51 @@ impl Gen {
                 5..=7 => 2,
                 _ => 3,
             };
-            let guards = self.guards(clauses);
+            let (guards, force_else) = self.guards(clauses);
+            // `else` in place of the last guard: it holds where no other
+            // does, a superset of the last clause's values, disjoint from
+            // the others still. Alone, it holds everywhere.
+            let last_else = force_else
+                || (clauses > 1 && self.chance(0.35))
+                || (clauses == 1 && self.chance(0.03));
             let _ = write!(s, "action {name}");
             let multiline = clauses > 1;
-            for guard in guards {
+            for (k, guard) in guards.into_iter().enumerate() {
+                let is_else = last_else && k + 1 == clauses;
+                let mut ctx = Ctx::new(!is_else, 256, Vec::new());
+                let min_p = self.min_p;
+                let outcomes = self.outcomes(&mut ctx, min_p);
                 s.push_str(if multiline { "\n  " } else { " " });
-                if let Some(g) = guard {
+                if is_else {
+                    s.push_str("else ");
+                } else if let Some(g) = self.with_reqs(guard, ctx.reqs) {
                     let text = self.cond_text(&g);
                     let _ = write!(s, "when {text} ");
                 }
-                let outcomes = self.outcomes();
                 let _ = write!(s, "-> {outcomes}");
             }
             s.push_str("\n\n");
         }
     }
 
-    /// One clause's outcomes, `P : EFFECTS [reward R] | …`.
-    fn outcomes(&mut self) -> String {
-        let n = match self.rng.gen_range(0..20) {
+    /// One clause's outcomes, `P : EFFECTS [reward R | reward := R] | …`,
+    /// each but those that never happen at least `floor` likely.
+    fn outcomes(&mut self, ctx: &mut Ctx, floor: f64) -> String {
+        let allowed = |p: f64| p <= 0.0 || p >= floor - 1e-9;
+        let mut n = match self.rng.gen_range(0..20) {
             0..=8 => 1,
             9..=15 => 2,
             _ => 3,
         };
+        // Even outcomes are the fallback: they must clear the floor.
+        while n > 1 && !allowed(f64::from(1000 / n as u32) / 1000.0) {
+            n -= 1;
+        }
         let const_p = self
             .consts
             .iter()
             .find(|c| c.name == "p" || c.name == "q")
-            .filter(|c| {
-                c.p.is_some_and(|p| self.allowed(p) && self.allowed(1.0 - p))
-            })
+            .filter(|c| c.p.is_some_and(|p| allowed(p) && allowed(1.0 - p)))
             .map(|c| c.name.clone());
         let probs: Vec<String> = if n == 1 {
             if self.chance(0.8) {
@@ -1446,8 +2118,8 @@ impl Gen {
                         v
                     }
                 };
-                // Rarer than the options allow: even outcomes instead.
-                let rare = |t: &u32| *t > 0 && f64::from(*t) < self.min_p * 1000.0 - 1e-6;
+                // Rarer than the floor allows: even outcomes instead.
+                let rare = |t: &u32| *t > 0 && f64::from(*t) < floor * 1000.0 - 1e-6;
                 if parts.iter().any(rare) {
                     parts = vec![1000 / n as u32; n];
                 }
@@ -1460,9 +2132,11 @@ impl Gen {
         };
         let mut out = Vec::new();
         for p in probs {
-            let effects = self.effects();
+            let effects = self.effects(ctx);
             let reward = if self.chance(0.3) {
-                format!(" reward {}", self.reward_text())
+                // `reward := R` is the step's whole reward.
+                let op = if self.chance(0.3) { ":= " } else { "" };
+                format!(" reward {op}{}", self.reward_text())
             } else {
                 String::new()
             };
@@ -1476,46 +2150,261 @@ impl Gen {
         out.join(" | ")
     }
 
-    /// One outcome's effects.
-    fn effects(&mut self) -> String {
-        let plain: Vec<usize> = (0..self.vars.len())
-            .filter(|&v| self.vars[v].enc.is_none())
-            .collect();
+    /// One outcome's effects: `stay`, `terminate`, or one or two
+    /// assignments (maybe then `terminate`).
+    fn effects(&mut self, ctx: &mut Ctx) -> String {
+        let any = self.vars.iter().any(|v| v.enc.is_none()) || !self.encs.is_empty();
         let roll = self.rng.gen_range(0..100);
-        if roll < 10 || (plain.is_empty() && self.encs.is_empty()) {
+        if roll < 10 || !any {
             return "stay".into();
         }
         if roll < 16 {
             return "terminate".into();
         }
         let mut parts = Vec::new();
-        if !self.encs.is_empty() && (plain.is_empty() || roll < 28) {
-            // Teleport an encoded object: the whole code of one cell.
-            let e = self.rng.gen_range(0..self.encs.len());
-            let cell = self.rng.gen_range(0..self.encs[e].codes.len());
-            for k in 0..self.encs[e].fields.len() {
-                let (v, x) = (self.encs[e].fields[k].0, self.encs[e].codes[cell][k]);
-                let value = self.value(v, x);
-                parts.push(format!("{} := {value}", self.vars[v].name));
+        let mut done: Vec<T> = Vec::new();
+        let count = if self.chance(0.3) { 2 } else { 1 };
+        for _ in 0..count {
+            if let Some(text) = self.assignment(ctx, &mut done) {
+                parts.push(text);
             }
-        } else {
-            let mut targets = plain;
-            targets.shuffle(&mut self.rng);
-            let take = if targets.len() >= 2 && self.chance(0.3) {
-                2
-            } else {
-                1
-            };
-            for &v in targets.iter().take(take) {
-                let x = self.rng.gen_range(0..self.var_size(v));
-                let value = self.value(v, x);
-                parts.push(format!("{} := {value}", self.vars[v].name));
-            }
+        }
+        if parts.is_empty() {
+            return "stay".into();
         }
         if self.chance(0.07) {
             parts.push("terminate".into());
         }
         parts.join(", ")
+    }
+
+    /// One assignment to an operand not in `done` (which it joins): a
+    /// constant, a teleport of an encoded object, a copy of another
+    /// operand, or an expression over range variables; an `into` rule's
+    /// often moves its object.
+    fn assignment(&mut self, ctx: &mut Ctx, done: &mut Vec<T>) -> Option<String> {
+        let kind = self.rng.gen_range(0..100);
+        let first = match kind {
+            _ if !ctx.moved.is_empty() && kind < 30 => self.assign_moved(ctx, done),
+            0..=17 => self.assign_teleport(done),
+            18..=37 => self.assign_copy(ctx, done),
+            38..=52 => self.assign_compute(ctx, done),
+            _ => None,
+        };
+        first
+            .or_else(|| self.assign_const(done))
+            .or_else(|| self.assign_teleport(done))
+    }
+
+    /// `VAR := VALUE` for a variable outside any encoding.
+    fn assign_const(&mut self, done: &mut Vec<T>) -> Option<String> {
+        let plain: Vec<usize> = (0..self.vars.len())
+            .filter(|&v| self.vars[v].enc.is_none() && !done.contains(&T::Var(v)))
+            .collect();
+        let &v = plain.choose(&mut self.rng)?;
+        let x = self.rng.gen_range(0..self.var_size(v));
+        let value = self.value(v, x);
+        done.push(T::Var(v));
+        Some(format!("{} := {value}", self.vars[v].name))
+    }
+
+    /// An encoded object to one of its cells: by its variables (the whole
+    /// code), or by its name.
+    fn assign_teleport(&mut self, done: &mut Vec<T>) -> Option<String> {
+        let free: Vec<usize> = (0..self.encs.len())
+            .filter(|&e| !done.contains(&T::Obj(e)))
+            .collect();
+        let &e = free.choose(&mut self.rng)?;
+        done.push(T::Obj(e));
+        let cell = self.rng.gen_range(0..self.encs[e].codes.len());
+        if self.chance(0.4) {
+            let text = self.cell_text(self.encs[e].grid, cell as u32);
+            return Some(format!("{} := {text}", self.encs[e].name));
+        }
+        let mut parts = Vec::new();
+        for k in 0..self.encs[e].fields.len() {
+            let (v, x) = (self.encs[e].fields[k].0, self.encs[e].codes[cell][k]);
+            let value = self.value(v, x);
+            parts.push(format!("{} := {value}", self.vars[v].name));
+        }
+        Some(parts.join(", "))
+    }
+
+    /// One of the objects an `into` rule's move moves, to a cell (or, for a
+    /// cell variable, now and then an extra value).
+    fn assign_moved(&mut self, ctx: &Ctx, done: &mut Vec<T>) -> Option<String> {
+        let free: Vec<T> = ctx
+            .moved
+            .iter()
+            .copied()
+            .filter(|t| !done.contains(t))
+            .collect();
+        let &t = free.choose(&mut self.rng)?;
+        done.push(t);
+        let g = self.term_grid(t).expect("a moved object is on a grid");
+        let cells = self.grids[g].cells();
+        let x = match t {
+            T::Var(v) if self.chance(0.2) => self.rng.gen_range(0..self.var_size(v)),
+            _ => self.rng.gen_range(0..cells),
+        };
+        let value = match t {
+            T::Var(v) => self.value(v, x),
+            T::Obj(_) => self.cell_text(g, x),
+        };
+        Some(format!("{} := {value}", self.term_name(t)))
+    }
+
+    /// `TARGET := SOURCE`, copied by value name; where the source can hold
+    /// a value the target has no name for, the clause's guard must rule it
+    /// out (`porl::value_out_of_domain` otherwise), so the condition joins
+    /// the context's requirements. Now and then the swap back as well.
+    fn assign_copy(&mut self, ctx: &mut Ctx, done: &mut Vec<T>) -> Option<String> {
+        let mut pairs: Vec<(T, T)> = self
+            .eq_pairs
+            .iter()
+            .copied()
+            .filter(|&(t, _)| self.assignable(t) && !done.contains(&t))
+            .collect();
+        pairs.shuffle(&mut self.rng);
+        let (t, src) = pairs
+            .into_iter()
+            .take(4)
+            .find(|&(t, src)| self.copy_fits(ctx, t, src))?;
+        let mut text = self.copy(ctx, done, t, src);
+        if self.assignable(src)
+            && !done.contains(&src)
+            && self.chance(0.3)
+            && self.copy_fits(ctx, src, t)
+        {
+            text = format!("{text}, {}", self.copy(ctx, done, src, t));
+        }
+        Some(text)
+    }
+
+    /// The values of `src` whose label `t` has too, in order.
+    fn matching(&self, t: T, src: T) -> Vec<u32> {
+        let theirs: BTreeSet<String> = self.labels(t).into_iter().collect();
+        self.labels(src)
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| theirs.contains(*l))
+            .map(|(k, _)| k as u32)
+            .collect()
+    }
+
+    /// Whether `t := src` may be written in the context.
+    fn copy_fits(&self, ctx: &Ctx, t: T, src: T) -> bool {
+        let total = self.matching(t, src).len() as u32 == self.term_size(src);
+        (total || ctx.guarded) && self.reads_fit(ctx, &[src])
+    }
+
+    /// `t := src`, which [`Gen::copy_fits`] accepted.
+    fn copy(&mut self, ctx: &mut Ctx, done: &mut Vec<T>, t: T, src: T) -> String {
+        let m = self.matching(t, src);
+        if (m.len() as u32) < self.term_size(src) {
+            let req = self.values_cond(src, &m);
+            ctx.reqs.push(req);
+        }
+        self.read(ctx, &[src]);
+        done.push(t);
+        format!("{} := {}", self.term_name(t), self.term_name(src))
+    }
+
+    /// A condition that holds exactly where operand `t` takes one of the
+    /// values `m` (sorted, neither empty nor all).
+    fn values_cond(&mut self, t: T, m: &[u32]) -> C {
+        match t {
+            T::Var(v) => self.set_cond(v, m),
+            T::Obj(e) => {
+                let n = self.term_size(t);
+                if m.len() == 1 {
+                    C::At(e, m[0], true)
+                } else if m.len() as u32 == n - 1 && self.chance(0.5) {
+                    let missing = (0..n).find(|c| !m.contains(c)).expect("one is missing");
+                    C::At(e, missing, false)
+                } else {
+                    C::AtIn(e, m.to_vec())
+                }
+            }
+        }
+    }
+
+    /// `X := EXPR` over range variables, which the checker clamps to `X`'s
+    /// range: `x := x - 1`, `x := (y + 1) % 3`, `x := 4 - y`.
+    fn assign_compute(&mut self, ctx: &mut Ctx, done: &mut Vec<T>) -> Option<String> {
+        let targets: Vec<usize> = (0..self.vars.len())
+            .filter(|&v| {
+                self.vars[v].enc.is_none() && self.is_range(v) && !done.contains(&T::Var(v))
+            })
+            .collect();
+        let &x = targets.choose(&mut self.rng)?;
+        let ranges: Vec<usize> = (0..self.vars.len()).filter(|&v| self.is_range(v)).collect();
+        let &y = ranges.choose(&mut self.rng).expect("x is a range");
+        let (xn, yn) = (self.vars[x].name.clone(), self.vars[y].name.clone());
+        let ints: Vec<String> = self
+            .consts
+            .iter()
+            .filter(|c| c.int.is_some())
+            .map(|c| c.name.clone())
+            .collect();
+        let k = match ints.choose(&mut self.rng) {
+            Some(c) if self.chance(0.15) => c.clone(),
+            _ => self.rng.gen_range(1..=2).to_string(),
+        };
+        let m = self.rng.gen_range(2..=4);
+        let (expr, reads) = match self.rng.gen_range(0..10) {
+            0..=1 => (format!("{xn} + {k}"), vec![x]),
+            2..=3 => (format!("{xn} - {k}"), vec![x]),
+            4 => (format!("{yn} + {k}"), vec![y]),
+            5 => {
+                let Kind::Range { lo, n, .. } = self.vars[x].kind else {
+                    unreachable!("a range")
+                };
+                (format!("{} - {yn}", 2 * lo + i64::from(n) - 1), vec![y])
+            }
+            6 => (format!("({yn} + 1) % {m}"), vec![y]),
+            7 => (format!("({xn} + {yn}) % {m}"), vec![x, y]),
+            8 => (format!("{yn} / 2"), vec![y]),
+            // A value is no `if`: it needs its parentheses.
+            _ => (
+                format!("(if {yn} < {k} then {xn} + 1 else {xn} - 1)"),
+                vec![x, y],
+            ),
+        };
+        let reads: Vec<T> = reads.into_iter().map(T::Var).collect();
+        if !self.read(ctx, &reads) {
+            return None;
+        }
+        done.push(T::Var(x));
+        Some(format!("{xn} := {expr}"))
+    }
+
+    /// Whether the outcomes may read `ts` too: the cases of the clause stay
+    /// within the context's limit.
+    fn reads_fit(&self, ctx: &Ctx, ts: &[T]) -> bool {
+        let mut product = ctx.product;
+        let mut new: Vec<T> = Vec::new();
+        for &t in ts {
+            if !ctx.reads.contains(&t) && !new.contains(&t) {
+                product = product.saturating_mul(u64::from(self.term_size(t)));
+                new.push(t);
+            }
+        }
+        product <= ctx.limit
+    }
+
+    /// Records that the outcomes read `ts`, if [`Gen::reads_fit`].
+    fn read(&self, ctx: &mut Ctx, ts: &[T]) -> bool {
+        if !self.reads_fit(ctx, ts) {
+            return false;
+        }
+        for &t in ts {
+            if !ctx.reads.contains(&t) {
+                ctx.product *= u64::from(self.term_size(t));
+                ctx.reads.push(t);
+            }
+        }
+        true
     }
 
     fn write_rewards_goals_start(&mut self, s: &mut String) {
@@ -1605,6 +2494,12 @@ impl Gen {
                 let _ = writeln!(s, "start {text}");
             }
         }
+        if self.chance(0.15) {
+            let n = [10, 50, 100, 200, 1000]
+                .choose(&mut self.rng)
+                .expect("nonempty");
+            let _ = writeln!(s, "limit {n} steps");
+        }
     }
 }
 
@@ -1631,6 +2526,12 @@ fn map_text(g: &Grid, m: &Walls) -> String {
                 .iter()
                 .find(|k| k.cell == cell)
                 .and_then(|k| k.letter)
+                .or_else(|| {
+                    g.sets
+                        .iter()
+                        .find(|k| k.cells.contains(&cell))
+                        .map(|k| k.letter)
+                })
                 .unwrap_or('.');
             out.push(mark);
             out.push(if m.east[y * w + x] { '|' } else { ' ' });
