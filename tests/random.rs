@@ -59,7 +59,7 @@ fn structure_equals_exact_on_300_random_domains() {
 
 /// Run with `cargo test --release --test random -- --ignored`.
 #[test]
-#[ignore = "5,000 domains: about a minute in release"]
+#[ignore = "5,000 domains: about five minutes in release on two cores"]
 fn structure_equals_exact_on_5000_random_domains() {
     if let Some(d) = first_difference(0..5000) {
         panic!("{d}");
