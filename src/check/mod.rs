@@ -1450,32 +1450,12 @@ impl<'a> Lowerer<'a> {
         name: &ast::Ident,
         value: &ast::ValueExpr,
     ) -> Option<PreAssign> {
-        if let Some(n) = value_name(value) {
-            if let Some(source) = self.term_of(&n.name) {
-                if self.is_value_of(target, &n.name) {
-                    self.errors.push(Error::AmbiguousName {
-                        name: n.name.clone(),
-                        var: name.name.clone(),
-                        other: "variable".to_string(),
-                        span: n.span,
-                    });
-                    return None;
-                }
-                return Some(PreAssign::Copy {
-                    target,
-                    source,
-                    span: value.span(),
-                });
-            }
-            if let Some((_, cells)) = self.sets.get(&n.name) {
-                self.errors.push(Error::SetAsValue {
-                    name: n.name.clone(),
-                    var: name.name.clone(),
-                    count: cells.len(),
-                    span: n.span,
-                });
-                return None;
-            }
+        if let Some(source) = self.right_operand(Some(target), &name.name, value).ok()? {
+            return Some(PreAssign::Copy {
+                target,
+                source,
+                span: value.span(),
+            });
         }
         if let (ast::ValueExpr::Expr(e), None) = (value, value_name(value)) {
             let mut reads = Vec::new();
@@ -1581,29 +1561,10 @@ impl<'a> Lowerer<'a> {
                 value,
                 span,
             } => {
-                if let Some(n) = value_name(value) {
-                    let left = self.term_of(&var.name);
-                    if let (Some(a), Some(b)) = (left, self.term_of(&n.name)) {
-                        if self.is_value_of(a, &n.name) {
-                            self.errors.push(Error::AmbiguousName {
-                                name: n.name.clone(),
-                                var: var.name.clone(),
-                                other: "variable".to_string(),
-                                span: n.span,
-                            });
-                            return None;
-                        }
-                        return self.compare_terms(a, lower_op(*op), b, *span);
-                    }
-                    if let Some((_, cells)) = self.sets.get(&n.name) {
-                        self.errors.push(Error::SetAsValue {
-                            name: n.name.clone(),
-                            var: var.name.clone(),
-                            count: cells.len(),
-                            span: n.span,
-                        });
-                        return None;
-                    }
+                let left = self.term_of(&var.name);
+                if let Some(b) = self.right_operand(left, &var.name, value).ok()? {
+                    let a = left?;
+                    return self.compare_terms(a, lower_op(*op), b, *span);
                 }
                 if let Some(&o) = self.object_index.get(&var.name) {
                     if matches!(self.objects[o].placement, Placement::Encoded { .. }) {

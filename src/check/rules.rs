@@ -156,6 +156,43 @@ impl Lowerer<'_> {
         })
     }
 
+    /// The operand the right of `left_name OP NAME` or `left_name := NAME`
+    /// names, when it is a variable or an object: `Ok(None)` when it is
+    /// neither, an error (pushed) when it is also a value of the left side
+    /// or a set of cells where one cell is meant.
+    pub(super) fn right_operand(
+        &mut self,
+        left: Option<Term>,
+        left_name: &str,
+        value: &ast::ValueExpr,
+    ) -> Result<Option<Term>, ()> {
+        let Some(n) = super::value_name(value) else {
+            return Ok(None);
+        };
+        if let (Some(a), Some(b)) = (left, self.term_of(&n.name)) {
+            if self.is_value_of(a, &n.name) {
+                self.errors.push(Error::AmbiguousName {
+                    name: n.name.clone(),
+                    var: left_name.to_string(),
+                    other: "variable".to_string(),
+                    span: n.span,
+                });
+                return Err(());
+            }
+            return Ok(Some(b));
+        }
+        if let Some((_, cells)) = self.sets.get(&n.name) {
+            self.errors.push(Error::SetAsValue {
+                name: n.name.clone(),
+                var: left_name.to_string(),
+                count: cells.len(),
+                span: n.span,
+            });
+            return Err(());
+        }
+        Ok(None)
+    }
+
     /// `a OP b` between two operands: equal when their values have the
     /// same label; ordered only between range variables, by integer.
     pub(super) fn compare_terms(
@@ -567,7 +604,7 @@ impl Lowerer<'_> {
         };
         match cond {
             Cond::True => Some(true),
-            Cond::Cmp { var, op, value } => var_value(*var).map(|x| op_holds(*op, x, *value)),
+            Cond::Cmp { var, op, value } => var_value(*var).map(|x| op.holds(x, *value)),
             Cond::In { var, values } => var_value(*var).map(|x| values.contains(&x)),
             Cond::At { object, cell } => {
                 if let Some(&(_, k)) = known.iter().find(|k| k.0 == Term::Object(*object)) {
@@ -791,17 +828,6 @@ fn consts(assigns: &[PreAssign]) -> Vec<(usize, Value)> {
         .collect()
 }
 
-fn op_holds(op: CmpOp, x: Value, y: Value) -> bool {
-    match op {
-        CmpOp::Eq => x == y,
-        CmpOp::Ne => x != y,
-        CmpOp::Lt => x < y,
-        CmpOp::Le => x <= y,
-        CmpOp::Gt => x > y,
-        CmpOp::Ge => x >= y,
-    }
-}
-
 /// `var OP k` for a range variable `lo..lo+n-1` and any integer `k`: a
 /// constant where `k` lies outside the range.
 fn cmp_const(var: usize, lo: i64, n: i64, op: CmpOp, k: i64) -> Cond {
@@ -814,16 +840,7 @@ fn cmp_const(var: usize, lo: i64, n: i64, op: CmpOp, k: i64) -> Cond {
         };
     }
     // Every value lies on the same side of k: test one.
-    let x = lo;
-    let holds = match op {
-        CmpOp::Eq => false,
-        CmpOp::Ne => true,
-        CmpOp::Lt => x < k,
-        CmpOp::Le => x <= k,
-        CmpOp::Gt => x > k,
-        CmpOp::Ge => x >= k,
-    };
-    if holds {
+    if op.holds(lo, k) {
         Cond::True
     } else {
         Cond::Not(Box::new(Cond::True))

@@ -3,7 +3,7 @@
 
 use strength_reduce::StrengthReducedU64;
 
-use super::types::{CmpOp, Cond, Model, Placement, Value};
+use super::types::{Cond, Model, Placement, Value};
 
 /// A state: its mixed-radix index over the full product of the variables.
 pub type State = u64;
@@ -150,17 +150,7 @@ impl Cond {
     pub fn eval<V: Values + ?Sized>(&self, model: &Model, values: &V) -> bool {
         match self {
             Cond::True => true,
-            Cond::Cmp { var, op, value } => {
-                let v = values.value(*var);
-                match op {
-                    CmpOp::Eq => v == *value,
-                    CmpOp::Ne => v != *value,
-                    CmpOp::Lt => v < *value,
-                    CmpOp::Le => v <= *value,
-                    CmpOp::Gt => v > *value,
-                    CmpOp::Ge => v >= *value,
-                }
-            }
+            Cond::Cmp { var, op, value } => op.holds(values.value(*var), *value),
             Cond::In { var, values: set } => set.contains(&values.value(*var)),
             Cond::At { object, cell } => model.object_cell(*object, values) == Some(*cell),
             Cond::And(cs) => cs.iter().all(|c| c.eval(model, values)),
