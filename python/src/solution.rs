@@ -1,0 +1,222 @@
+//! A solved domain: porl's flat optimum (`porl::solve_flat`) or the
+//! hierarchical policy of the decomposition (`porl::solve_hierarchical`),
+//! asked for values and actions state by state.
+
+use std::sync::Arc;
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use porl::decompose::{Choice, Hierarchy};
+use porl::model::{Compiled, State};
+use porl::solve::flat::FlatSolution;
+use porl::solve::policy::{Pick, Runner};
+use porl::solve::{HierarchicalPolicy, SolveOptions};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+enum Solved {
+    Flat(FlatSolution),
+    Hierarchical {
+        h: Hierarchy,
+        policy: HierarchicalPolicy,
+    },
+}
+
+/// Values and a greedy policy over the state indices.
+#[pyclass(frozen, module = "porl._porl")]
+pub struct Solution {
+    cm: Arc<Compiled>,
+    solved: Solved,
+    /// Sweeps of value iteration (for the hierarchy: the subtasks' and the
+    /// root's together).
+    #[pyo3(get)]
+    sweeps: usize,
+    /// The largest final Bellman residual.
+    #[pyo3(get)]
+    residual: f64,
+    #[pyo3(get)]
+    method: &'static str,
+}
+
+impl Solution {
+    pub fn new(
+        py: Python<'_>,
+        cm: Arc<Compiled>,
+        method: &str,
+        tolerance: Option<f64>,
+        max_sweeps: Option<usize>,
+        limit: u64,
+    ) -> PyResult<Solution> {
+        let mut opts = SolveOptions::default();
+        if let Some(t) = tolerance {
+            if !(t > 0.0 && t.is_finite()) {
+                return Err(PyValueError::new_err("tolerance must be a positive number"));
+            }
+            opts.tolerance = t;
+        }
+        if let Some(m) = max_sweeps {
+            if m == 0 {
+                return Err(PyValueError::new_err("max_sweeps must be at least 1"));
+            }
+            opts.max_sweeps = m;
+        }
+        let not_converged = |what: &str, sweeps, residual| porl::Error::NotConverged {
+            what: what.to_string(),
+            sweeps,
+            residual,
+        };
+        let err = |e: porl::Error| crate::porl_error(py, &e);
+        match method {
+            "flat" => {
+                let c = cm.clone();
+                let fs = py
+                    .detach(move || porl::solve_flat(&c, &opts, limit))
+                    .map_err(err)?;
+                if !fs.converged {
+                    return Err(err(not_converged("the flat model", fs.sweeps, fs.residual)));
+                }
+                Ok(Solution {
+                    cm,
+                    sweeps: fs.sweeps,
+                    residual: fs.residual,
+                    solved: Solved::Flat(fs),
+                    method: "flat",
+                })
+            }
+            "hierarchical" => {
+                let c = cm.clone();
+                let (h, hs) = py
+                    .detach(move || {
+                        let h = porl::decompose(&c, Choice::Auto, limit)?;
+                        let hs = porl::solve_hierarchical(&c, &h, &opts)?;
+                        Ok::<_, porl::Error>((h, hs))
+                    })
+                    .map_err(err)?;
+                let sweeps = hs.subtask_sweeps.max(hs.root_sweeps);
+                if !hs.converged {
+                    return Err(err(not_converged("the hierarchy", sweeps, hs.residual)));
+                }
+                Ok(Solution {
+                    cm,
+                    sweeps: hs.subtask_sweeps + hs.root_sweeps,
+                    residual: hs.residual,
+                    solved: Solved::Hierarchical {
+                        h,
+                        policy: hs.policy,
+                    },
+                    method: "hierarchical",
+                })
+            }
+            other => Err(PyValueError::new_err(format!(
+                "method is `hierarchical` or `flat`, not `{other}`"
+            ))),
+        }
+    }
+
+    fn check(&self, state: State) -> PyResult<()> {
+        if u128::from(state) >= self.cm.space.len() || !self.cm.is_valid(state) {
+            return Err(PyValueError::new_err(format!(
+                "{state} is not a valid state"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The value of a valid state: 0 at a goal, `-inf` where the goal
+    /// cannot be reached for sure.
+    fn value_at(&self, state: State) -> f64 {
+        match &self.solved {
+            Solved::Flat(fs) => fs.value_of(&self.cm, state).unwrap_or(f64::NEG_INFINITY),
+            Solved::Hierarchical { h, policy } => policy.value(&self.cm, h, state),
+        }
+    }
+
+    /// The greedy primitive action at a valid state; `None` at a goal or
+    /// where no action reaches it. For the hierarchy: the first step of the
+    /// multi-tasking action the policy chooses there afresh.
+    fn action_at(&self, state: State) -> Option<usize> {
+        match &self.solved {
+            Solved::Flat(fs) => {
+                if fs.value_of(&self.cm, state)? == f64::NEG_INFINITY {
+                    return None;
+                }
+                fs.greedy(state).map(|(a, _)| a)
+            }
+            Solved::Hierarchical { h, policy } => Runner::new()
+                .act(
+                    policy,
+                    &self.cm,
+                    h,
+                    state,
+                    Pick::Greedy,
+                    &mut porl::model::rng(0),
+                )
+                .map(|a| a.action),
+        }
+    }
+}
+
+#[pymethods]
+impl Solution {
+    /// The value of state index `state`.
+    fn value(&self, state: State) -> PyResult<f64> {
+        self.check(state)?;
+        Ok(self.value_at(state))
+    }
+
+    /// The greedy action at state index `state` (`None` at a goal).
+    fn action(&self, state: State) -> PyResult<Option<usize>> {
+        self.check(state)?;
+        Ok(self.action_at(state))
+    }
+
+    /// `value` of each state of an array (NaN for an invalid index).
+    fn values<'py>(
+        &self,
+        py: Python<'py>,
+        states: PyReadonlyArray1<'py, u64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let states = states.as_array();
+        let out: Vec<f64> = states
+            .iter()
+            .map(|&s| match self.check(s) {
+                Ok(()) => self.value_at(s),
+                Err(_) => f64::NAN,
+            })
+            .collect();
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// `action` of each state of an array (-1 where there is none).
+    fn actions<'py>(
+        &self,
+        py: Python<'py>,
+        states: PyReadonlyArray1<'py, u64>,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let states = states.as_array();
+        let out: Vec<i64> = states
+            .iter()
+            .map(|&s| match self.check(s) {
+                Ok(()) => self.action_at(s).map_or(-1, |a| a as i64),
+                Err(_) => -1,
+            })
+            .collect();
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// The mean value over the start distribution (enumerated within
+    /// `limit`), as `porl solve` reports it.
+    #[pyo3(signature = (limit = porl::model::DEFAULT_STATE_LIMIT))]
+    fn start_value(&self, py: Python<'_>, limit: u64) -> PyResult<f64> {
+        let start = self
+            .cm
+            .start_states(limit)
+            .map_err(|e| crate::porl_error(py, &porl::Error::from(e)))?;
+        if start.is_empty() {
+            return Err(crate::porl_error(py, &porl::Error::NoStartState));
+        }
+        Ok(match &self.solved {
+            Solved::Flat(fs) => fs.mean_value(&self.cm, &start),
+            Solved::Hierarchical { h, policy } => policy.mean_value(&self.cm, h, &start),
+        })
+    }
+}
