@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gymnasium as gym
+from gymnasium.envs import registration
 
 from . import _porl
 
@@ -21,12 +22,14 @@ def bundled_source(name: str) -> str:
 def register_envs() -> None:
     """Register ``porl/NAME-v0`` for every bundled domain (importing
     ``porl`` does it). Nothing is compiled until an environment is made."""
+    # A plugin loader registers inside `namespace("porl")`, which adds the
+    # namespace itself; `import porl` registers outside any.
+    inside = getattr(registration, "current_namespace", None) == "porl"
     for name in _porl.bundled_names():
-        env_id = f"porl/{name}-v0"
-        if env_id in gym.registry:
+        if f"porl/{name}-v0" in gym.registry:
             continue
         gym.register(
-            id=env_id,
+            id=f"{name}-v0" if inside else f"porl/{name}-v0",
             entry_point="porl._env:PorlEnv",
             vector_entry_point="porl._vector:VectorEnv",
             kwargs={"domain": name},

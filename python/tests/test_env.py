@@ -238,3 +238,21 @@ def test_a_syntax_error_names_its_line(tmp_path):
 def test_warnings_are_python_warnings():
     with pytest.warns(porl.PorlWarning, match="porl::checks_skipped"):
         porl.make(DOMAINS / "tidy_5.dom")
+
+
+def test_the_entry_point_registers_the_same_ids_inside_a_plugin_namespace():
+    from importlib.metadata import entry_points
+
+    from gymnasium.envs import registration
+
+    (ep,) = [e for e in entry_points(group="gymnasium.envs") if e.name == "porl"]
+    assert ep.value == "porl.envs:register_envs"
+    ids = [f"porl/{n}-v0" for n in BUNDLED]
+    saved = {i: gym.registry.pop(i) for i in ids}
+    try:
+        with registration.namespace("porl"):
+            ep.load()()
+        assert all(i in gym.registry for i in ids)
+        assert gym.registry["porl/taxi-v0"].kwargs == {"domain": "taxi"}
+    finally:
+        gym.registry.update(saved)
