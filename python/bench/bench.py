@@ -93,7 +93,7 @@ def main() -> None:
     for n in (1, 64, 1024):
         batches = max(args.env_steps // n, 200)
         acts = rng.integers(0, 6, size=(batches, n))
-        # Gymnasium's side is ~1000x slower: a tenth of the batches (at
+        # Gymnasium's side is 20-200x slower: a tenth of the batches (at
         # least 100) keeps its runs within seconds.
         slow = acts[: max(batches // 10, 100)]
         ours = median(lambda: vector_loop(porl.VectorEnv(domain="taxi", num_envs=n), acts), args.repeats)
