@@ -34,6 +34,7 @@ fn main() -> ExitCode {
         args::Command::Solve(a) => cmd::solve::run(a),
         args::Command::Learn(a) => cmd::learn::run(a),
         args::Command::Draw(a) => cmd::draw::run(a),
+        args::Command::Fmt(a) => cmd::fmt::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

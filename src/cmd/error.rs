@@ -38,6 +38,26 @@ pub enum CliError {
         written_by: &'static str,
     },
 
+    /// `porl fmt --check` found files that are not formatted.
+    #[error("{count} of {total} files {verb} not formatted")]
+    #[diagnostic(
+        code(porl::not_formatted),
+        help("`porl fmt FILE...` rewrites them in the canonical layout")
+    )]
+    NotFormatted {
+        count: usize,
+        total: usize,
+        verb: &'static str,
+    },
+
+    /// `porl fmt` would rewrite something that is not a regular file.
+    #[error("cannot rewrite {path} in place: it is not a regular file")]
+    #[diagnostic(
+        code(porl::fmt_not_a_file),
+        help("`porl fmt --stdout {path}` prints the formatted text instead")
+    )]
+    NotAFile { path: String },
+
     /// A plot that cannot be drawn.
     #[error("cannot draw {what}: {why}")]
     #[diagnostic(
@@ -69,6 +89,8 @@ mod tests {
             CliError::Draw { .. } => 1,
             CliError::Usage { .. } => 2,
             CliError::Unreadable { .. } => 3,
+            CliError::NotFormatted { .. } => 4,
+            CliError::NotAFile { .. } => 5,
         }
     }
 
@@ -135,8 +157,16 @@ mod tests {
                 reason: "No such file or directory".into(),
                 written_by: "policy files are written by `porl solve --policy FILE`",
             },
+            CliError::NotFormatted {
+                count: 1,
+                total: 2,
+                verb: "is",
+            },
+            CliError::NotAFile {
+                path: "/dev/stdin".into(),
+            },
         ];
-        let mut seen = [false; 4];
+        let mut seen = [false; 6];
         for e in &all {
             seen[variant(e)] = true;
             assert_coded(e);

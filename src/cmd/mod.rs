@@ -6,6 +6,7 @@ pub mod compile;
 pub mod draw;
 pub mod error;
 pub mod export;
+pub mod fmt;
 pub mod generate;
 pub mod learn;
 pub mod output;
