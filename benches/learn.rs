@@ -50,7 +50,7 @@ fn bench(c: &mut Criterion) {
     };
     group.bench_function(BenchmarkId::new("flat_q_learning", STEPS), |b| {
         b.iter(|| {
-            porl::learn::flat::run(&cm, 0.1, 0, 7, &opts, &|_| {})
+            porl::learn::flat::run(&cm, (0.1, porl::learn::Init::Zero), 0, 7, &opts, &|_| {})
                 .expect("fits")
                 .episodes
                 .len()

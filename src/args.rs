@@ -236,9 +236,12 @@ pub struct LearnArgs {
     #[command(flatten)]
     pub domain: DomainArgs,
     /// Methods, comma separated: `flat:ALPHA` (tabular Q-learning with
-    /// learning rate ALPHA) or `po-hrl`.
+    /// learning rate ALPHA, from 0), `optimistic:ALPHA[:Q0]` (the same
+    /// from Q0, by default the return's bound from the rules) or `po-hrl`.
+    /// `METHOD@STEPS` gives that method its own steps per run:
+    /// `po-hrl@4e7,flat:0.1@2e9`.
     #[arg(long, value_delimiter = ',', required = true, value_parser = parse_method)]
-    pub method: Vec<porl::learn::Method>,
+    pub method: Vec<MethodRun>,
     /// Independent runs of each method.
     #[arg(long, default_value_t = 5)]
     pub runs: u32,
@@ -275,8 +278,43 @@ pub struct LearnArgs {
     pub no_optimum: bool,
 }
 
-fn parse_method(s: &str) -> Result<porl::learn::Method, String> {
-    s.parse()
+/// One `--method` of `porl learn`, with its own steps per run if given.
+#[derive(Clone, Copy, Debug)]
+pub struct MethodRun {
+    pub method: porl::learn::Method,
+    pub steps: Option<u64>,
+}
+
+fn parse_method(s: &str) -> Result<MethodRun, String> {
+    let (m, steps) = match s.split_once('@') {
+        None => (s, None),
+        Some((m, n)) => (m, Some(parse_steps(n)?)),
+    };
+    Ok(MethodRun {
+        method: m.parse()?,
+        steps,
+    })
+}
+
+/// A count of steps, written as an integer or in scientific notation
+/// (`2e9`, `2.5e7`), at least 1.
+fn parse_steps(s: &str) -> Result<u64, String> {
+    let s = s.trim();
+    let bad = || format!("`{s}` is not a number of steps (an integer such as 40000000 or 4e7)");
+    let n = match s.parse::<u64>() {
+        Ok(n) => n,
+        Err(_) => {
+            let x: f64 = s.parse().map_err(|_| bad())?;
+            if !(x.is_finite() && x.fract() == 0.0 && x >= 1.0 && x <= u64::MAX as f64 / 2.0) {
+                return Err(bad());
+            }
+            x as u64
+        }
+    };
+    if n == 0 {
+        return Err(bad());
+    }
+    Ok(n)
 }
 
 /// `porl solve`.

@@ -136,6 +136,14 @@ pub enum Error {
     )]
     NoGrid { domain: String },
 
+    /// Optimistic Q-learning without a known bound of the return.
+    #[error("`{method}` needs an initial value: in `{domain}` a step that does not end the episode can earn a positive reward, so the rules give no bound of the return")]
+    #[diagnostic(
+        code(porl::no_return_bound),
+        help("give the initial value after the learning rate, for example `optimistic:0.1:1000`")
+    )]
+    NoReturnBound { method: String, domain: String },
+
     /// Writing an output failed.
     #[error("cannot write {what}: {source}")]
     #[diagnostic(
@@ -211,10 +219,11 @@ mod tests {
             Error::InvalidNextState { .. } => 12,
             Error::Context { .. } => 13,
             Error::NoGrid { .. } => 14,
+            Error::NoReturnBound { .. } => 15,
         }
     }
 
-    const VARIANTS: usize = 15;
+    const VARIANTS: usize = 16;
 
     fn examples() -> Vec<Error> {
         vec![
@@ -267,6 +276,10 @@ mod tests {
                 help: "the variables are `x`, `y`".into(),
             },
             Error::NoGrid { domain: "d".into() },
+            Error::NoReturnBound {
+                method: "optimistic:0.1".into(),
+                domain: "d".into(),
+            },
         ]
     }
 

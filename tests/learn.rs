@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 
 use assert_cmd::Command;
-use porl::learn::{curve, Episode, LearnOptions, Method};
+use porl::learn::{curve, Episode, Init, LearnOptions, Method};
 use porl::model::Compiled;
 use porl::solve::{solve_flat, SolveOptions};
 use predicates::prelude::*;
@@ -59,7 +59,15 @@ fn flat_q_learning_reaches_the_optimum_of_one_room() {
     let opt = optimum(&cm);
     assert!((opt - -10.75).abs() < 1e-6, "one_room optimum {opt}");
     let o = opts(300_000, 0.0, 0);
-    let eps = learn(&cm, Method::Flat { alpha: 0.1 }, 2, &o);
+    let eps = learn(
+        &cm,
+        Method::Flat {
+            alpha: 0.1,
+            init: Init::Zero,
+        },
+        2,
+        &o,
+    );
     let last = curve::final_mean(&eps, o.steps, 0.2).unwrap();
     assert!(
         (last - opt).abs() <= 0.05 * opt.abs(),
@@ -85,7 +93,10 @@ fn po_hrl_reaches_one_room_optimum_far_sooner_than_flat() {
     let e = curve::edges(1, steps, 16, true);
     let flat = learn(
         &cm,
-        Method::Flat { alpha: 0.1 },
+        Method::Flat {
+            alpha: 0.1,
+            init: Init::Zero,
+        },
         runs,
         &opts(steps, 0.01, 0),
     );
@@ -276,4 +287,130 @@ fn cli_rejects_bad_input() {
         .assert()
         .code(1)
         .stderr(predicate::str::contains("1010000 states"));
+}
+
+#[test]
+fn the_rules_bound_the_return_where_no_step_pays_on_the_way() {
+    // The goal's reward; the exit's 0 (one_room pays nothing to leave);
+    // Taxi's terminating drop-off; the best of a goal, an exit and a
+    // terminating outcome with a goal on top.
+    for (name, bound) in [("breakfast", 1000.0), ("one_room", 0.0), ("taxi", 20.0)] {
+        assert_eq!(load(name).model.return_bound(), Some(bound), "{name}");
+    }
+    let fixture = |name: &str| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/valid")
+            .join(format!("{name}.dom"));
+        let src = std::fs::read_to_string(&path).unwrap();
+        porl::compile(name, &src, &[]).unwrap()
+    };
+    assert_eq!(fixture("terminals").model.return_bound(), Some(5.0));
+    // `reward 0.5` on a step that costs 1 is still a cost.
+    assert_eq!(fixture("total_reward").model.return_bound(), Some(1.0));
+    // A step that pays and goes on: no bound, and `optimistic:ALPHA`
+    // says so instead of guessing.
+    let pays = porl::compile(
+        "pays",
+        "domain pays\nvar n : 0..2\naction up\n  when n < 2 -> n := n + 1 reward := 1\ngoal when n = 2 reward 0\n",
+        &[],
+    )
+    .unwrap();
+    assert_eq!(pays.model.return_bound(), None);
+    let m: Method = "optimistic:0.1".parse().unwrap();
+    let e = porl::learn::run(&pays, m, 0, 1, &opts(10, 0.1, 0), &|_| {}).unwrap_err();
+    assert!(matches!(e, porl::Error::NoReturnBound { .. }), "{e}");
+    // With the value given it learns.
+    let m: Method = "optimistic:0.1:3".parse().unwrap();
+    let out = porl::learn::run(&pays, m, 0, 1, &opts(1000, 0.1, 0), &|_| {}).unwrap();
+    assert!(out.notes[0].contains("started at 3"), "{:?}", out.notes);
+}
+
+#[test]
+fn methods_parse_and_print_back() {
+    for s in [
+        "flat:0.1",
+        "optimistic:0.1",
+        "optimistic:0.5:1000",
+        "po-hrl",
+    ] {
+        let m: Method = s.parse().unwrap();
+        assert_eq!(m.to_string(), s);
+    }
+    assert_eq!(
+        "optimistic:0.1:-5".parse::<Method>().unwrap(),
+        Method::Flat {
+            alpha: 0.1,
+            init: Init::Value(-5.0)
+        }
+    );
+    for bad in [
+        "optimistic:0",
+        "optimistic:0.1:inf",
+        "optimistic:0.1:x",
+        "flat:",
+        "q:0.1",
+    ] {
+        assert!(bad.parse::<Method>().is_err(), "{bad}");
+    }
+}
+
+/// Optimism explores where a table from 0 does not. On a chain whose
+/// steps cost 1, with a goal worth 100 thirty steps away and an action that
+/// ends the episode for nothing, a table from 0 learns that moving costs
+/// and quitting does not, and quits for ever; values started at the bound
+/// of the return (100) keep the untried moves above quitting until the goal
+/// is found.
+#[test]
+fn optimistic_values_find_a_distant_goal_that_a_table_from_zero_misses() {
+    let src = "domain chain\nvar x : 0..30\naction right\n  when x < 30 -> x := x + 1\naction left\n  when x > 0 -> x := x - 1\naction quit -> terminate reward := 0\nreward -1 per step\ngoal when x = 30 reward 100\nstart x = 0\n";
+    let cm = porl::compile("chain", src, &[]).unwrap();
+    assert_eq!(cm.model.return_bound(), Some(100.0));
+    let o = opts(20_000, 0.0, 0);
+    let mean = |m: &str| {
+        let eps = learn(&cm, m.parse().unwrap(), 3, &o);
+        curve::final_mean(&eps, o.steps, 0.5).unwrap()
+    };
+    let zero = mean("flat:0.5");
+    let optimistic = mean("optimistic:0.5");
+    // The optimum is 100 - 30 = 70.
+    assert!(optimistic > 69.0, "optimistic ends at {optimistic}");
+    assert!(zero.abs() < 1e-9, "from zero it ends at {zero}");
+}
+
+#[test]
+fn each_method_can_have_its_own_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("r.csv");
+    porl()
+        .args(["learn", "domains/one_room.dom", "--method"])
+        .arg("po-hrl@6e3,flat:0.1@2500,optimistic:0.1")
+        .args(["--runs", "2", "--steps", "4000", "--explore-steps", "3000"])
+        .arg("--csv")
+        .arg(&csv)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("steps per run 6000, 2500, 4000"))
+        .stdout(predicate::str::contains("started at 0"));
+    let text = std::fs::read_to_string(csv).unwrap();
+    let most = |method: &str| {
+        text.lines()
+            .skip(1)
+            .filter(|l| l.split(',').nth(1) == Some(method))
+            .map(|l| l.split(',').nth(3).unwrap().parse::<u64>().unwrap())
+            .max()
+            .unwrap()
+    };
+    assert!(most("po-hrl") <= 6000 && most("po-hrl") > 4000);
+    assert!(most("flat:0.1") <= 2500);
+    assert!(most("optimistic:0.1") <= 4000 && most("optimistic:0.1") > 2500);
+    for bad in ["flat:0.1@0", "flat:0.1@1.5", "flat:0.1@many", "po-hrl@-3"] {
+        porl()
+            .args(["learn", "domains/one_room.dom", "--method", bad])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .assert()
+            .code(1)
+            .stderr(predicate::str::contains("porl::usage"))
+            .stderr(predicate::str::contains("number of steps"));
+    }
 }

@@ -13,7 +13,7 @@ use arbitrary::{Result, Unstructured};
 
 use porl::decompose::{decompose, Choice, SampleOptions};
 use porl::episode::{Limits, RandomController};
-use porl::learn::{LearnOptions, Method};
+use porl::learn::{Init, LearnOptions, Method};
 use porl::model::Compiled;
 use porl::solve::{solve_flat, solve_hierarchical, SolveOptions};
 
@@ -182,7 +182,7 @@ pub fn pipeline(cm: &Compiled, seed: u64) {
     );
 
     lap("simulate");
-    // learn: both methods, a few thousand steps.
+    // learn: every method, a few thousand steps.
     let lo = LearnOptions {
         steps: 3_000,
         epsilon: 0.1,
@@ -192,7 +192,8 @@ pub fn pipeline(cm: &Compiled, seed: u64) {
         strict_subtasks: seed % 2 == 1,
         max_states: LIMIT,
     };
-    for method in [Method::Flat { alpha: 0.1 }, Method::PoHrl] {
+    let flat = |init| Method::Flat { alpha: 0.1, init };
+    for method in [flat(Init::Zero), flat(Init::Bound), Method::PoHrl] {
         let _ = porl::learn::run(cm, method, 0, seed, &lo, &|_| {});
         lap(&format!("learn {method}"));
     }

@@ -8,10 +8,11 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use miette::Result;
 use porl::learn::{curve, Episode, LearnOptions, Method};
 use porl::solve::{solve_flat, SolveOptions};
+use rayon::prelude::*;
 
 use super::error::CliError;
 use super::plot;
-use crate::args::LearnArgs;
+use crate::args::{LearnArgs, MethodRun};
 
 /// Bins per decade of primitive steps, for the plot and the measurements.
 const PER_DECADE: u32 = 16;
@@ -54,6 +55,22 @@ fn optimum(cm: &porl::model::Compiled, limit: u64) -> std::result::Result<f64, S
     Ok(sol.mean_value(cm, &start))
 }
 
+/// How many runs may go at once: one per core, and no more flat runs than
+/// the memory budget holds Q tables.
+fn parallel_runs(cm: &porl::model::Compiled, methods: &[MethodRun]) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let flat = methods
+        .iter()
+        .any(|m| matches!(m.method, Method::Flat { .. }));
+    let table = cm.space.len() * cm.num_actions() as u128 * 4;
+    let fit = if flat && table > 0 {
+        (cm.memory_budget as u128 / table).max(1)
+    } else {
+        u128::MAX
+    };
+    cores.min(fit.min(usize::MAX as u128) as usize).max(1)
+}
+
 pub fn run(a: LearnArgs) -> Result<()> {
     validate(&a)?;
     super::output::preflight(a.csv.as_deref())?;
@@ -86,7 +103,16 @@ pub fn run(a: LearnArgs) -> Result<()> {
         o
     };
 
-    let total = a.steps * a.runs as u64 * a.method.len() as u64;
+    // Steps per run of each method: its own `@STEPS`, else `--steps`.
+    let budgets: Vec<u64> = a
+        .method
+        .iter()
+        .map(|m| m.steps.unwrap_or(a.steps))
+        .collect();
+    let total: u64 = budgets
+        .iter()
+        .map(|&b| b.saturating_mul(a.runs as u64))
+        .sum();
     let target = if super::show_progress() {
         ProgressDrawTarget::stderr()
     } else {
@@ -99,26 +125,52 @@ pub fn run(a: LearnArgs) -> Result<()> {
         )
         .expect("a valid template"),
     );
+    bar.set_message("learning");
     let progress = |n: u64| bar.inc(n);
 
-    let mut results: Vec<(Method, Vec<Episode>)> = Vec::new();
-    let mut notes: Vec<String> = Vec::new();
-    let mut secs = Vec::new();
-    for &m in &a.method {
-        let mut eps = Vec::new();
-        let t0 = Instant::now();
-        for r in 0..a.runs {
-            bar.set_message(format!("{m} #{r}"));
-            let out = porl::learn::run(&cm, m, r, a.seed, &opts, &progress)?;
-            for n in out.notes {
-                notes.push(format!("{m} run {r}: {n}"));
-            }
-            eps.extend(out.episodes);
-        }
-        secs.push(t0.elapsed().as_secs_f64());
-        results.push((m, eps));
-    }
+    // Every (method, run) is independent and seeded on its own, so the runs
+    // go in parallel and give the same episodes in any order. A flat run
+    // holds a whole Q table: no more of them run at once than the memory
+    // budget holds.
+    let jobs: Vec<(usize, u32)> = (0..a.method.len())
+        .flat_map(|k| (0..a.runs).map(move |r| (k, r)))
+        .collect();
+    let threads = parallel_runs(&cm, &a.method);
+    let work = || -> Vec<std::result::Result<(porl::learn::RunResult, f64), porl::Error>> {
+        jobs.par_iter()
+            .map(|&(k, r)| {
+                let opts = LearnOptions {
+                    steps: budgets[k],
+                    ..opts
+                };
+                let t0 = Instant::now();
+                let out = porl::learn::run(&cm, a.method[k].method, r, a.seed, &opts, &progress)?;
+                Ok((out, t0.elapsed().as_secs_f64()))
+            })
+            .collect()
+    };
+    // Without a pool of its own (the system refused the threads) the runs
+    // share rayon's global one.
+    let outs = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(work),
+        Err(_) => work(),
+    };
     bar.finish_and_clear();
+
+    let mut results: Vec<(Method, Vec<Episode>)> =
+        a.method.iter().map(|m| (m.method, Vec::new())).collect();
+    let mut notes: Vec<String> = Vec::new();
+    let mut secs = vec![0.0; a.method.len()];
+    for (&(k, r), out) in jobs.iter().zip(outs) {
+        let (out, t) = out?;
+        let m = a.method[k].method;
+        for n in out.notes {
+            notes.push(format!("{m} run {r}: {n}"));
+        }
+        results[k].1.extend(out.episodes);
+        secs[k] += t;
+    }
+    let longest = budgets.iter().copied().max().unwrap_or(a.steps);
 
     let all: Vec<&[Episode]> = results.iter().map(|(_, e)| e.as_slice()).collect();
     let log = curve::wants_log(&all);
@@ -128,7 +180,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
         .map(|e| e.steps)
         .min()
         .unwrap_or(1);
-    let edges = curve::edges(if log { lo } else { 0 }, a.steps, PER_DECADE, log);
+    let edges = curve::edges(if log { lo } else { 0 }, longest, PER_DECADE, log);
     let curves: Vec<Vec<curve::Point>> = results
         .iter()
         .map(|(_, e)| curve::curve(e, a.runs, &edges))
@@ -176,7 +228,11 @@ pub fn run(a: LearnArgs) -> Result<()> {
     say!(
         "runs       {}   steps per run {}   seed {}   epsilon {}   episode cap {}",
         a.runs,
-        a.steps,
+        budgets
+            .iter()
+            .map(|b| b.to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
         a.seed,
         a.epsilon,
         episode_cap
@@ -195,19 +251,19 @@ pub fn run(a: LearnArgs) -> Result<()> {
     let mut reach: Vec<Option<f64>> = Vec::new();
     for (k, (m, e)) in results.iter().enumerate() {
         let finished = e.len();
-        let fin = curve::final_mean(e, a.steps, 0.1);
+        let fin = curve::final_mean(e, budgets[k], 0.1);
         let r = opt.as_ref().ok().and_then(|&o| {
             curve::steps_to_reach(&curves[k], a.runs, curve::threshold(o, FRACTION))
         });
         reach.push(r);
         say!(
-            "{:<10} episodes {finished:>9}   mean return (per run, then over runs) in the last 10% of steps {}   {}   {:.1}s",
+            "{:<16} episodes {finished:>9}   mean return (per run, then over runs) in the last 10% of steps {}   {}   {:.1}s",
             m.to_string(),
             fin.map_or("n/a".to_string(), |f| format!("{f:.3}")),
             match (&opt, r) {
                 (Err(_), _) => "no optimum to reach".to_string(),
                 (Ok(_), Some(s)) => format!("reaches {:.0}% of the optimum by {s:.0} steps", FRACTION * 100.0),
-                (Ok(_), None) => format!("not within {} steps", a.steps),
+                (Ok(_), None) => format!("not within {} steps", budgets[k]),
             },
             secs[k]
         );
@@ -221,9 +277,9 @@ pub fn run(a: LearnArgs) -> Result<()> {
                 let line = match (reach[k], reach[j]) {
                     (Some(p), Some(q)) => format!("{:.1}x", q / p),
                     (Some(p), None) => format!(
-                        "more than {:.1}x (flat not within {} steps)",
-                        a.steps as f64 / p,
-                        a.steps
+                        "more than {:.1}x ({f} not within {} steps)",
+                        budgets[j] as f64 / p,
+                        budgets[j]
                     ),
                     (None, _) => "n/a (po-hrl did not reach the target)".to_string(),
                 };

@@ -47,24 +47,8 @@ use crate::numeric::{same_dist, SAME};
 /// stepping into a goal state bars the action, as spec §9 says.
 pub fn tolerated_goals(cm: &crate::model::Compiled) -> Vec<bool> {
     let m = &cm.model;
-    let pays = m.step_reward > 0.0
-        || m.actions.iter().any(|a| match &a.kind {
-            ActionKind::Rule { clauses } => clauses
-                .iter()
-                .flat_map(|c| &c.effects)
-                .any(|e| e.p > 0.0 && e.reward > 0.0),
-            ActionKind::Move { .. } => false,
-        });
-    let doors = m
-        .grids
-        .iter()
-        .any(|g| g.steps.iter().flatten().any(|s| *s == Step::Door));
-    let best = m
-        .goals
-        .iter()
-        .map(|g| g.reward)
-        .chain(doors.then_some(m.exit_reward))
-        .fold(f64::NEG_INFINITY, f64::max);
+    let pays = m.some_step_pays();
+    let best = m.best_ending();
     m.goals.iter().map(|g| !pays && g.reward >= best).collect()
 }
 

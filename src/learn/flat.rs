@@ -1,6 +1,14 @@
 //! Flat tabular Q-learning: one `f32` per (state, action) over the full
-//! mixed-radix product, initialised to 0, undiscounted, ε-greedy with ties
-//! broken uniformly at random.
+//! mixed-radix product, undiscounted, ε-greedy with ties broken uniformly
+//! at random.
+//!
+//! The table starts at 0 (`flat:ALPHA`), or optimistic (`optimistic:ALPHA`)
+//! at an upper bound of the return: the greedy choice then prefers what it
+//! has not tried until experience lowers it, a directed exploration that
+//! plain ε-greedy lacks. The bound comes from the rules
+//! ([`crate::model::Model::return_bound`]: the best goal or exit reward,
+//! when no step pays), never from the model's probabilities; where no step
+//! is known not to pay, the value must be given (`optimistic:ALPHA:Q0`).
 //!
 //! An episode starts from the domain's start distribution and ends when a
 //! transition terminates (the target is then the reward alone) or after
@@ -9,7 +17,7 @@
 
 use rand::Rng as _;
 
-use super::{record, LearnOptions, RunResult};
+use super::{record, Init, LearnOptions, Method, RunResult};
 use crate::episode::{self, Controller, Limits};
 use crate::error::Error;
 use crate::model::{rng, Compiled, Rng, State, Transition};
@@ -48,8 +56,8 @@ fn max_of(row: &[f32]) -> f32 {
     row.iter().copied().fold(f32::NEG_INFINITY, f32::max)
 }
 
-/// The flat Q table of `cm`, all zero, or why it cannot be built.
-pub fn table(cm: &Compiled, max_states: u64) -> Result<Vec<f32>, Error> {
+/// The flat Q table of `cm`, every entry `init`, or why it cannot be built.
+pub fn table(cm: &Compiled, max_states: u64, init: f32) -> Result<Vec<f32>, Error> {
     let size = cm.space.len();
     if size > max_states as u128 {
         return Err(Error::StateLimit {
@@ -59,7 +67,7 @@ pub fn table(cm: &Compiled, max_states: u64) -> Result<Vec<f32>, Error> {
     }
     let entries = size * cm.num_actions() as u128;
     Error::check_memory(cm, "the flat Q table", entries * 4)?;
-    Ok(vec![0.0; entries as usize])
+    Ok(vec![init; entries as usize])
 }
 
 /// ε-greedy tabular Q-learning as a controller of the episode loop.
@@ -95,17 +103,31 @@ impl Controller for QLearner {
     }
 }
 
-/// One run of Q-learning with learning rate `alpha`.
+/// The initial value of every entry of a table started with `init`.
+pub fn initial_value(cm: &Compiled, alpha: f64, init: Init) -> Result<f64, Error> {
+    match init {
+        Init::Zero => Ok(0.0),
+        Init::Value(v) => Ok(v),
+        Init::Bound => cm.model.return_bound().ok_or_else(|| Error::NoReturnBound {
+            method: Method::Flat { alpha, init }.to_string(),
+            domain: cm.model.name.clone(),
+        }),
+    }
+}
+
+/// One run of Q-learning with learning rate `alpha` from a table started
+/// with `init`.
 pub fn run(
     cm: &Compiled,
-    alpha: f64,
+    (alpha, init): (f64, Init),
     run: u32,
     seed: u64,
     opts: &LearnOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<RunResult, Error> {
+    let q0 = initial_value(cm, alpha, init)?;
     let mut learner = QLearner {
-        q: table(cm, opts.max_states)?,
+        q: table(cm, opts.max_states, q0 as f32)?,
         actions: cm.num_actions(),
         alpha: alpha as f32,
         epsilon: opts.epsilon,
@@ -124,7 +146,7 @@ pub fn run(
     Ok(RunResult {
         episodes,
         notes: vec![format!(
-            "flat Q table: {} entries ({} MiB as f32)",
+            "flat Q table: {} entries ({} MiB as f32), started at {q0}",
             entries,
             entries * 4 / (1 << 20)
         )],

@@ -19,11 +19,25 @@ use crate::error::Error;
 use crate::model::Compiled;
 use crate::numeric::{derive_seed, SeedUse};
 
+/// The initial values of a flat Q table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Init {
+    /// Every entry 0 (`flat:ALPHA`).
+    Zero,
+    /// Every entry at the domain's [`crate::model::Model::return_bound`]
+    /// (`optimistic:ALPHA`): no action looks worse than it can be, so the
+    /// greedy choice tries what it has not tried.
+    Bound,
+    /// Every entry at this value (`optimistic:ALPHA:Q0`).
+    Value(f64),
+}
+
 /// A learning method.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
-    /// Tabular ε-greedy Q-learning with this learning rate.
-    Flat { alpha: f64 },
+    /// Tabular ε-greedy Q-learning with this learning rate and these
+    /// initial values.
+    Flat { alpha: f64, init: Init },
     /// Partial-order hierarchical RL, from nothing.
     PoHrl,
 }
@@ -31,7 +45,18 @@ pub enum Method {
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Method::Flat { alpha } => write!(f, "flat:{alpha}"),
+            Method::Flat {
+                alpha,
+                init: Init::Zero,
+            } => write!(f, "flat:{alpha}"),
+            Method::Flat {
+                alpha,
+                init: Init::Bound,
+            } => write!(f, "optimistic:{alpha}"),
+            Method::Flat {
+                alpha,
+                init: Init::Value(q0),
+            } => write!(f, "optimistic:{alpha}:{q0}"),
             Method::PoHrl => write!(f, "po-hrl"),
         }
     }
@@ -45,21 +70,36 @@ impl FromStr for Method {
         if s == "po-hrl" {
             return Ok(Method::PoHrl);
         }
-        if let Some(alpha) = s.strip_prefix("flat:") {
-            let alpha: f64 = alpha
-                .trim()
-                .parse()
-                .map_err(|_| format!("`{alpha}` is not a learning rate"))?;
-            if !(alpha > 0.0 && alpha <= 1.0) {
-                return Err(format!(
-                    "the learning rate of `{s}` must be in (0, 1], found {alpha}"
-                ));
+        let (alpha, init) = if let Some(rest) = s.strip_prefix("flat:") {
+            (rest, Init::Zero)
+        } else if let Some(rest) = s.strip_prefix("optimistic:") {
+            match rest.split_once(':') {
+                None => (rest, Init::Bound),
+                Some((alpha, q0)) => {
+                    let q0: f64 = q0
+                        .trim()
+                        .parse()
+                        .ok()
+                        .filter(|v: &f64| v.is_finite())
+                        .ok_or_else(|| format!("`{q0}` is not a finite initial value"))?;
+                    (alpha, Init::Value(q0))
+                }
             }
-            return Ok(Method::Flat { alpha });
+        } else {
+            return Err(format!(
+                "unknown method `{s}`: expected `flat:ALPHA` (e.g. flat:0.1), `optimistic:ALPHA[:Q0]` or `po-hrl`"
+            ));
+        };
+        let alpha: f64 = alpha
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{alpha}` is not a learning rate"))?;
+        if !(alpha > 0.0 && alpha <= 1.0) {
+            return Err(format!(
+                "the learning rate of `{s}` must be in (0, 1], found {alpha}"
+            ));
         }
-        Err(format!(
-            "unknown method `{s}`: expected `flat:ALPHA` (e.g. flat:0.1) or `po-hrl`"
-        ))
+        Ok(Method::Flat { alpha, init })
     }
 }
 
@@ -121,7 +161,7 @@ pub fn run(
 ) -> Result<RunResult, Error> {
     let seed = run_seed(seed, run);
     match method {
-        Method::Flat { alpha } => flat::run(cm, alpha, run, seed, opts, progress),
+        Method::Flat { alpha, init } => flat::run(cm, (alpha, init), run, seed, opts, progress),
         Method::PoHrl => pohrl::run(cm, run, seed, opts, progress),
     }
 }

@@ -354,3 +354,59 @@ pub struct Model {
     /// the exact model, the solvers and the exports ignore it.
     pub time_limit: Option<u64>,
 }
+
+impl Model {
+    /// Whether some step can earn a positive reward: the step reward, or
+    /// an outcome of a rule.
+    pub fn some_step_pays(&self) -> bool {
+        self.step_reward > 0.0
+            || self.actions.iter().any(|a| match &a.kind {
+                ActionKind::Rule { clauses } => clauses
+                    .iter()
+                    .flat_map(|c| &c.effects)
+                    .any(|e| e.p > 0.0 && e.reward > 0.0),
+                ActionKind::Move { .. } => false,
+            })
+    }
+
+    /// The largest reward an episode can end with: every goal's, and the
+    /// exit reward where a grid has a door; −∞ when there is neither.
+    pub fn best_ending(&self) -> f64 {
+        let doors = self
+            .grids
+            .iter()
+            .any(|g| g.steps.iter().flatten().any(|s| *s == Step::Door));
+        self.goals
+            .iter()
+            .map(|g| g.reward)
+            .chain(doors.then_some(self.exit_reward))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// An upper bound of any episode's return, where one is known from the
+    /// rules alone: when no step that goes on pays a positive reward, the
+    /// best an episode can end with (a goal's or the exit reward, or a
+    /// terminating outcome's with the best goal's on top), or 0 for an
+    /// episode that is cut. `None` when some step that goes on pays.
+    pub fn return_bound(&self) -> Option<f64> {
+        let effects = || {
+            self.actions
+                .iter()
+                .flat_map(|a| match &a.kind {
+                    ActionKind::Rule { clauses } => clauses.as_slice(),
+                    ActionKind::Move { .. } => &[],
+                })
+                .flat_map(|c| &c.effects)
+                .filter(|e| e.p > 0.0)
+        };
+        if self.step_reward > 0.0 || effects().any(|e| !e.terminate && e.reward > 0.0) {
+            return None;
+        }
+        let goal = self.goals.iter().map(|g| g.reward).fold(0.0, f64::max);
+        let ends = effects()
+            .filter(|e| e.terminate)
+            .map(|e| e.reward + goal)
+            .fold(f64::NEG_INFINITY, f64::max);
+        Some(self.best_ending().max(ends).max(0.0))
+    }
+}
