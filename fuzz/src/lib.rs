@@ -193,7 +193,8 @@ pub fn pipeline(cm: &Compiled, seed: u64) {
         max_states: LIMIT,
     };
     let flat = |init| Method::Flat { alpha: 0.1, init };
-    for method in [flat(Init::Zero), flat(Init::Bound), Method::PoHrl] {
+    let sweep = Method::Sweep { backups: 3 };
+    for method in [flat(Init::Zero), flat(Init::Bound), sweep, Method::PoHrl] {
         let _ = porl::learn::run(cm, method, 0, seed, &lo, &|_| {});
         lap(&format!("learn {method}"));
     }

@@ -55,19 +55,28 @@ fn optimum(cm: &porl::model::Compiled, limit: u64) -> std::result::Result<f64, S
     Ok(sol.mean_value(cm, &start))
 }
 
-/// How many runs may go at once: one per core, and no more flat runs than
-/// the memory budget holds Q tables.
+/// A ratio as `62.6x`, with three decimals below 1 (a baseline faster
+/// than po-hrl).
+fn times(x: f64) -> String {
+    if x < 1.0 {
+        format!("{x:.3}x")
+    } else {
+        format!("{x:.1}x")
+    }
+}
+
+/// How many runs may go at once: one per core, and no more of the
+/// largest flat run than the memory budget holds at once.
 fn parallel_runs(cm: &porl::model::Compiled, methods: &[MethodRun]) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let flat = methods
+    let largest = methods
         .iter()
-        .any(|m| matches!(m.method, Method::Flat { .. }));
-    let table = cm.space.len() * cm.num_actions() as u128 * 4;
-    let fit = if flat && table > 0 {
-        (cm.memory_budget as u128 / table).max(1)
-    } else {
-        u128::MAX
-    };
+        .filter_map(|m| m.method.memory(cm))
+        .max()
+        .unwrap_or(0);
+    let fit = (cm.memory_budget as u128)
+        .checked_div(largest)
+        .map_or(u128::MAX, |n| n.max(1));
     cores.min(fit.min(usize::MAX as u128) as usize).max(1)
 }
 
@@ -273,12 +282,12 @@ pub fn run(a: LearnArgs) -> Result<()> {
             continue;
         }
         for (j, (f, _)) in results.iter().enumerate() {
-            if let Method::Flat { .. } = f {
+            if *f != Method::PoHrl {
                 let line = match (reach[k], reach[j]) {
-                    (Some(p), Some(q)) => format!("{:.1}x", q / p),
+                    (Some(p), Some(q)) => times(q / p),
                     (Some(p), None) => format!(
-                        "more than {:.1}x ({f} not within {} steps)",
-                        budgets[j] as f64 / p,
+                        "more than {} ({f} not within {} steps)",
+                        times(budgets[j] as f64 / p),
                         budgets[j]
                     ),
                     (None, _) => "n/a (po-hrl did not reach the target)".to_string(),

@@ -56,6 +56,11 @@ fn max_of(row: &[f32]) -> f32 {
     row.iter().copied().fold(f32::NEG_INFINITY, f32::max)
 }
 
+/// The bytes of a flat Q table of `cm`.
+pub fn memory(cm: &Compiled) -> u128 {
+    cm.space.len() * cm.num_actions() as u128 * std::mem::size_of::<f32>() as u128
+}
+
 /// The flat Q table of `cm`, every entry `init`, or why it cannot be built.
 pub fn table(cm: &Compiled, max_states: u64, init: f32) -> Result<Vec<f32>, Error> {
     let size = cm.space.len();
@@ -65,9 +70,8 @@ pub fn table(cm: &Compiled, max_states: u64, init: f32) -> Result<Vec<f32>, Erro
             limit: max_states,
         });
     }
-    let entries = size * cm.num_actions() as u128;
-    Error::check_memory(cm, "the flat Q table", entries * 4)?;
-    Ok(vec![init; entries as usize])
+    Error::check_memory(cm, "the flat Q table", memory(cm))?;
+    Ok(vec![init; size as usize * cm.num_actions()])
 }
 
 /// ε-greedy tabular Q-learning as a controller of the episode loop.

@@ -10,6 +10,7 @@
 pub mod curve;
 pub mod flat;
 pub mod pohrl;
+pub mod sweep;
 
 use std::fmt;
 use std::str::FromStr;
@@ -38,6 +39,8 @@ pub enum Method {
     /// Tabular ε-greedy Q-learning with this learning rate and these
     /// initial values.
     Flat { alpha: f64, init: Init },
+    /// Prioritized sweeping with this many queued backups per step.
+    Sweep { backups: u32 },
     /// Partial-order hierarchical RL, from nothing.
     PoHrl,
 }
@@ -57,6 +60,7 @@ impl fmt::Display for Method {
                 alpha,
                 init: Init::Value(q0),
             } => write!(f, "optimistic:{alpha}:{q0}"),
+            Method::Sweep { backups } => write!(f, "sweep:{backups}"),
             Method::PoHrl => write!(f, "po-hrl"),
         }
     }
@@ -69,6 +73,14 @@ impl FromStr for Method {
         let s = s.trim();
         if s == "po-hrl" {
             return Ok(Method::PoHrl);
+        }
+        if let Some(n) = s.strip_prefix("sweep:") {
+            return match n.trim().parse::<u32>() {
+                Ok(backups) if backups <= 10_000 => Ok(Method::Sweep { backups }),
+                _ => Err(format!(
+                    "the backups per step of `{s}` must be an integer from 0 to 10000"
+                )),
+            };
         }
         let (alpha, init) = if let Some(rest) = s.strip_prefix("flat:") {
             (rest, Init::Zero)
@@ -87,7 +99,7 @@ impl FromStr for Method {
             }
         } else {
             return Err(format!(
-                "unknown method `{s}`: expected `flat:ALPHA` (e.g. flat:0.1), `optimistic:ALPHA[:Q0]` or `po-hrl`"
+                "unknown method `{s}`: expected `flat:ALPHA` (e.g. flat:0.1), `optimistic:ALPHA[:Q0]`, `sweep:N` or `po-hrl`"
             ));
         };
         let alpha: f64 = alpha
@@ -162,7 +174,20 @@ pub fn run(
     let seed = run_seed(seed, run);
     match method {
         Method::Flat { alpha, init } => flat::run(cm, (alpha, init), run, seed, opts, progress),
+        Method::Sweep { backups } => sweep::run(cm, backups, run, seed, opts, progress),
         Method::PoHrl => pohrl::run(cm, run, seed, opts, progress),
+    }
+}
+
+impl Method {
+    /// The bytes one run allocates up front, where that grows with the
+    /// state space (the flat methods' tables), else `None`.
+    pub fn memory(&self, cm: &Compiled) -> Option<u128> {
+        match self {
+            Method::Flat { .. } => Some(flat::memory(cm)),
+            Method::Sweep { .. } => Some(sweep::memory(cm)),
+            Method::PoHrl => None,
+        }
     }
 }
 
