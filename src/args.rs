@@ -237,7 +237,8 @@ pub struct LearnArgs {
     pub domain: DomainArgs,
     /// Methods, comma separated: `flat:ALPHA` (tabular Q-learning with
     /// learning rate ALPHA, from 0), `optimistic:ALPHA[:Q0]` (the same
-    /// from Q0, by default the return's bound from the rules) or `po-hrl`.
+    /// from Q0, by default the return's bound from the rules), `sweep:N`
+    /// (prioritized sweeping, N model backups per step) or `po-hrl`.
     /// `METHOD@STEPS` gives that method its own steps per run:
     /// `po-hrl@4e7,flat:0.1@2e9`.
     #[arg(long, value_delimiter = ',', required = true, value_parser = parse_method)]
