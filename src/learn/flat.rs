@@ -15,12 +15,10 @@
 //! [`LearnOptions::episode_cap`] steps (a cut, not a terminal transition:
 //! its target still bootstraps from the next state).
 
-use rand::Rng as _;
-
-use super::{record, Init, LearnOptions, Method, RunResult};
-use crate::episode::{self, Controller, Limits};
+use super::{flat_episodes, Init, LearnOptions, Method, RunResult};
+use crate::episode::Controller;
 use crate::error::Error;
-use crate::model::{rng, Compiled, Rng, State, Transition};
+use crate::model::{Compiled, Rng, State, Transition};
 
 /// The index of a greedy action of `row`, ties broken at random.
 #[inline]
@@ -49,6 +47,17 @@ pub fn greedy<R: rand::Rng + ?Sized>(row: &[f32], rng: &mut R) -> usize {
         }
     }
     pick
+}
+
+/// With probability `epsilon` a uniformly random index of `row`, else a
+/// greedy one ([`greedy`]).
+#[inline]
+pub fn epsilon_greedy<R: rand::Rng + ?Sized>(row: &[f32], epsilon: f64, rng: &mut R) -> usize {
+    if rng.gen::<f64>() < epsilon {
+        rng.gen_range(0..row.len())
+    } else {
+        greedy(row, rng)
+    }
 }
 
 #[inline]
@@ -86,11 +95,11 @@ impl Controller for QLearner {
     #[inline]
     fn act(&mut self, _cm: &Compiled, s: State, g: &mut Rng) -> Option<usize> {
         let row = s as usize * self.actions;
-        Some(if g.gen::<f64>() < self.epsilon {
-            g.gen_range(0..self.actions)
-        } else {
-            greedy(&self.q[row..row + self.actions], g)
-        })
+        Some(epsilon_greedy(
+            &self.q[row..row + self.actions],
+            self.epsilon,
+            g,
+        ))
     }
 
     #[inline]
@@ -136,16 +145,7 @@ pub fn run(
         alpha: alpha as f32,
         epsilon: opts.epsilon,
     };
-    let mut g = rng(seed);
-    let mut episodes = Vec::new();
-    episode::run(
-        cm,
-        &mut learner,
-        &mut g,
-        Limits::steps(opts.steps, opts.episode_cap),
-        |e| episodes.push(record(run, e)),
-        progress,
-    )?;
+    let episodes = flat_episodes(cm, &mut learner, (run, seed), opts, progress)?;
     let entries = learner.q.len();
     Ok(RunResult {
         episodes,

@@ -191,6 +191,28 @@ impl Method {
     }
 }
 
+/// Every episode of run `run` of a flat learner: `controller` through the
+/// one episode loop, seeded with `seed`, for the steps and cap of `opts`.
+pub(crate) fn flat_episodes(
+    cm: &Compiled,
+    controller: &mut impl crate::episode::Controller,
+    (run, seed): (u32, u64),
+    opts: &LearnOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Episode>, Error> {
+    let mut g = crate::model::rng(seed);
+    let mut episodes = Vec::new();
+    crate::episode::run(
+        cm,
+        controller,
+        &mut g,
+        crate::episode::Limits::steps(opts.steps, opts.episode_cap),
+        |e| episodes.push(record(run, e)),
+        progress,
+    )?;
+    Ok(episodes)
+}
+
 /// The episode of run `run` that the episode loop reported.
 pub(crate) fn record(run: u32, e: EpisodeEnd) -> Episode {
     Episode {

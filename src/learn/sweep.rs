@@ -26,14 +26,13 @@
 
 use std::collections::BinaryHeap;
 
-use rand::Rng as _;
 use smallvec::SmallVec;
 
-use super::flat::greedy;
-use super::{record, LearnOptions, RunResult};
-use crate::episode::{self, Controller, Limits};
+use super::flat::epsilon_greedy;
+use super::{flat_episodes, LearnOptions, RunResult};
+use crate::episode::Controller;
 use crate::error::Error;
-use crate::model::{rng, Compiled, Rng, State, Transition};
+use crate::model::{Compiled, Rng, State, Transition};
 
 /// The next "state" of an outcome that ended the episode.
 const END: u32 = u32::MAX;
@@ -109,14 +108,13 @@ impl Sweeper {
         let s = p / self.actions;
         let row = &self.q[s * self.actions..(s + 1) * self.actions];
         let v = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        if (v - self.v[s]).abs() > THETA {
-            self.v[s] = v;
+        let changed = (v - self.v[s]).abs() > THETA;
+        self.v[s] = v;
+        if changed {
             for k in 0..self.preds[s].len() {
                 let pred = self.preds[s][k] as usize;
                 self.queue(pred);
             }
-        } else {
-            self.v[s] = v;
         }
     }
 }
@@ -125,11 +123,11 @@ impl Controller for Sweeper {
     #[inline]
     fn act(&mut self, _cm: &Compiled, s: State, g: &mut Rng) -> Option<usize> {
         let row = s as usize * self.actions;
-        Some(if g.gen::<f64>() < self.epsilon {
-            g.gen_range(0..self.actions)
-        } else {
-            greedy(&self.q[row..row + self.actions], g)
-        })
+        Some(epsilon_greedy(
+            &self.q[row..row + self.actions],
+            self.epsilon,
+            g,
+        ))
     }
 
     fn observe(&mut self, _cm: &Compiled, s: State, a: usize, t: &Transition) {
@@ -208,16 +206,7 @@ pub fn run(
         waiting: 0,
         heap: BinaryHeap::new(),
     };
-    let mut g = rng(seed);
-    let mut episodes = Vec::new();
-    episode::run(
-        cm,
-        &mut learner,
-        &mut g,
-        Limits::steps(opts.steps, opts.episode_cap),
-        |e| episodes.push(record(run, e)),
-        progress,
-    )?;
+    let episodes = flat_episodes(cm, &mut learner, (run, seed), opts, progress)?;
     let seen = learner.model.iter().filter(|m| m.samples > 0).count();
     let transitions: usize = learner.model.iter().map(|m| m.outcomes.len()).sum();
     Ok(RunResult {
