@@ -94,7 +94,7 @@ impl Env {
                 Some((None, _)) => Err(Vec::new()),
                 None => {
                     let names: Vec<&String> = self.consts.keys().collect();
-                    let help = match super::suggest(&id.name, names.into_iter()) {
+                    let help = match crate::diagnostics::suggest(&id.name, names.into_iter()) {
                         Some(s) => format!("did you mean `{s}`?"),
                         None => {
                             "declare it above its first use with `const NAME = VALUE`".to_string()

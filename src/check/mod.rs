@@ -19,7 +19,7 @@ use std::collections::HashMap;
 
 use miette::SourceSpan;
 
-use crate::diagnostics::Error;
+use crate::diagnostics::{suggest, Error};
 use crate::model::{
     self as model, Action, ActionKind, Clause, Cond, Goal, Grid, Model, Object, Placement, Slip,
     Start, Value, Variable, VariableKind,
@@ -1962,48 +1962,4 @@ fn quote_list(names: &[String]) -> String {
         parts.push("…".to_string());
     }
     parts.join(", ")
-}
-
-/// The candidate closest to `name`, if it is close enough to be a typo.
-/// Names longer than [`MAX_SUGGESTED`] characters get no suggestion, and
-/// candidates whose length differs by more than the allowed distance are
-/// skipped, so that many unknown names against many candidates stay cheap.
-pub(crate) fn suggest<'c>(
-    name: &str,
-    candidates: impl Iterator<Item = &'c String>,
-) -> Option<String> {
-    let len = name.chars().count();
-    if len > MAX_SUGGESTED {
-        return None;
-    }
-    let limit = len.div_ceil(3);
-    candidates
-        .filter(|c| c.len().abs_diff(len) <= limit && c.len() <= 4 * MAX_SUGGESTED)
-        .map(|c| (edit_distance(name, c), c))
-        .filter(|(d, _)| *d <= limit)
-        .min_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(b.1)))
-        .map(|(_, c)| c.clone())
-}
-
-/// The longest name [`suggest`] looks for a near miss of.
-const MAX_SUGGESTED: usize = 32;
-
-/// Levenshtein distance.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = if ca == cb {
-                prev
-            } else {
-                1 + prev.min(row[j]).min(row[j + 1])
-            };
-            prev = cur;
-        }
-    }
-    row[b.len()]
 }

@@ -439,7 +439,9 @@ impl Gen {
     /// misspelt grid (`var light : full | calm` beside `grid hall`).
     fn first_value(&mut self) -> String {
         let grids: Vec<String> = self.grids.iter().map(|g| g.name.clone()).collect();
-        self.fresh_where(VALUES, |n| crate::check::suggest(n, grids.iter()).is_none())
+        self.fresh_where(VALUES, |n| {
+            crate::diagnostics::suggest(n, grids.iter()).is_none()
+        })
     }
 
     /// A name from `pool` that `keep` accepts and is not used yet (with a
@@ -939,7 +941,7 @@ impl Gen {
         let grids: Vec<String> = self.grids.iter().map(|g| g.name.clone()).collect();
         match values
             .iter()
-            .position(|n| crate::check::suggest(n, grids.iter()).is_none())
+            .position(|n| crate::diagnostics::suggest(n, grids.iter()).is_none())
         {
             Some(k) => values.swap(0, k),
             None => values[0] = self.first_value(),
