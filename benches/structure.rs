@@ -12,7 +12,7 @@ use common::breakfast;
 use criterion::{criterion_group, criterion_main, Criterion};
 use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
 use porl::model::DEFAULT_STATE_LIMIT;
-use porl::solve::RegionModels;
+use porl::subtasks::RegionModels;
 
 fn bench(c: &mut Criterion) {
     let cm = breakfast();

@@ -16,6 +16,8 @@ pub mod numeric;
 pub mod progress;
 pub mod render;
 pub mod solve;
+pub mod subtasks;
+pub mod symbolic;
 
 pub use check::{group, ENUMERATION_LIMIT};
 pub use decompose::{decompose, Choice, Hierarchy};

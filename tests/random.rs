@@ -8,7 +8,7 @@ mod common;
 use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
 use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
 use porl::render::render_json;
-use porl::solve::RegionModels;
+use porl::subtasks::RegionModels;
 
 use common::compare;
 

@@ -8,7 +8,7 @@ use common::compare;
 use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
 use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
 use porl::render::render_json;
-use porl::solve::RegionModels;
+use porl::subtasks::RegionModels;
 
 /// The hierarchy JSON without the line that says how it was found.
 fn json_without_discovery(cm: &Compiled, choice: Choice) -> serde_json::Value {

@@ -7,7 +7,6 @@
 
 mod evidence;
 mod exact;
-mod regions;
 mod sample;
 pub(crate) mod scc;
 mod structure;
@@ -19,10 +18,9 @@ use smallvec::SmallVec;
 
 pub use evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 pub use exact::discover_exact;
-pub use regions::{tolerated_goals, Slot, SubtaskRules};
 pub use sample::{default_explore_steps, discover_sampled, SampleOptions};
 pub use sample::{discover_sampled_with_models, PairModel, VarModels};
-pub use structure::{discover_structure, Rules};
+pub use structure::discover_structure;
 
 use crate::error::Error;
 use crate::model::{Compiled, Placement, State, Value};
@@ -368,9 +366,11 @@ fn abstract_tuples(cm: &Compiled, projections: &[Projection]) -> Vec<Vec<usize>>
         // Goal states act on nothing (spec §1, §5): a tuple needs a valid
         // non-terminal state, which the rules' decision diagrams answer
         // without reading the tuple's states.
-        let rules = Rules::new(cm);
+        let rules = crate::symbolic::Rules::new(cm);
+        let region_of: Vec<&[Option<usize>]> =
+            projections.iter().map(|p| p.region_of.as_slice()).collect();
         let mut cache = std::collections::HashMap::new();
-        tuples.retain(|t| rules.tuple_acts(projections, t, &mut cache));
+        tuples.retain(|t| rules.tuple_acts(&region_of, t, &mut cache));
     }
     tuples
 }

@@ -383,6 +383,25 @@ impl Model {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
+    /// Per goal: may a subtask step into it? Only where ending the episode
+    /// there is at least as good as any way of going on: no step can earn a
+    /// positive reward (the step reward and every outcome's reward are at
+    /// most 0), and the goal's reward is the largest any episode can end
+    /// with (every goal's, and the exit reward where a grid has a door).
+    /// Then a subtask that ends the task early only shortens the episode,
+    /// and its value is a lower estimate of what the policy earns.
+    /// Elsewhere (a hole of FrozenLake beside a goal worth more, or a
+    /// domain that pays on the way) stepping into a goal state bars the
+    /// action, as spec §9 says.
+    pub fn tolerated_goals(&self) -> Vec<bool> {
+        let pays = self.some_step_pays();
+        let best = self.best_ending();
+        self.goals
+            .iter()
+            .map(|g| !pays && g.reward >= best)
+            .collect()
+    }
+
     /// An upper bound of any episode's return, where one is known from the
     /// rules alone: when no step that goes on pays a positive reward, the
     /// best an episode can end with (a goal's or the exit reward, or a

@@ -10,9 +10,7 @@ pub mod policy_file;
 pub mod ssp;
 
 pub use flat::{solve_flat, solve_flat_with_progress, FlatModel, FlatSolution};
-pub use hier::{
-    solve_hierarchical, solve_hierarchical_with_progress, HierarchicalSolution, RegionModels,
-};
+pub use hier::{solve_hierarchical, solve_hierarchical_with_progress, HierarchicalSolution};
 pub use policy::{HierarchicalPolicy, Pick, Runner, SubtaskKey, SubtaskPolicy};
 pub use policy_file::PolicyFile;
 pub use ssp::{solve, solve_with_progress, SolveOptions, Ssp, SspBuilder, SspSolution, GOAL};

@@ -1,9 +1,10 @@
 //! Comparing what two discovery paths found: evidence pair by pair, and
 //! region models slot by slot.
 
-use porl::decompose::{Evidence, Slot};
+use porl::decompose::Evidence;
 use porl::model::Compiled;
-use porl::solve::RegionModels;
+use porl::subtasks::RegionModels;
+use porl::subtasks::Slot;
 
 /// The first difference between two evidences, if any: seen, stationarity
 /// (where seen), next values, exit sets and change sets, as sets.

@@ -6,7 +6,7 @@
 //! the valid non-terminal states with `s^i = u`, every other variable in
 //! its region of `A`, and (when `u ≠ target`) in which putting
 //! `s^i = target` does not enter a goal state. These are exactly the states
-//! that the reference reading ([`crate::solve::RegionModels::analyse`])
+//! that the reference reading ([`super::RegionModels::analyse`])
 //! visits, as one decision diagram `C`. An action is then judged per
 //! *case* of its rules, never per state:
 //!
@@ -21,7 +21,7 @@
 //!
 //! Rewards are the step reward and the effect's reward: a step into a goal
 //! state is tolerated without the goal's reward where the goal is one of
-//! [`tolerated_goals`] (see [`crate::solve`]'s hierarchical module docs),
+//! [`crate::model::Model::tolerated_goals`] (see the module docs of [`super`]),
 //! so the goal never changes what a slot holds; a step that may enter any
 //! other goal state bars the action, as the spec's rule says.
 
@@ -31,82 +31,10 @@ use std::collections::HashMap;
 use biodivine_lib_bdd::Bdd;
 use smallvec::SmallVec;
 
-use super::structure::{add_mass, Rules};
-use super::Hierarchy;
+use super::Slot;
+use crate::decompose::Hierarchy;
 use crate::model::{ActionKind, Step, Value};
-use crate::numeric::{same_dist, SAME};
-
-/// Per goal: may a subtask step into it? Only where ending the episode
-/// there is at least as good as any way of going on: no step can earn a
-/// positive reward (the step reward and every outcome's reward are at most
-/// 0), and the goal's reward is the largest any episode can end with (every
-/// goal's, and the exit reward where a grid has a door). Then a subtask
-/// that ends the task early only shortens the episode, and its value is a
-/// lower estimate of what the policy earns. Elsewhere (a hole of
-/// FrozenLake beside a goal worth more, or a domain that pays on the way)
-/// stepping into a goal state bars the action, as spec §9 says.
-pub fn tolerated_goals(cm: &crate::model::Compiled) -> Vec<bool> {
-    let m = &cm.model;
-    let pays = m.some_step_pays();
-    let best = m.best_ending();
-    m.goals.iter().map(|g| !pays && g.reward >= best).collect()
-}
-
-/// What is known of one projected pair `(u, a)` of variable `i` at an
-/// abstract state (spec §9).
-#[derive(Clone, Debug, PartialEq)]
-pub enum Slot {
-    /// No context seen.
-    Unseen,
-    /// Allowed so far, with this expected reward and projected distribution.
-    Allowed {
-        reward: f64,
-        dist: SmallVec<[(Value, f64); 4]>,
-    },
-    /// Not allowed: changes another variable, terminates or leaves the
-    /// region in some context.
-    Barred,
-    /// Not allowed: otherwise fine, but what it does depends on the context.
-    Varies,
-}
-
-impl Slot {
-    /// The slot of two sets of contexts together.
-    pub fn merge(self, other: Slot) -> Slot {
-        match (self, other) {
-            (Slot::Barred, _) | (_, Slot::Barred) => Slot::Barred,
-            (Slot::Varies, _) | (_, Slot::Varies) => Slot::Varies,
-            (Slot::Unseen, x) | (x, Slot::Unseen) => x,
-            (
-                Slot::Allowed {
-                    reward: r1,
-                    dist: d1,
-                },
-                Slot::Allowed {
-                    reward: r2,
-                    dist: d2,
-                },
-            ) => {
-                if (r1 - r2).abs() <= SAME && same_dist(&d1, &d2) {
-                    Slot::Allowed {
-                        reward: r1,
-                        dist: d1,
-                    }
-                } else {
-                    Slot::Varies
-                }
-            }
-        }
-    }
-
-    /// Allowed, staying at `u` with reward `reward`.
-    fn stay(u: Value, reward: f64) -> Slot {
-        Slot::Allowed {
-            reward,
-            dist: smallvec::smallvec![(u, 1.0)],
-        }
-    }
-}
+use crate::symbolic::{add_mass, Rules};
 
 /// The decision diagrams one subtask analysis reuses.
 pub struct SubtaskRules<'r, 'a> {
@@ -129,7 +57,7 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
             match &action.kind {
                 ActionKind::Rule { clauses } => {
                     let guards: Vec<Bdd> = clauses.iter().map(|c| rules.cond(&c.guard)).collect();
-                    cases.push(Some(super::structure::cases(rules.vars(), &guards)));
+                    cases.push(Some(crate::symbolic::cases(rules.vars(), &guards)));
                     stays.push(None);
                 }
                 ActionKind::Move { object, .. } => {
