@@ -149,7 +149,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("discover_exact", |b| {
         b.iter(|| {
             one.install(|| {
-                let ev = porl::decompose::discover_exact(&cm, u64::MAX, &|_| {})
+                let ev = porl::decompose::discover_exact(&cm, &porl::Context::unlimited())
                     .expect("breakfast is small enough");
                 assert_eq!(
                     ev.how,

@@ -9,6 +9,7 @@ mod common;
 use common::breakfast;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use porl::learn::LearnOptions;
+use porl::Context;
 use rand::Rng;
 
 const STEPS: u64 = 2_000_000;
@@ -46,14 +47,20 @@ fn bench(c: &mut Criterion) {
         explore_steps: 0,
         root_alpha: 0.1,
         strict_subtasks: false,
-        max_states: porl::model::DEFAULT_STATE_LIMIT,
     };
     group.bench_function(BenchmarkId::new("flat_q_learning", STEPS), |b| {
         b.iter(|| {
-            porl::learn::flat::run(&cm, (0.1, porl::learn::Init::Zero), 0, 7, &opts, &|_| {})
-                .expect("fits")
-                .episodes
-                .len()
+            porl::learn::flat::run(
+                &cm,
+                (0.1, porl::learn::Init::Zero),
+                0,
+                7,
+                &opts,
+                &Context::default(),
+            )
+            .expect("fits")
+            .episodes
+            .len()
         })
     });
     group.finish();

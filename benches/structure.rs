@@ -11,25 +11,25 @@ mod common;
 use common::breakfast;
 use criterion::{criterion_group, criterion_main, Criterion};
 use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
-use porl::model::DEFAULT_STATE_LIMIT;
 use porl::subtasks::RegionModels;
+use porl::Context;
 
 fn bench(c: &mut Criterion) {
     let cm = breakfast();
-    let h = decompose(&cm, Choice::Structure, DEFAULT_STATE_LIMIT).expect("decomposes");
+    let h = decompose(&cm, Choice::Structure, &Context::default()).expect("decomposes");
     let mut group = c.benchmark_group("breakfast_discovery");
     group.sample_size(10);
     group.bench_function("evidence_exact", |b| {
-        b.iter(|| discover_exact(&cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("fits"))
+        b.iter(|| discover_exact(&cm, &Context::default()).expect("fits"))
     });
     group.bench_function("evidence_structure", |b| {
-        b.iter(|| discover_structure(&cm).expect("from the rules"))
+        b.iter(|| discover_structure(&cm, &Context::default()).expect("from the rules"))
     });
     group.bench_function("region_models_analyse", |b| {
-        b.iter(|| RegionModels::analyse(&cm, &h, DEFAULT_STATE_LIMIT).expect("fits"))
+        b.iter(|| RegionModels::analyse(&cm, &h, &Context::default()).expect("fits"))
     });
     group.bench_function("region_models_from_rules", |b| {
-        b.iter(|| RegionModels::from_rules(&cm, &h).expect("from the rules"))
+        b.iter(|| RegionModels::from_rules(&cm, &h, &Context::default()).expect("from the rules"))
     });
     group.finish();
 }

@@ -49,11 +49,13 @@ pub struct DomainArgs {
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, f64)>,
     /// The most states a command may enumerate.
-    #[arg(long, value_name = "N", default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
+    #[arg(long, value_name = "N", default_value_t = porl::context::DEFAULT_STATE_LIMIT)]
     pub max_states: u64,
-    /// The most memory a stage's tables may take: bytes, or with K, M, G, T.
-    #[arg(long, value_name = "BYTES", default_value = "8G", value_parser = parse_bytes)]
-    pub max_memory: u64,
+    /// The most memory a stage's tables may take: bytes, or with K, M, G, T
+    /// [default: three quarters of the machine's memory, its cgroup limit or
+    /// its address-space limit, whichever is smallest].
+    #[arg(long, value_name = "BYTES", value_parser = parse_bytes)]
+    pub max_memory: Option<u64>,
 }
 
 /// `123`, `64K`, `512M`, `8G`, `1T` (powers of 1024).
@@ -173,6 +175,18 @@ pub enum DiscoveryArg {
     Structure,
 }
 
+impl DiscoveryArg {
+    /// The library's name of the path ([`porl::decompose::Choice::NAMES`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            DiscoveryArg::Auto => "auto",
+            DiscoveryArg::Exact => "exact",
+            DiscoveryArg::Sample => "sample",
+            DiscoveryArg::Structure => "structure",
+        }
+    }
+}
+
 /// Options of the discovery.
 #[derive(Args, Debug, Clone)]
 pub struct DiscoveryArgs {
@@ -219,11 +233,13 @@ pub struct StatsArgs {
     /// Override a constant in every file: `--set slip=0`.
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, f64)>,
-    #[arg(long, default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
+    #[arg(long, default_value_t = porl::context::DEFAULT_STATE_LIMIT)]
     pub max_states: u64,
-    /// The most memory a stage's tables may take: bytes, or with K, M, G, T.
-    #[arg(long, value_name = "BYTES", default_value = "8G", value_parser = parse_bytes)]
-    pub max_memory: u64,
+    /// The most memory a stage's tables may take: bytes, or with K, M, G, T
+    /// [default: three quarters of the machine's memory, its cgroup limit or
+    /// its address-space limit, whichever is smallest].
+    #[arg(long, value_name = "BYTES", value_parser = parse_bytes)]
+    pub max_memory: Option<u64>,
     #[command(flatten)]
     pub discovery: DiscoveryArgs,
     #[arg(long, value_enum, default_value_t = StatsFormat::Text)]
@@ -412,7 +428,7 @@ pub struct ScalingArgs {
     #[arg(long, value_name = "OUT.svg")]
     pub svg: Option<PathBuf>,
     /// The most states the exact analysis may enumerate.
-    #[arg(long, default_value_t = porl::model::DEFAULT_STATE_LIMIT)]
+    #[arg(long, default_value_t = porl::context::DEFAULT_STATE_LIMIT)]
     pub max_states: u64,
     #[arg(long, value_enum, default_value_t = StatsFormat::Text)]
     pub format: StatsFormat,

@@ -10,6 +10,7 @@
 //! run ends when its step budget or its episode count is spent; an episode
 //! still open then is not reported.
 
+use crate::context::Context;
 use crate::error::Error;
 use crate::model::{Compiled, Rng, State, Transition};
 
@@ -58,6 +59,47 @@ pub struct EpisodeEnd {
     pub end: End,
 }
 
+/// The returns of many episodes, kept as running moments (Welford's
+/// update), so that their memory does not grow with the episodes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Returns {
+    /// Episodes seen.
+    pub episodes: u64,
+    /// Episodes that did not end by a terminal transition (cut or stuck).
+    pub unfinished: u64,
+    /// Mean return.
+    pub mean: f64,
+    /// Sum of squared deviations from the mean.
+    m2: f64,
+}
+
+impl Returns {
+    /// Count one more episode.
+    pub fn add(&mut self, e: &EpisodeEnd) {
+        self.episodes += 1;
+        if e.end != End::Terminal {
+            self.unfinished += 1;
+        }
+        let d = e.ret - self.mean;
+        self.mean += d / self.episodes as f64;
+        self.m2 += d * (e.ret - self.mean);
+    }
+
+    /// The sample variance of the returns (0 below two episodes).
+    pub fn variance(&self) -> f64 {
+        if self.episodes < 2 {
+            0.0
+        } else {
+            self.m2 / (self.episodes - 1) as f64
+        }
+    }
+
+    /// Half the width of the normal 95% confidence interval of the mean.
+    pub fn half_width_95(&self) -> f64 {
+        1.96 * (self.variance() / self.episodes.max(1) as f64).sqrt()
+    }
+}
+
 /// When a run stops.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {
@@ -104,15 +146,15 @@ pub struct Summary {
 }
 
 /// Run episodes of `ctl` on `cm` from the start distribution until `limits`
-/// are reached, telling `on_end` of every finished episode and `progress` of
-/// primitive steps in batches of [`PROGRESS_EVERY`].
+/// are reached, telling `on_end` of every finished episode and the context's
+/// progress of primitive steps in batches of [`PROGRESS_EVERY`].
 pub fn run<C: Controller + ?Sized>(
     cm: &Compiled,
     ctl: &mut C,
     rng: &mut Rng,
     limits: Limits,
     on_end: impl FnMut(EpisodeEnd),
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<Summary, Error> {
     run_from(
         cm,
@@ -121,7 +163,7 @@ pub fn run<C: Controller + ?Sized>(
         limits,
         |cm, g| cm.sample_start(g),
         on_end,
-        progress,
+        ctx,
     )
 }
 
@@ -133,8 +175,9 @@ pub fn run_from<C: Controller + ?Sized>(
     limits: Limits,
     mut start: impl FnMut(&Compiled, &mut Rng) -> Option<State>,
     mut on_end: impl FnMut(EpisodeEnd),
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<Summary, Error> {
+    let progress = ctx.progress();
     let mut sum = Summary::default();
     let mut reported = 0u64;
     if limits.steps == 0 || limits.episodes == 0 {
@@ -156,17 +199,14 @@ pub fn run_from<C: Controller + ?Sized>(
                 ret += t.reward;
                 length += 1;
                 if sum.steps - reported >= PROGRESS_EVERY {
-                    progress(sum.steps - reported);
+                    progress.advance(sum.steps - reported);
                     reported = sum.steps;
                 }
-                match (t.terminal, t.next) {
-                    (false, Some(n)) if length < limits.episode_cap => {
-                        s = n;
-                        None
-                    }
-                    (false, Some(_)) => Some(End::Cut),
-                    _ => Some(End::Terminal),
+                let end = ending(&t, length, limits.episode_cap);
+                if let (None, Some(n)) = (end, t.next) {
+                    s = n;
                 }
+                end
             }
         };
         if let Some(end) = end {
@@ -189,8 +229,176 @@ pub fn run_from<C: Controller + ?Sized>(
             break;
         }
     }
-    progress(sum.steps - reported);
+    progress.advance(sum.steps - reported);
     Ok(sum)
+}
+
+/// How a step of an episode's `length`-th primitive step ends it, under a
+/// cap of `cap` steps: the one rule of the loop and of [`Stepper`]. A
+/// terminal transition, or one that leaves the state space through a
+/// door, ends it ([`End::Terminal`]); reaching the cap cuts it.
+fn ending(t: &Transition, length: u64, cap: u64) -> Option<End> {
+    match (t.terminal, t.next) {
+        (false, Some(_)) if length < cap => None,
+        (false, Some(_)) => Some(End::Cut),
+        _ => Some(End::Terminal),
+    }
+}
+
+/// One episode stepped from outside (a Gymnasium environment), under the
+/// episode loop's rules: a start from [`Compiled::sample_start`], steps by
+/// [`Compiled::step`], the end by the same rule as [`run`], and a state that
+/// stays where it is after the episode ended (through a door the object
+/// leaves, and the state is the last one inside).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Stepper {
+    /// The current state.
+    pub state: State,
+    /// Primitive steps of this episode.
+    pub steps: u64,
+    /// The last step ended the episode: the state is absorbing until a
+    /// reset.
+    pub terminated: bool,
+    /// Steps after which an episode is cut (truncated, not terminated).
+    pub cap: u64,
+}
+
+/// What one step of a [`Stepper`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    pub reward: f64,
+    /// The episode ended by a terminal transition or a door.
+    pub terminated: bool,
+    /// The episode reached its cap.
+    pub truncated: bool,
+}
+
+impl Stepper {
+    /// A stepper whose episodes are cut after `max_steps` steps, or after
+    /// the domain's `limit N steps`, or never.
+    pub fn new(cm: &Compiled, max_steps: Option<u64>) -> Stepper {
+        Stepper {
+            state: 0,
+            steps: 0,
+            terminated: false,
+            cap: max_steps.or(cm.model.time_limit).unwrap_or(u64::MAX),
+        }
+    }
+
+    /// A new episode from the start distribution.
+    pub fn reset<R: rand::Rng + ?Sized>(
+        &mut self,
+        cm: &Compiled,
+        rng: &mut R,
+    ) -> Result<State, crate::diagnostics::Error> {
+        let s = cm.sample_start(rng).ok_or_else(|| cm.no_start_found())?;
+        *self = Stepper {
+            state: s,
+            steps: 0,
+            terminated: false,
+            cap: self.cap,
+        };
+        Ok(s)
+    }
+
+    /// Put the episode in valid state `state` (its steps go on).
+    pub fn put(&mut self, cm: &Compiled, state: State) {
+        self.state = state;
+        self.terminated = cm.is_terminal(state);
+    }
+
+    /// One step of `action`. After the end, the state stays and the step
+    /// pays nothing.
+    pub fn step<R: rand::Rng + ?Sized>(
+        &mut self,
+        cm: &Compiled,
+        action: usize,
+        rng: &mut R,
+    ) -> StepOutcome {
+        if self.terminated {
+            return StepOutcome {
+                reward: 0.0,
+                terminated: true,
+                truncated: false,
+            };
+        }
+        let t = cm.step(self.state, action, rng);
+        self.steps += 1;
+        if let Some(n) = t.next {
+            self.state = n;
+        }
+        let end = ending(&t, self.steps, self.cap);
+        self.terminated = end == Some(End::Terminal);
+        StepOutcome {
+            reward: t.reward,
+            terminated: self.terminated,
+            truncated: end == Some(End::Cut),
+        }
+    }
+}
+
+/// What `porl simulate` reports: random-policy episodes over a step budget.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SimulateReport {
+    /// The step budget and the seed.
+    pub steps: u64,
+    pub seed: u64,
+    /// The cap of an episode, if any.
+    pub cap: Option<u64>,
+    /// Episodes that ended by a terminal transition, and their returns and
+    /// lengths summed.
+    pub completed: u64,
+    pub return_sum: f64,
+    pub length_sum: u64,
+    /// Episodes cut by the cap or stuck.
+    pub truncated: u64,
+    /// Steps of the episode still open when the budget ran out.
+    pub open_steps: u64,
+    /// Seconds of the run.
+    pub secs: f64,
+}
+
+/// Random-policy episodes of `cm` for `steps` primitive steps, seeded with
+/// `seed`, each cut after `cap` steps (by default the domain's `limit N
+/// steps`). Fails with `porl::no_start_found` when no start can be drawn.
+pub fn simulate(
+    cm: &Compiled,
+    steps: u64,
+    cap: Option<u64>,
+    seed: u64,
+    ctx: &Context,
+) -> Result<SimulateReport, crate::diagnostics::Error> {
+    // Say what the random start draws found before any episode runs.
+    cm.sample_start(&mut crate::model::rng(0))
+        .ok_or_else(|| cm.no_start_found())?;
+    let cap = cap.or(cm.model.time_limit);
+    let mut r = SimulateReport {
+        steps,
+        seed,
+        cap,
+        ..SimulateReport::default()
+    };
+    let mut ended_len = 0;
+    let t0 = std::time::Instant::now();
+    let limits = Limits::steps(steps, cap.unwrap_or(u64::MAX));
+    let mut rng = crate::model::rng(seed);
+    let on_end = |e: EpisodeEnd| {
+        ended_len += e.length;
+        match e.end {
+            End::Terminal => {
+                r.completed += 1;
+                r.return_sum += e.ret;
+                r.length_sum += e.length;
+            }
+            End::Cut | End::Stuck => r.truncated += 1,
+        }
+    };
+    // The start was drawn above: the loop cannot fail to find one.
+    let done = run(cm, &mut RandomController, &mut rng, limits, on_end, ctx)
+        .map_err(|_| cm.no_start_found())?;
+    r.open_steps = done.steps - ended_len;
+    r.secs = t0.elapsed().as_secs_f64();
+    Ok(r)
 }
 
 /// Uniformly random actions: the policy of `porl simulate`.

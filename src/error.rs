@@ -5,8 +5,6 @@
 use miette::Diagnostic;
 use thiserror::Error as ThisError;
 
-use crate::model::{Compiled, LimitExceeded};
-
 /// Why a stage after the front end could not finish.
 #[derive(Debug, ThisError, Diagnostic)]
 pub enum Error {
@@ -157,20 +155,6 @@ pub enum Error {
     },
 }
 
-impl Error {
-    /// Fail unless `bytes` for `what` fit the memory budget of `cm`.
-    pub fn check_memory(cm: &Compiled, what: &str, bytes: u128) -> Result<(), Error> {
-        if bytes > cm.memory_budget as u128 {
-            return Err(Error::MemoryBudget {
-                what: what.to_string(),
-                needed: bytes,
-                budget: cm.memory_budget,
-            });
-        }
-        Ok(())
-    }
-}
-
 /// Bytes in a readable unit: `3.2 GiB`.
 pub fn bytes(n: u128) -> String {
     let units = ["bytes", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
@@ -184,15 +168,6 @@ pub fn bytes(n: u128) -> String {
         format!("{n} bytes")
     } else {
         format!("{x:.1} {}", units[k])
-    }
-}
-
-impl From<LimitExceeded> for Error {
-    fn from(e: LimitExceeded) -> Error {
-        Error::StateLimit {
-            size: e.size,
-            limit: e.limit,
-        }
     }
 }
 

@@ -1,8 +1,9 @@
 //! Progress of long work, told to the caller: the library never prints.
 //!
-//! There is one mechanism. Long work takes a `&dyn Progress` (or, where it
-//! only counts, a `&(dyn Fn(u64) + Sync)`: every such closure is a
-//! [`Progress`]) and tells it of the units of work done, in batches. Work
+//! There is one mechanism. Long work reads a `&dyn Progress` from its run
+//! context ([`crate::context::Context::progress`]) and tells it of the units
+//! of work done, in batches (every `Fn(u64) + Sync` closure is a
+//! [`Progress`] that only counts). Work
 //! made of several passes announces each with [`Progress::phase`] and the
 //! units it expects; where the end is not known in advance (value iteration
 //! stops when it converges), the expected total is an estimate that
@@ -39,6 +40,18 @@ pub struct Quiet;
 
 impl Progress for Quiet {
     fn advance(&self, _: u64) {}
+}
+
+/// Progress that only counts into another's current phase: for work done
+/// in parallel pieces inside one phase (the runs of a learning session),
+/// whose own phases would restart the shared bar.
+#[derive(Clone, Copy)]
+pub struct Steps<'a>(pub &'a dyn Progress);
+
+impl Progress for Steps<'_> {
+    fn advance(&self, n: u64) {
+        self.0.advance(n);
+    }
 }
 
 /// The total sweeps that value iteration at `sweeps` sweeps, with Bellman

@@ -173,7 +173,8 @@ fn the_library_uses_no_command_line_dependency() {
 
 /// Every error the library or the CLI can give is a diagnostic with a
 /// `porl::` code: in every file that derives `Diagnostic`, each `#[error]`
-/// variant carries `code(porl::…)` before its name.
+/// variant carries `code(porl::…)` before its name, or forwards a coded
+/// error (`diagnostic(transparent)`).
 #[test]
 fn every_error_variant_has_a_porl_code() {
     let root = src();
@@ -193,7 +194,8 @@ fn every_error_variant_has_a_porl_code() {
             let mut coded = false;
             while j < lines.len() {
                 let l = lines[j].trim_start();
-                coded |= l.contains("code(porl::");
+                // A transparent variant wraps an error that has its own code.
+                coded |= l.contains("code(porl::") || l.contains("diagnostic(transparent)");
                 let attribute = l.starts_with('#')
                     || l.starts_with("code(")
                     || l.starts_with("help(")

@@ -11,10 +11,16 @@ use porl::decompose::{decompose, Choice, Hierarchy};
 use porl::model::Compiled;
 use porl::render::{context_state, draw_svg, PolicyOverlay};
 use porl::solve::{solve_hierarchical, HierarchicalPolicy, SolveOptions};
+use porl::Context;
 
 mod common;
 
 const LIMIT: u64 = 20_000_000;
+
+/// The run context of the tests: the state limit, the machine's memory.
+fn ctx() -> Context<'static> {
+    Context::default().with_max_states(LIMIT)
+}
 
 fn porl() -> Command {
     let mut cmd = Command::cargo_bin("porl").expect("the porl binary is built");
@@ -24,11 +30,11 @@ fn porl() -> Command {
 }
 
 fn hierarchy(cm: &Compiled) -> Hierarchy {
-    decompose(cm, Choice::Auto, LIMIT).expect("decomposes")
+    decompose(cm, Choice::Auto, &ctx()).expect("decomposes")
 }
 
 fn policy(cm: &Compiled, h: &Hierarchy) -> HierarchicalPolicy {
-    solve_hierarchical(cm, h, &SolveOptions::default())
+    solve_hierarchical(cm, h, &SolveOptions::default(), &Context::default())
         .expect("solves")
         .policy
 }
@@ -115,7 +121,7 @@ fn policies_draw_as_arrows_per_cell() {
                 .iter()
                 .map(|(a, b)| (a.to_string(), b.to_string()))
                 .collect();
-            let context = context_state(&cm, &pairs, LIMIT).expect("a context");
+            let context = context_state(&cm, &pairs, &ctx()).expect("a context");
             let overlay = PolicyOverlay {
                 policy: &p,
                 context,
@@ -129,7 +135,7 @@ fn policies_draw_as_arrows_per_cell() {
     let cm = common::load("maze_a");
     let h = hierarchy(&cm);
     let p = policy(&cm, &h);
-    let context = context_state(&cm, &[], LIMIT).expect("a context");
+    let context = context_state(&cm, &[], &ctx()).expect("a context");
     let svg = draw(
         &cm,
         &h,
@@ -153,9 +159,9 @@ fn policies_draw_as_arrows_per_cell() {
 fn contexts_are_named_values_and_bad_ones_are_refused() {
     let cm = common::load("breakfast");
     let start = cm.pinned_start().expect("breakfast starts in one state");
-    assert_eq!(context_state(&cm, &[], LIMIT).expect("default"), start);
+    assert_eq!(context_state(&cm, &[], &ctx()).expect("default"), start);
     let pair = |a: &str, b: &str| vec![(a.to_string(), b.to_string())];
-    let s = context_state(&cm, &pair("milk", "table"), LIMIT).expect("milk on the table");
+    let s = context_state(&cm, &pair("milk", "table"), &ctx()).expect("milk on the table");
     assert_eq!(cm.show(s), "(bowl=cupboard, milk=table, cereal=pantry)");
     for (pairs, says) in [
         (pair("spoon", "table"), "`spoon` is not a variable"),
@@ -171,7 +177,7 @@ fn contexts_are_named_values_and_bad_ones_are_refused() {
             "two values",
         ),
     ] {
-        let err = context_state(&cm, &pairs, LIMIT).unwrap_err();
+        let err = context_state(&cm, &pairs, &ctx()).unwrap_err();
         let code = miette::Diagnostic::code(&err).map(|c| c.to_string());
         assert_eq!(code.as_deref(), Some("porl::context"), "{err}");
         assert!(err.to_string().contains(says), "{err}");
@@ -182,7 +188,7 @@ fn contexts_are_named_values_and_bad_ones_are_refused() {
     let cm = common::load("maze_f");
     let mut pairs = pair("a", "0");
     pairs.extend(pair("b", "11"));
-    let err = context_state(&cm, &pairs, LIMIT).unwrap_err();
+    let err = context_state(&cm, &pairs, &ctx()).unwrap_err();
     assert!(err.to_string().contains("on no cell"), "{err}");
 }
 
@@ -222,7 +228,7 @@ fn docs_figures_are_current() {
             .iter()
             .map(|(a, b)| (a.to_string(), b.to_string()))
             .collect();
-        let context = context_state(&cm, &pairs, LIMIT).expect("a context");
+        let context = context_state(&cm, &pairs, &ctx()).expect("a context");
         let svg = draw(
             &cm,
             &h,

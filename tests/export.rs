@@ -6,10 +6,16 @@ use std::path::Path;
 
 use assert_cmd::Command;
 use porl::model::Compiled;
+use porl::Context;
 
 mod common;
 
 const LIMIT: u64 = 20_000_000;
+
+/// The run context of the tests: the state limit, the machine's memory.
+fn ctx() -> Context<'static> {
+    Context::default().with_max_states(LIMIT)
+}
 
 fn fixture(name: &str) -> Compiled {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -21,7 +27,7 @@ fn fixture(name: &str) -> Compiled {
 
 fn drn(cm: &Compiled) -> String {
     let mut out = Vec::new();
-    porl::export::write_drn(cm, LIMIT, &mut out, &|_| {}).expect("DRN export");
+    porl::export::write_drn(cm, &mut out, &ctx()).expect("DRN export");
     String::from_utf8(out).expect("UTF-8")
 }
 
@@ -70,7 +76,7 @@ fn breakfast_prism_is_small() {
 fn drn_counts_match_its_body() {
     let cm = fixture("rules");
     let text = drn(&cm);
-    let valid = cm.valid_states(LIMIT).expect("fits").len();
+    let valid = cm.valid_states(&ctx()).expect("fits").len();
     let field = |name: &str| -> usize {
         let mut lines = text.lines();
         lines.find(|l| *l == name).expect("the field");
@@ -143,15 +149,15 @@ fn size_estimates_are_close() {
         common::load("rooms_8"),
     ] {
         let mut json = Vec::new();
-        porl::export::write_flat_json(&cm, LIMIT, &mut json).expect("JSON");
+        porl::export::write_flat_json(&cm, &mut json, &ctx()).expect("JSON");
         let mut npz = Vec::new();
-        porl::export::write_npz(&cm, LIMIT, &mut npz, &|_| {}).expect("npz");
+        porl::export::write_npz(&cm, &mut npz, &ctx()).expect("npz");
         for (format, written) in [
             (Format::Json, json.len()),
             (Format::Drn, drn(&cm).len()),
             (Format::Npz, npz.len()),
         ] {
-            let said = estimate_size(&cm, format, LIMIT).expect("estimate") as f64;
+            let said = estimate_size(&cm, format, &ctx()).expect("estimate") as f64;
             let ratio = said / written as f64;
             assert!(
                 (0.85..1.15).contains(&ratio),
@@ -183,8 +189,9 @@ fn policy_file_names_region_values() {
     use porl::decompose::{decompose, Choice};
     use porl::solve::{solve_hierarchical, SolveOptions};
     let cm = fixture("rules");
-    let h = decompose(&cm, Choice::Exact, LIMIT).expect("decomposes");
-    let hs = solve_hierarchical(&cm, &h, &SolveOptions::default()).expect("solves");
+    let h = decompose(&cm, Choice::Exact, &ctx()).expect("decomposes");
+    let hs =
+        solve_hierarchical(&cm, &h, &SolveOptions::default(), &Context::default()).expect("solves");
     let file = hs.policy.to_file(&cm, &h);
     assert!(!file.subtasks.is_empty());
     let mut door = Vec::new();
@@ -203,7 +210,7 @@ fn policy_file_names_region_values() {
 /// The JSON export of `cm`, parsed.
 fn json(cm: &Compiled) -> serde_json::Value {
     let mut out = Vec::new();
-    porl::export::write_flat_json(cm, LIMIT, &mut out).expect("JSON export");
+    porl::export::write_flat_json(cm, &mut out, &ctx()).expect("JSON export");
     serde_json::from_slice(&out).expect("valid JSON")
 }
 
@@ -214,7 +221,7 @@ fn json(cm: &Compiled) -> serde_json::Value {
 /// `{p: 1, next: itself, reward: 0, terminal: true}`. Returns how many
 /// terminal outcomes enter a state, and how many leave through a door.
 fn check_outcome_contract(name: &str, cm: &Compiled, json: &serde_json::Value) -> (usize, usize) {
-    let states = cm.valid_states(LIMIT).expect("fits");
+    let states = cm.valid_states(&ctx()).expect("fits");
     let transitions = json["transitions"].as_array().expect("transitions");
     assert_eq!(transitions.len(), states.len() * cm.num_actions(), "{name}");
     let (mut entering, mut leaving) = (0, 0);

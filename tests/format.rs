@@ -65,7 +65,12 @@ fn dump(cm: &Compiled) -> (String, Vec<String>, Option<String>) {
     });
     let json = (porl::decompose::valid_count(cm) <= 50_000).then(|| {
         let mut out = Vec::new();
-        porl::export::write_flat_json(cm, 1 << 20, &mut out).expect("the export");
+        porl::export::write_flat_json(
+            cm,
+            &mut out,
+            &porl::Context::default().with_max_states(1 << 20),
+        )
+        .expect("the export");
         String::from_utf8(out).expect("UTF-8")
     });
     (without_spans(&format!("{:?}", cm.model)), warnings, json)

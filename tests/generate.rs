@@ -14,8 +14,9 @@ use rand_chacha::ChaCha8Rng;
 
 use porl::decompose::{decompose, Choice};
 use porl::generate::{random_domain, random_domain_with, tidy_domain, RandomOptions};
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
 use porl::render::render_text;
+use porl::Context;
 
 fn porl() -> Command {
     let mut cmd = Command::cargo_bin("porl").expect("the porl binary is built");
@@ -54,7 +55,7 @@ fn tidy_3_is_breakfast() {
     assert_eq!(tidy.space.len(), breakfast.space.len());
     assert_eq!(tidy.num_actions(), breakfast.num_actions());
     assert_eq!(tidy.pinned_start(), breakfast.pinned_start());
-    let h = decompose(&tidy, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition");
+    let h = decompose(&tidy, Choice::Exact, &Context::default()).expect("exact decomposition");
     assert_eq!(h.stats.total_entries, 11_730);
     let snapshot = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("snapshots/compile_text@breakfast.snap"),
@@ -196,7 +197,7 @@ fn every_random_domain_compiles_within_its_budget() {
         let cm = compile(&format!("random_{seed}.dom"), &src);
         assert!(cm.space.len() <= 4096, "seed {seed}: {}", cm.space.len());
         assert!(
-            cm.valid_states(4096)
+            cm.valid_states(&Context::default().with_max_states(4096))
                 .expect("small")
                 .iter()
                 .any(|&s| cm.starts_in(s)),
@@ -227,7 +228,10 @@ fn random_domains_keep_to_a_probability_floor() {
         let mut buf = Vec::new();
         for seed in seeds {
             let cm = compile("r.dom", &random_domain_with(seed, opts));
-            for s in cm.valid_states(4096).expect("small") {
+            for s in cm
+                .valid_states(&Context::default().with_max_states(4096))
+                .expect("small")
+            {
                 for a in 0..cm.num_actions() {
                     cm.outcomes_into(s, a, &mut buf);
                     least = buf.iter().map(|o| o.p).fold(least, f64::min);
@@ -690,7 +694,7 @@ fn exact_discovery_reads_random_domains() {
     let n = 300;
     for seed in 0..n {
         let cm = compile(&format!("random_{seed}.dom"), &random_domain(seed));
-        let h = decompose(&cm, Choice::Exact, DEFAULT_STATE_LIMIT)
+        let h = decompose(&cm, Choice::Exact, &Context::default())
             .unwrap_or_else(|e| panic!("seed {seed}: {e:?}"));
         several += u32::from(cm.num_vars() >= 2);
         subtasks += u32::from(!h.subtasks.is_empty());

@@ -9,10 +9,16 @@
 //! pass without checking; with it set, a Python that cannot run the
 //! harness fails them.
 
+use porl::Context;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 const LIMIT: u64 = 20_000_000;
+
+/// The run context of the tests: the state limit, the machine's memory.
+fn ctx() -> Context<'static> {
+    Context::default().with_max_states(LIMIT)
+}
 
 /// Each domain file, the environment it states and `gymnasium.make`'s
 /// keyword arguments. The fixtures are written in the language without
@@ -68,7 +74,7 @@ fn export(path: &str) -> serde_json::Value {
     let src = std::fs::read_to_string(root().join(path)).expect("domain reads");
     let cm = porl::compile(path, &src, &[]).unwrap_or_else(|e| panic!("{path} compiles: {e:?}"));
     let mut out = Vec::new();
-    porl::export::write_flat_json(&cm, LIMIT, &mut out).expect("JSON export");
+    porl::export::write_flat_json(&cm, &mut out, &ctx()).expect("JSON export");
     serde_json::from_slice(&out).expect("JSON")
 }
 

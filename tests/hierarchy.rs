@@ -12,16 +12,17 @@ use porl::baseline::hexq::{hexq, Hexq};
 use porl::decompose::{
     decompose, default_explore_steps, ChangedSet, Choice, Hierarchy, SampleOptions,
 };
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
 use porl::render::{render_dot, render_json, render_mta, render_text};
+use porl::Context;
 
 fn exact(cm: &Compiled) -> Hierarchy {
-    decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition")
+    decompose(cm, Choice::Exact, &Context::default()).expect("exact decomposition")
 }
 
 /// HEXQ's accounting beside the hierarchy `h` of `cm`.
 fn baseline(cm: &Compiled, h: &Hierarchy) -> Hexq {
-    hexq(cm, &h.projections, DEFAULT_STATE_LIMIT).expect("HEXQ fits")
+    hexq(cm, &h.projections, &Context::default()).expect("HEXQ fits")
 }
 
 /// Bundled domains small enough for every test here to be quick.
@@ -128,7 +129,7 @@ fn sampled_discovery_matches_exact_on_bundled_domains() {
         let cm = common::load(&name);
         let e = exact(&cm);
         let opts = SampleOptions::new(default_explore_steps(&cm), 0);
-        let s = decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled");
+        let s = decompose(&cm, Choice::Sample(opts), &Context::default()).expect("sampled");
         assert!(
             e.same_structure(&s),
             "{name}: sampled discovery differs from exact\n--- exact\n{}\n--- sampled\n{}",
@@ -145,7 +146,7 @@ fn a_tiny_exploration_budget_misses_structure() {
     let s = decompose(
         &cm,
         Choice::Sample(SampleOptions::new(200, 0)),
-        DEFAULT_STATE_LIMIT,
+        &Context::default(),
     )
     .expect("sampled");
     assert!(!exact(&cm).same_structure(&s));
@@ -222,7 +223,7 @@ fn breakfast_has_two_abstract_states_and_eats_first() {
 fn breakfast_sampled_matches_exact() {
     let cm = common::load("breakfast");
     let opts = SampleOptions::new(default_explore_steps(&cm), 0);
-    let s = decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled");
+    let s = decompose(&cm, Choice::Sample(opts), &Context::default()).expect("sampled");
     assert!(exact(&cm).same_structure(&s));
 }
 
@@ -262,7 +263,7 @@ fn goal_states_make_no_abstract_state_and_no_action() {
     let mut joint_goals_seen = 0;
     for cm in &domains {
         let h = exact(cm);
-        let valid = cm.valid_states(DEFAULT_STATE_LIMIT).unwrap();
+        let valid = cm.valid_states(&Context::default()).unwrap();
         for (k, a) in h.abstract_states.iter().enumerate() {
             let acts = valid
                 .iter()

@@ -10,19 +10,15 @@ use assert_cmd::Command;
 use porl::learn::{curve, Episode, Init, LearnOptions, Method};
 use porl::model::Compiled;
 use porl::solve::{solve_flat, SolveOptions};
+use porl::Context;
 use predicates::prelude::*;
 
 use common::load;
 
 fn optimum(cm: &Compiled) -> f64 {
-    let sol = solve_flat(
-        cm,
-        &SolveOptions::default(),
-        porl::model::DEFAULT_STATE_LIMIT,
-    )
-    .expect("fits");
+    let sol = solve_flat(cm, &SolveOptions::default(), &Context::default()).expect("fits");
     assert!(sol.converged);
-    let start = cm.start_states(porl::model::DEFAULT_STATE_LIMIT).unwrap();
+    let start = cm.start_states(&Context::default()).unwrap();
     sol.mean_value(cm, &start)
 }
 
@@ -34,7 +30,6 @@ fn opts(steps: u64, epsilon: f64, explore: u64) -> LearnOptions {
         explore_steps: explore,
         root_alpha: 0.1,
         strict_subtasks: false,
-        max_states: porl::model::DEFAULT_STATE_LIMIT,
     }
 }
 
@@ -42,7 +37,7 @@ fn opts(steps: u64, epsilon: f64, explore: u64) -> LearnOptions {
 fn learn(cm: &Compiled, method: Method, runs: u32, o: &LearnOptions) -> Vec<Episode> {
     (0..runs)
         .flat_map(|r| {
-            porl::learn::run(cm, method, r, 7, o, &|_| {})
+            porl::learn::run(cm, method, r, 7, o, &Context::default())
                 .expect("learns")
                 .episodes
         })
@@ -123,7 +118,7 @@ fn po_hrl_discovers_maze_a_and_learns_its_root() {
     let cm = load("maze_a");
     let opt = optimum(&cm);
     let o = opts(120_000, 0.01, 20_000);
-    let out = porl::learn::run(&cm, Method::PoHrl, 0, 3, &o, &|_| {}).unwrap();
+    let out = porl::learn::run(&cm, Method::PoHrl, 0, 3, &o, &Context::default()).unwrap();
     assert!(
         out.notes[0].contains("4 abstract states, 41 multi-tasking actions"),
         "{:?}",
@@ -139,7 +134,8 @@ fn po_hrl_discovers_maze_a_and_learns_its_root() {
 #[test]
 fn subtask_policies_reach_their_targets_in_one_room() {
     let cm = load("one_room");
-    let (agent, _) = porl::learn::pohrl::prepare(&cm, 1, &opts(0, 0.0, 20_000), &|_| {}).unwrap();
+    let (agent, _) =
+        porl::learn::pohrl::prepare(&cm, 1, &opts(0, 0.0, 20_000), &Context::default()).unwrap();
     assert_eq!(agent.solved_subtasks, 2);
     assert_eq!(agent.policy.subtasks.len(), 2);
     for st in 0..100 {
@@ -317,11 +313,11 @@ fn the_rules_bound_the_return_where_no_step_pays_on_the_way() {
     .unwrap();
     assert_eq!(pays.model.return_bound(), None);
     let m: Method = "optimistic:0.1".parse().unwrap();
-    let e = porl::learn::run(&pays, m, 0, 1, &opts(10, 0.1, 0), &|_| {}).unwrap_err();
+    let e = porl::learn::run(&pays, m, 0, 1, &opts(10, 0.1, 0), &Context::default()).unwrap_err();
     assert!(matches!(e, porl::Error::NoReturnBound { .. }), "{e}");
     // With the value given it learns.
     let m: Method = "optimistic:0.1:3".parse().unwrap();
-    let out = porl::learn::run(&pays, m, 0, 1, &opts(1000, 0.1, 0), &|_| {}).unwrap();
+    let out = porl::learn::run(&pays, m, 0, 1, &opts(1000, 0.1, 0), &Context::default()).unwrap();
     assert!(out.notes[0].contains("started at 3"), "{:?}", out.notes);
 }
 
@@ -456,7 +452,7 @@ fn prioritized_sweeping_learns_maze_a_from_its_model() {
         flat_last < 2.0 * opt,
         "flat Q-learning at {flat_last} already"
     );
-    let out = porl::learn::run(&cm, m, 0, 1, &o, &|_| {}).unwrap();
+    let out = porl::learn::run(&cm, m, 0, 1, &o, &Context::default()).unwrap();
     assert!(
         out.notes[0].starts_with("prioritized sweeping: ")
             && out.notes[0].contains("5 backups per step"),
@@ -467,8 +463,8 @@ fn prioritized_sweeping_learns_maze_a_from_its_model() {
         assert!(bad.parse::<Method>().is_err(), "{bad}");
     }
     // Its model is checked against the memory budget before it exists.
-    let mut small = load("breakfast");
-    small.memory_budget = 1 << 20;
-    let e = porl::learn::run(&small, m, 0, 1, &opts(10, 0.1, 0), &|_| {}).unwrap_err();
+    let small = load("breakfast");
+    let budget = Context::default().with_max_memory(1 << 20);
+    let e = porl::learn::run(&small, m, 0, 1, &opts(10, 0.1, 0), &budget).unwrap_err();
     assert!(matches!(e, porl::Error::MemoryBudget { .. }), "{e}");
 }

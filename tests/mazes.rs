@@ -6,13 +6,14 @@ mod common;
 
 use common::load;
 use porl::decompose::{decompose, Choice, Hierarchy};
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
+use porl::Context;
 
 const MAZES: [&str; 6] = ["maze_a", "maze_b", "maze_c", "maze_d", "maze_e", "maze_f"];
 
 /// The exact hierarchy.
 fn hierarchy(cm: &Compiled) -> Hierarchy {
-    decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition")
+    decompose(cm, Choice::Exact, &Context::default()).expect("exact decomposition")
 }
 
 /// Each maze is a 10x10 grid with four moves: 400 flat entries.
@@ -183,7 +184,7 @@ fn every_row_of_table_1() {
             "{}",
             row.name
         );
-        let hq = porl::baseline::hexq::hexq(&cm, &h.projections, DEFAULT_STATE_LIMIT)
+        let hq = porl::baseline::hexq::hexq(&cm, &h.projections, &Context::default())
             .expect("HEXQ fits");
         assert_eq!(hq.total_entries, row.hexq, "{}: HEXQ", row.name);
     }

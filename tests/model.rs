@@ -6,7 +6,8 @@ mod common;
 use proptest::prelude::*;
 use serde_json::Value as Json;
 
-use porl::model::{Compiled, Outcome, State, DEFAULT_STATE_LIMIT};
+use porl::model::{Compiled, Outcome, State};
+use porl::Context;
 
 /// Every (state, action) of every bundled domain has merged outcomes with
 /// probabilities in (0, 1] summing to 1.
@@ -16,7 +17,7 @@ fn every_outcome_distribution_sums_to_one() {
         let cm = common::load(&name);
         let mut buf = Vec::new();
         let mut pairs = 0u64;
-        for s in cm.valid_states(DEFAULT_STATE_LIMIT).expect("fits") {
+        for s in cm.valid_states(&Context::default()).expect("fits") {
             for a in 0..cm.num_actions() {
                 cm.outcomes_into(s, a, &mut buf);
                 let total: f64 = buf.iter().map(|o| o.p).sum();
@@ -75,7 +76,7 @@ fn sampler_agrees(cm: &Compiled, s: State, a: usize, seed: u64, n: u32) -> Resul
 }
 
 fn non_terminal_states(cm: &Compiled) -> Vec<State> {
-    cm.valid_states(DEFAULT_STATE_LIMIT)
+    cm.valid_states(&Context::default())
         .expect("fits")
         .into_iter()
         .filter(|&s| !cm.is_terminal(s))
@@ -179,7 +180,7 @@ fn seeded_runs_repeat() {
 fn one_room_export_follows_the_contract() {
     let cm = common::load("one_room");
     let mut out = Vec::new();
-    porl::export::write_flat_json(&cm, DEFAULT_STATE_LIMIT, &mut out).expect("export");
+    porl::export::write_flat_json(&cm, &mut out, &Context::default()).expect("export");
     let json: Json = serde_json::from_slice(&out).expect("valid JSON");
     assert_eq!(json["domain"], "one_room");
     let vars = json["variables"].as_array().expect("variables");

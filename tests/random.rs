@@ -6,9 +6,10 @@
 mod common;
 
 use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
 use porl::render::render_json;
 use porl::subtasks::RegionModels;
+use porl::Context;
 
 use common::compare;
 
@@ -26,16 +27,16 @@ fn first_difference(seeds: impl Iterator<Item = u64>) -> Option<String> {
 }
 
 fn differs(cm: &Compiled) -> Option<String> {
-    let exact = discover_exact(cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("exact");
-    let structure = match discover_structure(cm) {
+    let exact = discover_exact(cm, &Context::default()).expect("exact");
+    let structure = match discover_structure(cm, &Context::default()) {
         Ok(ev) => ev,
         Err(e) => return Some(format!("structure failed: {e}")),
     };
     if let Some(d) = compare::evidence_difference(cm, &exact, &structure) {
         return Some(format!("evidence differs at {d}"));
     }
-    let he = decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact");
-    let hs = decompose(cm, Choice::Structure, DEFAULT_STATE_LIMIT).expect("structure");
+    let he = decompose(cm, Choice::Exact, &Context::default()).expect("exact");
+    let hs = decompose(cm, Choice::Structure, &Context::default()).expect("structure");
     let json = |h| {
         let mut j: serde_json::Value =
             serde_json::from_str(&render_json(cm, h, None)).expect("JSON");
@@ -45,8 +46,8 @@ fn differs(cm: &Compiled) -> Option<String> {
     if json(&he) != json(&hs) {
         return Some("the hierarchy JSON differs".into());
     }
-    let reference = RegionModels::analyse(cm, &he, DEFAULT_STATE_LIMIT).expect("fits");
-    let rules = RegionModels::from_rules(cm, &he).expect("fits");
+    let reference = RegionModels::analyse(cm, &he, &Context::default()).expect("fits");
+    let rules = RegionModels::from_rules(cm, &he, &Context::default()).expect("fits");
     compare::slots_difference(cm, &reference, &rules)
 }
 

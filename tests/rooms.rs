@@ -7,13 +7,14 @@
 //! and one root entry for the goal.
 
 use porl::decompose::{decompose, Choice, Hierarchy};
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
+use porl::Context;
 
 fn compile(n: u32) -> (Compiled, Hierarchy) {
     let src = porl::generate::rooms_domain(n).expect("generate");
     let cm = porl::compile(&format!("rooms_{n}.dom"), &src, &[])
         .unwrap_or_else(|r| panic!("rooms_{n} does not compile: {r:?}"));
-    let h = decompose(&cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact decomposition");
+    let h = decompose(&cm, Choice::Exact, &Context::default()).expect("exact decomposition");
     (cm, h)
 }
 

@@ -27,8 +27,9 @@ use porl::decompose::{
     decompose, default_explore_steps, discover_exact, discover_sampled, Choice, Hierarchy,
     SampleOptions,
 };
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
 use porl::render::render_text;
+use porl::Context;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -161,12 +162,12 @@ fn compile(seed: u64) -> (Compiled, Traps) {
 }
 
 fn exact(cm: &Compiled) -> Hierarchy {
-    decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("exact")
+    decompose(cm, Choice::Exact, &Context::default()).expect("exact")
 }
 
 fn sampled(cm: &Compiled, seed: u64) -> Hierarchy {
     let opts = SampleOptions::new(default_explore_steps(cm), seed);
-    decompose(cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled")
+    decompose(cm, Choice::Sample(opts), &Context::default()).expect("sampled")
 }
 
 /// Whether two lists hold the same elements (each list has no repeats).
@@ -177,9 +178,14 @@ fn same_sets<T: PartialEq>(a: &[T], b: &[T]) -> bool {
 /// How the sampled evidence of a disagreeing domain differs from the exact
 /// one, pair by pair.
 fn kinds(cm: &Compiled, seed: u64) -> Vec<&'static str> {
-    let e = discover_exact(cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("exact");
-    let s = discover_sampled(cm, &SampleOptions::new(default_explore_steps(cm), seed))
-        .expect("sampled");
+    let e = discover_exact(cm, &Context::default()).expect("exact");
+    let s = discover_sampled(
+        cm,
+        &SampleOptions::new(default_explore_steps(cm), seed),
+        &Context::default(),
+    )
+    .expect("sampled")
+    .0;
     let mut out = Vec::new();
     for (pe, ps) in e.pairs.iter().zip(&s.pairs) {
         for (x, y) in pe.iter().zip(ps) {
@@ -254,7 +260,7 @@ fn the_generator_covers_the_traps() {
         seen.dominant |= t.dominant;
         seen.terminate |= t.terminate;
         seen.goal |= t.goal;
-        let e = discover_exact(&cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("exact");
+        let e = discover_exact(&cm, &Context::default()).expect("exact");
         if e.pairs.iter().flatten().any(|p| p.seen && !p.stationary) {
             nonstationary += 1;
         }
@@ -299,9 +305,14 @@ fn a_joint_dependence_is_found() {
                \x20 when !(y = 0 & z = 0 | y = 1 & z = 1 | y = 2 & z = 2) -> 0.2 : x := 1 | 0.8 : stay\n\
                action back -> x := 0\naction ny -> 0.5 : y := 0 | 0.5 : y := 2\naction nz -> z := 1\n";
     let cm = porl::compile("joint", src, &[]).expect("compiles");
-    let s =
-        discover_sampled(&cm, &SampleOptions::new(default_explore_steps(&cm), 3)).expect("sampled");
-    let e = discover_exact(&cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("exact");
+    let s = discover_sampled(
+        &cm,
+        &SampleOptions::new(default_explore_steps(&cm), 3),
+        &Context::default(),
+    )
+    .expect("sampled")
+    .0;
+    let e = discover_exact(&cm, &Context::default()).expect("exact");
     assert!(!e.pair(0, 0, 0).stationary);
     assert!(!s.pair(0, 0, 0).stationary);
     assert!(exact(&cm).same_structure(&sampled(&cm, 3)));
@@ -316,8 +327,13 @@ fn traps_of_the_old_test_stay_stationary() {
                action reset -> d := 0\naction lift when d = 0 -> 0.05 : d := 1 | 0.95 : stay\n";
     let cm = porl::compile("traps", src, &[]).expect("compiles");
     for seed in 0..4 {
-        let s = discover_sampled(&cm, &SampleOptions::new(default_explore_steps(&cm), seed))
-            .expect("sampled");
+        let s = discover_sampled(
+            &cm,
+            &SampleOptions::new(default_explore_steps(&cm), seed),
+            &Context::default(),
+        )
+        .expect("sampled")
+        .0;
         assert!(
             s.pair(0, 0, 0).stationary && s.pair(0, 1, 0).stationary,
             "seed {seed}"
@@ -348,7 +364,7 @@ fn breakfast_is_recovered_in_twenty_million_steps() {
     for seed in seeds {
         let t0 = std::time::Instant::now();
         let opts = SampleOptions::new(20_000_000, seed);
-        let s = decompose(&cm, Choice::Sample(opts), DEFAULT_STATE_LIMIT).expect("sampled");
+        let s = decompose(&cm, Choice::Sample(opts), &Context::default()).expect("sampled");
         let same = e.same_structure(&s);
         eprintln!(
             "breakfast seed {seed}: same {same} in {:.1}s",

@@ -50,7 +50,9 @@ fn tidy_5_compiles_from_the_rules() {
 
 #[test]
 fn tidy_5_solves_and_its_policy_earns_its_value() {
-    let out = porl(&["solve", "domains/tidy_5.dom"]);
+    // The budget is given: by default it is the machine's, and the
+    // refusal names it.
+    let out = porl(&["solve", "domains/tidy_5.dom", "--max-memory", "8G"]);
     assert!(out.contains("flat optimum          refused: 10100000000 states x 21 actions"));
     let field = |key: &str| {
         out.lines()

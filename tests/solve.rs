@@ -8,8 +8,14 @@ use porl::solve::policy::Greedy;
 use porl::solve::{
     solve_flat, solve_hierarchical, HierarchicalPolicy, HierarchicalSolution, SolveOptions,
 };
+use porl::Context;
 
 const LIMIT: u64 = 20_000_000;
+
+/// The run context of the tests: the state limit, the machine's memory.
+fn ctx() -> Context<'static> {
+    Context::default().with_max_states(LIMIT)
+}
 
 /// Solve options with this tolerance.
 fn tol(tolerance: f64) -> SolveOptions {
@@ -20,7 +26,7 @@ fn tol(tolerance: f64) -> SolveOptions {
 }
 
 fn solve_h(cm: &Compiled, h: &Hierarchy, tolerance: f64) -> HierarchicalSolution {
-    solve_hierarchical(cm, h, &tol(tolerance)).expect("fits")
+    solve_hierarchical(cm, h, &tol(tolerance), &Context::default()).expect("fits")
 }
 
 /// One greedy episode of `p` from `start`, cut after `cap` steps.
@@ -40,7 +46,7 @@ fn episode_from(
         Limits::episodes(1, cap),
         |_, _| Some(start),
         |e| out = Some(e),
-        &|_| {},
+        &ctx(),
     )
     .expect("runs");
     out.expect("one episode")
@@ -58,18 +64,18 @@ fn deterministic() -> Vec<(&'static str, f64)> {
 }
 
 fn hierarchy(cm: &Compiled) -> Hierarchy {
-    decompose(cm, Choice::Exact, LIMIT).expect("decomposes")
+    decompose(cm, Choice::Exact, &ctx()).expect("decomposes")
 }
 
 /// Hierarchical value equals the flat optimum at every start state.
 fn assert_hierarchy_optimal(name: &str) {
     let cm = load(name, &deterministic());
     let h = hierarchy(&cm);
-    let flat = solve_flat(&cm, &SolveOptions::default(), LIMIT).expect("fits");
+    let flat = solve_flat(&cm, &SolveOptions::default(), &ctx()).expect("fits");
     assert!(flat.converged, "{name}: flat VI did not converge");
     let hs = solve_h(&cm, &h, 1e-9);
     assert!(hs.converged, "{name}: hierarchical solve did not converge");
-    let starts = cm.start_states(LIMIT).unwrap();
+    let starts = cm.start_states(&ctx()).unwrap();
     assert!(!starts.is_empty());
     for &(s, _) in &starts {
         let f = flat.value_of(&cm, s).unwrap();
@@ -101,7 +107,7 @@ fn breakfast_deterministic_hierarchy_is_optimal() {
 #[test]
 fn flat_one_room_matches_the_closed_form() {
     let cm = load("one_room", &deterministic());
-    let flat = solve_flat(&cm, &SolveOptions::default(), LIMIT).unwrap();
+    let flat = solve_flat(&cm, &SolveOptions::default(), &ctx()).unwrap();
     assert!(flat.converged);
     assert_eq!(flat.model.len(), 100);
     for x in 0..10u32 {
@@ -120,7 +126,7 @@ fn flat_one_room_matches_the_closed_form() {
 fn flat_one_room_stochastic_is_the_deterministic_value_over_success() {
     // Stay-slips only stretch every step by 1 / (1 - slip).
     let cm = load("one_room", &[]);
-    let flat = solve_flat(&cm, &SolveOptions::default(), LIMIT).unwrap();
+    let flat = solve_flat(&cm, &SolveOptions::default(), &ctx()).unwrap();
     assert!(flat.converged);
     for x in 0..10u32 {
         for y in 0..10u32 {
@@ -139,7 +145,7 @@ fn assert_execution_matches_value(name: &str, episodes: usize, seed: u64) {
     let h = hierarchy(&cm);
     let hs = solve_h(&cm, &h, 1e-10);
     assert!(hs.converged);
-    let starts = cm.start_states(LIMIT).unwrap();
+    let starts = cm.start_states(&ctx()).unwrap();
     let value = hs.policy.mean_value(&cm, &h, &starts);
     assert!(value.is_finite(), "{name}: hierarchical value {value}");
     let mut rng = porl::model::rng(seed);
@@ -181,7 +187,7 @@ fn deterministic_execution_returns_exactly_the_value() {
     let h = hierarchy(&cm);
     let hs = solve_h(&cm, &h, 1e-9);
     let mut rng = porl::model::rng(3);
-    for (s, _) in cm.start_states(LIMIT).unwrap() {
+    for (s, _) in cm.start_states(&ctx()).unwrap() {
         let e = episode_from(&cm, &h, &hs.policy, s, &mut rng, 10_000);
         assert_eq!(e.end, End::Terminal);
         assert_eq!(e.ret, hs.policy.value(&cm, &h, s), "from {}", cm.show(s));
@@ -197,7 +203,7 @@ fn policy_json_round_trips_and_replays() {
     let json = hs.policy.to_json(&cm, &h);
     let back = HierarchicalPolicy::from_json(&json, &cm, &h).expect("loads");
     assert_eq!(back, hs.policy);
-    let start = cm.start_states(LIMIT).unwrap()[17].0;
+    let start = cm.start_states(&ctx()).unwrap()[17].0;
     let a = episode_from(&cm, &h, &hs.policy, start, &mut porl::model::rng(5), 10_000);
     let b = episode_from(&cm, &h, &back, start, &mut porl::model::rng(5), 10_000);
     assert_eq!(a, b);
@@ -420,8 +426,8 @@ fn the_hierarchical_value_never_passes_the_flat_optimum() {
     }
     for (name, cm) in &domains {
         let h = hierarchy(cm);
-        let starts = cm.start_states(LIMIT).unwrap();
-        let flat = solve_flat(cm, &tol(1e-10), LIMIT).expect("solves");
+        let starts = cm.start_states(&ctx()).unwrap();
+        let flat = solve_flat(cm, &tol(1e-10), &ctx()).expect("solves");
         let hs = solve_h(cm, &h, 1e-10);
         let (f, v) = (
             flat.mean_value(cm, &starts),

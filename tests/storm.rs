@@ -16,10 +16,16 @@ use std::process::Command;
 
 use porl::model::{Compiled, State};
 use porl::solve::{solve_flat, SolveOptions};
+use porl::Context;
 
 mod common;
 
 const LIMIT: u64 = 20_000_000;
+
+/// The run context of the tests: the state limit, the machine's memory.
+fn ctx() -> Context<'static> {
+    Context::default().with_max_states(LIMIT)
+}
 /// The largest domain that CI checks; breakfast (10^6) is the ignored test.
 const CI_STATES: u64 = 100_000;
 const REL: f64 = 1e-6;
@@ -88,7 +94,7 @@ fn storm(py: &Path, files: &[(&str, PathBuf)]) -> Vec<Storm> {
 /// goal states included), and whether it reaches the sink.
 fn reachable(cm: &Compiled) -> (u64, bool) {
     let start: Vec<State> = cm
-        .start_states(LIMIT)
+        .start_states(&ctx())
         .expect("fits")
         .into_iter()
         .map(|(s, _)| s)
@@ -135,13 +141,13 @@ fn cross_check(py: &Path, name: &str, cm: &Compiled, dir: &Path) -> String {
     let mut f = std::fs::File::create(&prism).expect("temp file");
     porl::export::write_prism(cm, &mut f).expect("PRISM export");
     let mut f = std::io::BufWriter::new(std::fs::File::create(&drn).expect("temp file"));
-    porl::export::write_drn(cm, LIMIT, &mut f, &|_| {}).expect("DRN export");
+    porl::export::write_drn(cm, &mut f, &ctx()).expect("DRN export");
     drop(f);
 
-    let valid = cm.valid_states(LIMIT).expect("fits").len() as u64;
+    let valid = cm.valid_states(&ctx()).expect("fits").len() as u64;
     let actions = cm.num_actions() as u64;
-    let start = cm.start_states(LIMIT).expect("fits");
-    let flat = solve_flat(cm, &SolveOptions::default(), LIMIT).expect("solves");
+    let start = cm.start_states(&ctx()).expect("fits");
+    let flat = solve_flat(cm, &SolveOptions::default(), &ctx()).expect("solves");
     let optimum = flat.mean_value(cm, &start);
     let (reach, ends) = reachable(cm);
 
@@ -242,10 +248,10 @@ fn numpy_reads_the_npz_export_as_the_json() {
         let npz = dir.path().join(format!("{name}.npz"));
         let json = dir.path().join(format!("{name}.json"));
         let mut f = std::io::BufWriter::new(std::fs::File::create(&npz).expect("temp file"));
-        porl::export::write_npz(&cm, LIMIT, &mut f, &|_| {}).expect("npz export");
+        porl::export::write_npz(&cm, &mut f, &ctx()).expect("npz export");
         drop(f);
         let mut f = std::io::BufWriter::new(std::fs::File::create(&json).expect("temp file"));
-        porl::export::write_flat_json(&cm, LIMIT, &mut f).expect("JSON export");
+        porl::export::write_flat_json(&cm, &mut f, &ctx()).expect("JSON export");
         drop(f);
         let out = Command::new(&py)
             .arg(&script)

@@ -6,13 +6,14 @@ mod common;
 
 use common::compare;
 use porl::decompose::{decompose, discover_exact, discover_structure, Choice};
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
 use porl::render::render_json;
 use porl::subtasks::RegionModels;
+use porl::Context;
 
 /// The hierarchy JSON without the line that says how it was found.
 fn json_without_discovery(cm: &Compiled, choice: Choice) -> serde_json::Value {
-    let h = decompose(cm, choice, DEFAULT_STATE_LIMIT).expect("decomposes");
+    let h = decompose(cm, choice, &Context::default()).expect("decomposes");
     let mut j: serde_json::Value =
         serde_json::from_str(&render_json(cm, &h, None)).expect("valid JSON");
     j.as_object_mut().expect("an object").remove("discovery");
@@ -20,8 +21,8 @@ fn json_without_discovery(cm: &Compiled, choice: Choice) -> serde_json::Value {
 }
 
 fn check(name: &str, cm: &Compiled) {
-    let exact = discover_exact(cm, DEFAULT_STATE_LIMIT, &|_| {}).expect("exact");
-    let structure = discover_structure(cm).expect("structure");
+    let exact = discover_exact(cm, &Context::default()).expect("exact");
+    let structure = discover_structure(cm, &Context::default()).expect("structure");
     if let Some(d) = compare::evidence_difference(cm, &exact, &structure) {
         panic!("{name}: exact and structure differ at {d}");
     }
@@ -89,9 +90,9 @@ fn region_models_from_the_rules_equal_the_reference() {
         domains.push((name, cm));
     }
     for (name, cm) in &domains {
-        let h = decompose(cm, Choice::Exact, DEFAULT_STATE_LIMIT).expect("decomposes");
-        let reference = RegionModels::analyse(cm, &h, DEFAULT_STATE_LIMIT).expect("fits");
-        let rules = RegionModels::from_rules(cm, &h).expect("fits");
+        let h = decompose(cm, Choice::Exact, &Context::default()).expect("decomposes");
+        let reference = RegionModels::analyse(cm, &h, &Context::default()).expect("fits");
+        let rules = RegionModels::from_rules(cm, &h, &Context::default()).expect("fits");
         if let Some(d) = compare::slots_difference(cm, &reference, &rules) {
             panic!("{name}: {d}");
         }

@@ -147,6 +147,8 @@ def compile(
     discovery: Literal["auto", "structure", "exact", "sample"] = "auto",
     explore_steps: int | None = None,
     seed: int = 0,
+    max_states: int | None = None,
+    max_memory: int | str | None = None,
 ) -> Hierarchy:
     """Discover the task hierarchy of the domain at ``path``, as
     ``porl compile`` does.
@@ -157,10 +159,13 @@ def compile(
         discovery: ``"auto"`` (from the rules), ``"structure"`` (the same),
             ``"exact"`` (every state-action pair) or ``"sample"`` (random
             exploration of ``explore_steps`` steps from ``seed``).
+        max_states, max_memory: the limits of the run, as ``--max-states``
+            and ``--max-memory`` (bytes or ``"512M"``); by default porl's
+            state limit and three quarters of the machine's memory.
 
     Raises:
         PorlError: the file has errors, or the discovery cannot finish.
     """
-    d = load(path, set=set)
+    d = load(path, set=set, max_states=max_states, max_memory=max_memory)
     text_json, dot, text = d.hierarchy(discovery, explore_steps, seed)
     return Hierarchy.from_json(text_json, dot=dot, text=text)

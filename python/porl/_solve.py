@@ -90,6 +90,8 @@ def solve(
     method: Literal["hierarchical", "flat"] = "hierarchical",
     tolerance: float | None = None,
     max_sweeps: int | None = None,
+    max_states: int | None = None,
+    max_memory: int | str | None = None,
 ) -> Solution:
     """Solve the domain at ``path`` as ``porl solve`` does.
 
@@ -101,11 +103,14 @@ def solve(
             flat model does not fit).
         tolerance, max_sweeps: value iteration's stopping rule (porl's
             defaults otherwise).
+        max_states, max_memory: the limits of the run, as ``--max-states``
+            and ``--max-memory`` (bytes or ``"512M"``); by default porl's
+            state limit and three quarters of the machine's memory.
 
     Raises:
         PorlError: the file has errors, the model is too large
             (``porl::state_limit``), or value iteration did not converge
             (``porl::not_converged``).
     """
-    d = load(path, set=set)
+    d = load(path, set=set, max_states=max_states, max_memory=max_memory)
     return Solution(d, d.solve(method, tolerance, max_sweeps))

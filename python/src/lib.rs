@@ -17,8 +17,9 @@ use std::sync::Arc;
 
 use miette::Diagnostic;
 use numpy::PyArray1;
-use porl::decompose::{Choice, SampleOptions};
+use porl::decompose::Choice;
 use porl::model::{Compiled, State, Value, VariableKind};
+use porl::Context;
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -63,13 +64,7 @@ pub(crate) fn porl_error(py: Python<'_>, d: &dyn Diagnostic) -> PyErr {
 
 /// The error `porl simulate` gives when the start draws find no state.
 pub(crate) fn no_start_found(py: Python<'_>, cm: &Compiled) -> PyErr {
-    porl_error(
-        py,
-        &porl::diagnostics::Error::NoStartFound {
-            draws: porl::group(u128::from(porl::model::START_DRAWS)),
-            size: porl::group(cm.space.len()),
-        },
-    )
+    porl_error(py, &cm.no_start_found())
 }
 
 /// A compiled domain, shared by the environments made from it.
@@ -78,18 +73,45 @@ pub struct Domain {
     pub(crate) cm: Arc<Compiled>,
     /// The name the diagnostics use: the path, or `NAME.dom` when bundled.
     file: String,
+    /// The run context of every question asked of the domain: its state
+    /// limit and memory budget, built once from the options it was loaded
+    /// with.
+    pub(crate) ctx: Context<'static>,
 }
 
-fn load(py: Python<'_>, file: String, src: String, set: Vec<(String, f64)>) -> PyResult<Domain> {
-    let name = file.clone();
-    let compiled = py.detach(move || porl::compile(&name, &src, &set));
-    match compiled {
-        Ok(cm) => Ok(Domain {
-            cm: Arc::new(cm),
-            file,
-        }),
-        Err(report) => Err(porl_error(py, &report)),
+/// The run context of the loading options: the state limit, and the
+/// memory budget (by default the machine's).
+fn context(max_states: u64, max_memory: Option<u64>) -> PyResult<Context<'static>> {
+    if max_memory == Some(0) {
+        return Err(PyValueError::new_err("max_memory must be at least 1 byte"));
     }
+    let ctx = Context::new().with_max_states(max_states);
+    Ok(match max_memory {
+        Some(m) => ctx.with_max_memory(m),
+        None => ctx,
+    })
+}
+
+fn domain(file: String, compiled: PyResult<Compiled>, ctx: Context<'static>) -> PyResult<Domain> {
+    Ok(Domain {
+        cm: Arc::new(compiled?),
+        file,
+        ctx,
+    })
+}
+
+fn compile(
+    py: Python<'_>,
+    file: String,
+    src: String,
+    set: Vec<(String, f64)>,
+    ctx: Context<'static>,
+) -> PyResult<Domain> {
+    let name = file.clone();
+    let compiled = py
+        .detach(move || porl::compile(&name, &src, &set))
+        .map_err(|report| porl_error(py, &report));
+    domain(file, compiled, ctx)
 }
 
 impl Domain {
@@ -170,40 +192,62 @@ impl Domain {
     /// Read, check and compile a `.dom` file, with `set` overriding its
     /// constants (`porl check FILE --set NAME=VALUE`).
     #[staticmethod]
-    #[pyo3(signature = (path, set = Vec::new()))]
-    fn load(py: Python<'_>, path: PathBuf, set: Vec<(String, f64)>) -> PyResult<Domain> {
+    #[pyo3(signature = (path, set = Vec::new(), max_states = porl::context::DEFAULT_STATE_LIMIT, max_memory = None))]
+    fn load(
+        py: Python<'_>,
+        path: PathBuf,
+        set: Vec<(String, f64)>,
+        max_states: u64,
+        max_memory: Option<u64>,
+    ) -> PyResult<Domain> {
+        let ctx = context(max_states, max_memory)?;
         let file = path.display().to_string();
-        let src = std::fs::read_to_string(&path).map_err(|e| {
-            porl_error(
-                py,
-                &porl::diagnostics::Error::Unreadable {
-                    path: file.clone(),
-                    reason: e.to_string(),
-                },
-            )
-        })?;
-        load(py, file, src, set)
+        let compiled = py
+            .detach(|| porl::load(&path, &set))
+            .map_err(|e| porl_error(py, &e));
+        domain(file, compiled, ctx)
     }
 
     /// Compile `source`, named `name` in diagnostics.
     #[staticmethod]
-    #[pyo3(signature = (name, source, set = Vec::new()))]
+    #[pyo3(signature = (name, source, set = Vec::new(), max_states = porl::context::DEFAULT_STATE_LIMIT, max_memory = None))]
     fn from_source(
         py: Python<'_>,
         name: String,
         source: String,
         set: Vec<(String, f64)>,
+        max_states: u64,
+        max_memory: Option<u64>,
     ) -> PyResult<Domain> {
-        load(py, name, source, set)
+        compile(py, name, source, set, context(max_states, max_memory)?)
     }
 
     /// Compile the bundled domain `name` (a file of the repository's
     /// `domains/`, embedded when the package was built).
     #[staticmethod]
-    #[pyo3(signature = (name, set = Vec::new()))]
-    fn bundled(py: Python<'_>, name: &str, set: Vec<(String, f64)>) -> PyResult<Domain> {
+    #[pyo3(signature = (name, set = Vec::new(), max_states = porl::context::DEFAULT_STATE_LIMIT, max_memory = None))]
+    fn bundled(
+        py: Python<'_>,
+        name: &str,
+        set: Vec<(String, f64)>,
+        max_states: u64,
+        max_memory: Option<u64>,
+    ) -> PyResult<Domain> {
         let src = bundled_source(name)?;
-        load(py, format!("{name}.dom"), src.to_string(), set)
+        let ctx = context(max_states, max_memory)?;
+        compile(py, format!("{name}.dom"), src.to_string(), set, ctx)
+    }
+
+    /// The state limit the domain was loaded with.
+    #[getter]
+    fn max_states(&self) -> u64 {
+        self.ctx.max_states()
+    }
+
+    /// The memory budget the domain was loaded with, in bytes.
+    #[getter]
+    fn max_memory(&self) -> u64 {
+        self.ctx.max_memory()
     }
 
     /// The domain's name (`domain NAME`).
@@ -392,8 +436,8 @@ impl Domain {
                 .map(PyErr::from_value)?);
         }
         let states = cm
-            .valid_states(u64::MAX)
-            .map_err(|e| porl_error(py, &porl::Error::from(e)))?;
+            .valid_states(&self.ctx.with_max_states(u64::MAX))
+            .map_err(|e| porl_error(py, &e))?;
         let p = PyDict::new(py);
         let mut buf = Vec::new();
         for s in states {
@@ -413,48 +457,37 @@ impl Domain {
         limit: u64,
     ) -> PyResult<Bound<'py, PyArray1<u64>>> {
         let cm = self.cm.clone();
+        let ctx = self.ctx.with_max_states(limit);
         let states = py
-            .detach(move || cm.valid_states(limit))
-            .map_err(|e| porl_error(py, &porl::Error::from(e)))?;
+            .detach(move || cm.valid_states(&ctx))
+            .map_err(|e| porl_error(py, &e))?;
         Ok(PyArray1::from_vec(py, states))
     }
 
     /// The start distribution: `[(state, probability)]`.
     fn start_states(&self, py: Python<'_>, limit: u64) -> PyResult<Vec<(State, f64)>> {
         let cm = self.cm.clone();
-        py.detach(move || cm.start_states(limit))
-            .map_err(|e| porl_error(py, &porl::Error::from(e)))
+        let ctx = self.ctx.with_max_states(limit);
+        py.detach(move || cm.start_states(&ctx))
+            .map_err(|e| porl_error(py, &e))
     }
 
     /// The hierarchy: `(json, dot, text)` as `porl compile --format …`
     /// writes them. `discovery` is `auto`, `structure`, `exact` or `sample`.
-    #[pyo3(signature = (discovery = "auto", explore_steps = None, seed = 0, limit = porl::model::DEFAULT_STATE_LIMIT))]
+    #[pyo3(signature = (discovery = "auto", explore_steps = None, seed = 0))]
     fn hierarchy(
         &self,
         py: Python<'_>,
         discovery: &str,
         explore_steps: Option<u64>,
         seed: u64,
-        limit: u64,
     ) -> PyResult<(String, String, String)> {
         let cm = self.cm.clone();
-        let choice = match discovery {
-            "auto" => Choice::Auto,
-            "structure" => Choice::Structure,
-            "exact" => Choice::Exact,
-            "sample" => {
-                let steps =
-                    explore_steps.unwrap_or_else(|| porl::decompose::default_explore_steps(&cm));
-                Choice::Sample(SampleOptions::new(steps, seed))
-            }
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "discovery is one of auto, structure, exact, sample; not `{other}`"
-                )))
-            }
-        };
+        let choice =
+            Choice::named(discovery, &cm, explore_steps, seed).map_err(PyValueError::new_err)?;
+        let ctx = self.ctx;
         let h = py
-            .detach(|| porl::decompose(&cm, choice, limit))
+            .detach(|| porl::decompose(&cm, choice, &ctx))
             .map_err(|e| porl_error(py, &e))?;
         Ok((
             porl::render::render_json(&cm, &h, None),
@@ -465,16 +498,21 @@ impl Domain {
 
     /// Solve the domain: `method` is `hierarchical` (the decomposition's
     /// policy, as `porl solve` reports it) or `flat` (value iteration).
-    #[pyo3(signature = (method = "hierarchical", tolerance = None, max_sweeps = None, limit = porl::model::DEFAULT_STATE_LIMIT))]
+    #[pyo3(signature = (method = "hierarchical", tolerance = None, max_sweeps = None))]
     fn solve(
         &self,
         py: Python<'_>,
         method: &str,
         tolerance: Option<f64>,
         max_sweeps: Option<usize>,
-        limit: u64,
     ) -> PyResult<solution::Solution> {
-        solution::Solution::new(py, self.cm.clone(), method, tolerance, max_sweeps, limit)
+        solution::Solution::new(
+            py,
+            self.cm.clone(),
+            method,
+            (tolerance, max_sweeps),
+            self.ctx,
+        )
     }
 
     /// A single environment's stepper over this domain.
@@ -584,7 +622,7 @@ fn _porl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solution::Solution>()?;
     m.add_function(wrap_pyfunction!(bundled_names, m)?)?;
     m.add_function(wrap_pyfunction!(bundled_text, m)?)?;
-    m.add("DEFAULT_STATE_LIMIT", porl::model::DEFAULT_STATE_LIMIT)?;
+    m.add("DEFAULT_STATE_LIMIT", porl::context::DEFAULT_STATE_LIMIT)?;
     m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

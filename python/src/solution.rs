@@ -7,6 +7,7 @@ use std::sync::Arc;
 use numpy::{PyArray1, PyReadonlyArray1};
 use porl::decompose::{Choice, Hierarchy};
 use porl::model::{Compiled, State};
+use porl::Context;
 use porl::solve::flat::FlatSolution;
 use porl::solve::policy::{Pick, Runner};
 use porl::solve::{HierarchicalPolicy, SolveOptions};
@@ -25,6 +26,8 @@ enum Solved {
 #[pyclass(frozen, module = "porl._porl")]
 pub struct Solution {
     cm: Arc<Compiled>,
+    /// The domain's run context.
+    ctx: Context<'static>,
     solved: Solved,
     /// Sweeps of value iteration (for the hierarchy: the subtasks' and the
     /// root's together).
@@ -42,9 +45,8 @@ impl Solution {
         py: Python<'_>,
         cm: Arc<Compiled>,
         method: &str,
-        tolerance: Option<f64>,
-        max_sweeps: Option<usize>,
-        limit: u64,
+        (tolerance, max_sweeps): (Option<f64>, Option<usize>),
+        ctx: Context<'static>,
     ) -> PyResult<Solution> {
         let mut opts = SolveOptions::default();
         if let Some(t) = tolerance {
@@ -69,13 +71,14 @@ impl Solution {
             "flat" => {
                 let c = cm.clone();
                 let fs = py
-                    .detach(move || porl::solve_flat(&c, &opts, limit))
+                    .detach(move || porl::solve_flat(&c, &opts, &ctx))
                     .map_err(err)?;
                 if !fs.converged {
                     return Err(err(not_converged("the flat model", fs.sweeps, fs.residual)));
                 }
                 Ok(Solution {
                     cm,
+                    ctx,
                     sweeps: fs.sweeps,
                     residual: fs.residual,
                     solved: Solved::Flat(fs),
@@ -86,8 +89,8 @@ impl Solution {
                 let c = cm.clone();
                 let (h, hs) = py
                     .detach(move || {
-                        let h = porl::decompose(&c, Choice::Auto, limit)?;
-                        let hs = porl::solve_hierarchical(&c, &h, &opts)?;
+                        let h = porl::decompose(&c, Choice::Auto, &ctx)?;
+                        let hs = porl::solve_hierarchical(&c, &h, &opts, &ctx)?;
                         Ok::<_, porl::Error>((h, hs))
                     })
                     .map_err(err)?;
@@ -97,6 +100,7 @@ impl Solution {
                 }
                 Ok(Solution {
                     cm,
+                    ctx,
                     sweeps: hs.subtask_sweeps + hs.root_sweeps,
                     residual: hs.residual,
                     solved: Solved::Hierarchical {
@@ -205,12 +209,12 @@ impl Solution {
 
     /// The mean value over the start distribution (enumerated within
     /// `limit`), as `porl solve` reports it.
-    #[pyo3(signature = (limit = porl::model::DEFAULT_STATE_LIMIT))]
+    #[pyo3(signature = (limit = porl::context::DEFAULT_STATE_LIMIT))]
     fn start_value(&self, py: Python<'_>, limit: u64) -> PyResult<f64> {
         let start = self
             .cm
-            .start_states(limit)
-            .map_err(|e| crate::porl_error(py, &porl::Error::from(e)))?;
+            .start_states(&self.ctx.with_max_states(limit))
+            .map_err(|e| crate::porl_error(py, &e))?;
         if start.is_empty() {
             return Err(crate::porl_error(py, &porl::Error::NoStartState));
         }

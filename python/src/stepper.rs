@@ -12,60 +12,38 @@
 use std::sync::Arc;
 
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
-use porl::episode::{Controller, RandomController};
+use porl::episode::{Controller, RandomController, Stepper as Walk};
 use porl::model::{Compiled, Rng, State, Value};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// One environment's episode: its generator, state and step count.
+/// One environment's episode: its generator and the library's stepper
+/// (the episode loop's rules).
 struct Slot {
     rng: Rng,
-    state: State,
-    steps: u64,
-    /// The last step terminated: the state is absorbing until a reset.
-    terminated: bool,
+    walk: Walk,
 }
 
 impl Slot {
-    fn new() -> Slot {
+    fn new(cm: &Compiled, max_episode_steps: Option<u64>) -> Slot {
         Slot {
             rng: porl::model::rng(0),
-            state: 0,
-            steps: 0,
-            terminated: false,
+            walk: Walk::new(cm, max_episode_steps),
         }
     }
 
     /// A new episode from the start distribution; `false` when the start
     /// draws found no state.
     fn reset(&mut self, cm: &Compiled) -> bool {
-        match cm.sample_start(&mut self.rng) {
-            Some(s) => {
-                self.state = s;
-                self.steps = 0;
-                self.terminated = false;
-                true
-            }
-            None => false,
-        }
+        self.walk.reset(cm, &mut self.rng).is_ok()
     }
 
-    /// One step of `action`: `(reward, terminated, truncated)`. Through a
-    /// door the object leaves the grid and the state stays where it was.
+    /// One step of `action`: `(reward, terminated, truncated)`.
     #[inline]
-    fn step(&mut self, cm: &Compiled, action: usize, cap: u64) -> (f64, bool, bool) {
-        if self.terminated {
-            return (0.0, true, false);
-        }
-        let t = cm.step(self.state, action, &mut self.rng);
-        self.steps += 1;
-        if let Some(n) = t.next {
-            self.state = n;
-        }
-        let terminated = t.terminal || t.next.is_none();
-        self.terminated = terminated;
-        (t.reward, terminated, !terminated && self.steps >= cap)
+    fn step(&mut self, cm: &Compiled, action: usize) -> (f64, bool, bool) {
+        let o = self.walk.step(cm, action, &mut self.rng);
+        (o.reward, o.terminated, o.truncated)
     }
 }
 
@@ -87,9 +65,7 @@ fn observe<'py>(
 }
 
 fn cap_of(cm: &Compiled, max_episode_steps: Option<u64>) -> u64 {
-    max_episode_steps
-        .or(cm.model.time_limit)
-        .unwrap_or(u64::MAX)
+    Walk::new(cm, max_episode_steps).cap
 }
 
 /// A single environment.
@@ -107,8 +83,8 @@ impl Stepper {
     pub fn new(cm: Arc<Compiled>, max_episode_steps: Option<u64>, values: bool) -> Stepper {
         Stepper {
             cap: cap_of(&cm, max_episode_steps),
+            slot: Slot::new(&cm, max_episode_steps),
             cm,
-            slot: Slot::new(),
             values,
             seeded: false,
             started: false,
@@ -144,7 +120,7 @@ impl Stepper {
             return Err(crate::no_start_found(py, &self.cm));
         }
         self.started = true;
-        observe(py, &self.cm, self.slot.state, self.values)
+        observe(py, &self.cm, self.slot.walk.state, self.values)
     }
 
     /// One step: `(observation, reward, terminated, truncated, info)`.
@@ -161,9 +137,9 @@ impl Stepper {
             )));
         }
         self.check_started()?;
-        let (reward, terminated, truncated) = self.slot.step(&self.cm, action, self.cap);
+        let (reward, terminated, truncated) = self.slot.step(&self.cm, action);
         Ok((
-            observe(py, &self.cm, self.slot.state, self.values)?,
+            observe(py, &self.cm, self.slot.walk.state, self.values)?,
             reward,
             terminated,
             truncated,
@@ -177,7 +153,7 @@ impl Stepper {
     fn sample_action(&mut self) -> PyResult<usize> {
         self.check_started()?;
         RandomController
-            .act(&self.cm, self.slot.state, &mut self.slot.rng)
+            .act(&self.cm, self.slot.walk.state, &mut self.slot.rng)
             .ok_or_else(|| PyRuntimeError::new_err("the domain has no action"))
     }
 
@@ -185,7 +161,7 @@ impl Stepper {
     #[getter]
     fn get_state(&self) -> PyResult<State> {
         self.check_started()?;
-        Ok(self.slot.state)
+        Ok(self.slot.walk.state)
     }
 
     /// Put the environment in a valid state (the episode's steps go on).
@@ -196,8 +172,7 @@ impl Stepper {
                 "{state} is not a valid state"
             )));
         }
-        self.slot.state = state;
-        self.slot.terminated = self.cm.is_terminal(state);
+        self.slot.walk.put(&self.cm, state);
         self.started = true;
         Ok(())
     }
@@ -205,7 +180,7 @@ impl Stepper {
     /// Steps taken in this episode.
     #[getter]
     fn steps(&self) -> u64 {
-        self.slot.steps
+        self.slot.walk.steps
     }
 
     /// The step at which an episode is truncated (`None`: never).
@@ -245,8 +220,10 @@ impl Batch {
     ) -> Batch {
         Batch {
             cap: cap_of(&cm, max_episode_steps),
+            slots: (0..num_envs)
+                .map(|_| Slot::new(&cm, max_episode_steps))
+                .collect(),
             cm,
-            slots: (0..num_envs).map(|_| Slot::new()).collect(),
             pending: vec![false; num_envs],
             values,
             autoreset,
@@ -262,14 +239,14 @@ impl Batch {
             let mut out = vec![0i64; n * k];
             let mut v: Vec<Value> = vec![0; k];
             for (i, slot) in self.slots.iter().enumerate() {
-                self.cm.space.decode(slot.state, &mut v);
+                self.cm.space.decode(slot.walk.state, &mut v);
                 for (o, &x) in out[i * k..(i + 1) * k].iter_mut().zip(&v) {
                     *o = i64::from(x);
                 }
             }
             Ok(PyArray1::from_vec(py, out).reshape([n, k])?.into_any())
         } else {
-            let out: Vec<i64> = self.slots.iter().map(|s| s.state as i64).collect();
+            let out: Vec<i64> = self.slots.iter().map(|s| s.walk.state as i64).collect();
             Ok(PyArray1::from_vec(py, out).into_any())
         }
     }
@@ -373,7 +350,7 @@ impl Batch {
         let mut rewards = vec![0.0f64; n];
         let mut terms = vec![false; n];
         let mut truncs = vec![false; n];
-        let (cm, cap) = (&*self.cm, self.cap);
+        let cm = &*self.cm;
         let slots = &mut self.slots;
         let pending = &mut self.pending;
         let autoreset = self.autoreset;
@@ -386,7 +363,7 @@ impl Batch {
                     pending[i] = false;
                     continue;
                 }
-                let (r, te, tr) = slots[i].step(cm, actions[i] as usize, cap);
+                let (r, te, tr) = slots[i].step(cm, actions[i] as usize);
                 rewards[i] = r;
                 terms[i] = te;
                 truncs[i] = tr;
@@ -419,7 +396,7 @@ impl Batch {
             .iter_mut()
             .map(|s| {
                 RandomController
-                    .act(cm, s.state, &mut s.rng)
+                    .act(cm, s.walk.state, &mut s.rng)
                     .map_or(0, |a| a as i64)
             })
             .collect();
@@ -429,7 +406,7 @@ impl Batch {
     /// The current state indices.
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        PyArray1::from_vec(py, self.slots.iter().map(|s| s.state).collect())
+        PyArray1::from_vec(py, self.slots.iter().map(|s| s.walk.state).collect())
     }
 
     #[getter]

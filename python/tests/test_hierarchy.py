@@ -107,3 +107,20 @@ def test_solve_errors_carry_their_codes():
     with pytest.raises(porl.PorlError) as err:
         porl.solve(DOMAINS / "taxi.dom", method="flat", max_sweeps=2)
     assert err.value.code == "porl::not_converged"
+
+
+def test_the_memory_budget_and_state_limit_reach_the_library():
+    # breakfast's flat model needs far more than 1 MiB: refused before any
+    # table is built, with the library's diagnostic.
+    with pytest.raises(porl.PorlError) as e:
+        porl.solve(DOMAINS / "breakfast.dom", method="flat", max_memory="1M")
+    assert "porl::memory_budget" in e.value.codes
+    with pytest.raises(porl.PorlError) as e:
+        porl.solve(DOMAINS / "one_room.dom", method="flat", max_states=10)
+    assert "porl::state_limit" in e.value.codes
+    # The same domain within its limits solves, and says what they were.
+    d = porl.load(DOMAINS / "one_room.dom", max_memory=64 << 20, max_states=1000)
+    assert (d.max_memory, d.max_states) == (64 << 20, 1000)
+    assert porl.solve(d, method="flat").start_value < 0
+    with pytest.raises(ValueError):
+        porl.load(DOMAINS / "one_room.dom", max_memory="lots")

@@ -55,12 +55,13 @@ use rayon::prelude::*;
 use serde::Serialize;
 use smallvec::SmallVec;
 
+use crate::context::Context;
 use crate::decompose::scc::regions;
 use crate::decompose::{ChangedSet, Projection};
 use crate::error::Error;
 use crate::model::{ActionKind, Compiled, Delta, Overlay, Placement, State, Value, Values};
 use crate::numeric::{same_dist, CHUNK};
-use crate::progress::{Progress, Quiet};
+use crate::progress::Progress;
 
 /// HEXQ's decomposition sizes.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -96,27 +97,21 @@ pub struct HexqLevel {
 }
 
 /// HEXQ over the compiled model. `level1` holds the projection analysis of
-/// every variable (indexed by variable); the fastest one is reused as level 1.
-pub fn hexq(cm: &Compiled, level1: &[Projection], limit: u64) -> Result<Hexq, Error> {
-    hexq_with_progress(cm, level1, limit, &Quiet)
-}
-
-/// [`hexq`], telling `progress` of each pass: the change rates and each
-/// level's valid states over the product's states, each level's analysis
-/// over its level states.
-pub fn hexq_with_progress(
-    cm: &Compiled,
-    level1: &[Projection],
-    limit: u64,
-    progress: &dyn Progress,
-) -> Result<Hexq, Error> {
-    cm.check_limit(limit)?;
+/// every variable (indexed by variable); the fastest one is reused as the
+/// first level. The context's progress is told of each pass: the change
+/// rates and each level's valid states over the product's states, each
+/// level's analysis over its level states.
+pub fn hexq(cm: &Compiled, level1: &[Projection], ctx: &Context) -> Result<Hexq, Error> {
+    cm.check_limit(ctx)?;
     // The levels' tables: at most a few words per product state.
-    Error::check_memory(cm, "HEXQ's level tables", cm.space.len() * 16)?;
-    let tab = Tables { cm, progress };
+    ctx.reserve("HEXQ's level tables", cm.space.len() * 16)?;
+    let tab = Tables {
+        cm,
+        progress: ctx.progress(),
+    };
     let rates = change_rates(&tab);
     let order = order_by_rate(&rates);
-    hexq_ordered(&tab, level1, &order, &rates, limit)
+    hexq_ordered(&tab, level1, &order, &rates, ctx)
 }
 
 /// No abstract state: the lookup failed.
@@ -221,7 +216,7 @@ impl<'a> Tables<'a> {
     fn new(cm: &'a Compiled) -> Tables<'a> {
         Tables {
             cm,
-            progress: &Quiet,
+            progress: &crate::progress::Quiet,
         }
     }
 
@@ -802,10 +797,10 @@ fn hexq_ordered(
     level1: &[Projection],
     order: &[usize],
     rates: &[f64],
-    limit: u64,
+    ctx: &Context,
 ) -> Result<Hexq, Error> {
     let cm = tab.cm;
-    cm.check_limit(limit)?;
+    cm.check_limit(ctx)?;
     let names: Vec<String> = order
         .iter()
         .map(|&i| cm.model.vars[i].name.clone())
@@ -824,7 +819,7 @@ fn hexq_ordered(
         Some(p) => p.clone(),
         None => {
             // Not given: compute it.
-            let ev = crate::decompose::discover_exact(cm, limit, &|_| {})?;
+            let ev = crate::decompose::discover_exact(cm, &ctx.quiet())?;
             crate::decompose::project(&ev, &ev.present[first], first)
         }
     };
@@ -911,7 +906,7 @@ mod tests {
     use crate::decompose::{discover_exact, present_values, project};
     use crate::model::{
         Action, ActionKind, Clause, CmpOp, Cond, Dir, Effect, Goal, Grid, Model, Object, Slip,
-        Start, Step, Variable, VariableKind, DEFAULT_STATE_LIMIT,
+        Start, Step, Variable, VariableKind,
     };
     use miette::SourceSpan;
 
@@ -1010,7 +1005,7 @@ mod tests {
     }
 
     fn projections(cm: &Compiled) -> Vec<Projection> {
-        let ev = discover_exact(cm, DEFAULT_STATE_LIMIT, &|_| {}).unwrap();
+        let ev = discover_exact(cm, &Context::default()).unwrap();
         let present = present_values(cm);
         (0..cm.num_vars())
             .map(|i| project(&ev, &present[i], i))
@@ -1109,7 +1104,7 @@ mod tests {
     fn one_room_is_610_in_either_order() {
         let cm = one_room();
         let p = projections(&cm);
-        let h = hexq(&cm, &p, DEFAULT_STATE_LIMIT).unwrap();
+        let h = hexq(&cm, &p, &Context::default()).unwrap();
         assert_eq!(h.order, vec!["x", "y"]);
         assert_eq!(h.level_entries, vec![400, 210]);
         assert_eq!(h.total_entries, 610);
@@ -1121,7 +1116,7 @@ mod tests {
 
         let tab = Tables::new(&cm);
         let rates = change_rates(&tab);
-        let h = hexq_ordered(&tab, &p, &[1, 0], &rates, DEFAULT_STATE_LIMIT).unwrap();
+        let h = hexq_ordered(&tab, &p, &[1, 0], &rates, &Context::default()).unwrap();
         assert_eq!(h.order, vec!["y", "x"]);
         assert_eq!(h.level_entries, vec![400, 210]);
         assert_eq!(h.total_entries, 610);
@@ -1131,7 +1126,7 @@ mod tests {
     fn three_bits_levels_by_hand() {
         let cm = three_bits();
         let p = projections(&cm);
-        let h = hexq(&cm, &p, DEFAULT_STATE_LIMIT).unwrap();
+        let h = hexq(&cm, &p, &Context::default()).unwrap();
         // a changes at every `ta` (1/3); b and c each in a quarter of the
         // states under one action (1/12), a tie kept in declaration order.
         assert_eq!(h.order, vec!["a", "b", "c"]);
@@ -1194,7 +1189,7 @@ mod tests {
             Vec::new(),
         );
         let p = projections(&cm);
-        let h = hexq(&cm, &p, DEFAULT_STATE_LIMIT).unwrap();
+        let h = hexq(&cm, &p, &Context::default()).unwrap();
         assert_eq!(h.order, vec!["a", "b", "c"]);
         let l = &h.levels[1];
         assert_eq!(
@@ -1223,7 +1218,7 @@ mod tests {
             }],
         );
         let p = projections(&cm);
-        let h = hexq(&cm, &p, DEFAULT_STATE_LIMIT).unwrap();
+        let h = hexq(&cm, &p, &Context::default()).unwrap();
         assert_eq!(h.order, vec!["n"]);
         assert_eq!(h.level_entries, vec![4]);
         assert_eq!(h.total_entries, 4);
@@ -1399,7 +1394,7 @@ mod tests {
         // changes less (it rests in the stomach).
         let cm = kitchen(4);
         let p = projections(&cm);
-        let h = hexq(&cm, &p, DEFAULT_STATE_LIMIT).unwrap();
+        let h = hexq(&cm, &p, &Context::default()).unwrap();
         assert_eq!(h.order, vec!["bowl", "milk", "cereal"]);
         assert_eq!(h.levels[0].change_rate, h.levels[1].change_rate);
         assert!(h.levels[2].change_rate < h.levels[1].change_rate);
@@ -1414,7 +1409,7 @@ mod tests {
         // Forcing the order through the same entry agrees.
         let tab = Tables::new(&cm);
         let rates = change_rates(&tab);
-        let again = hexq_ordered(&tab, &p, &[0, 1, 2], &rates, DEFAULT_STATE_LIMIT).unwrap();
+        let again = hexq_ordered(&tab, &p, &[0, 1, 2], &rates, &Context::default()).unwrap();
         assert_eq!(again, h);
     }
 
@@ -1422,6 +1417,6 @@ mod tests {
     fn limit_is_checked() {
         let cm = one_room();
         let p = projections(&cm);
-        assert!(hexq(&cm, &p, 50).is_err());
+        assert!(hexq(&cm, &p, &Context::default().with_max_states(50)).is_err());
     }
 }

@@ -92,18 +92,7 @@ pub fn lower(
     Ok((l.finish(), pending))
 }
 
-/// `13130000` as `13,130,000`.
-pub fn group(n: u128) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (k, c) in s.chars().enumerate() {
-        if k > 0 && (s.len() - k).is_multiple_of(3) {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
+pub use crate::diagnostics::group;
 
 /// What a name in the shared namespace denotes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -9,7 +9,7 @@ use porl::group;
 use crate::args::CheckArgs;
 
 pub fn run(a: CheckArgs) -> Result<()> {
-    let cm = super::load_domain(&a.domain)?;
+    let cm = super::load(&a.domain.file, &a.domain.set)?;
     let m = &cm.model;
     let mut out = String::new();
     let _ = writeln!(out, "domain {} ({}): ok", m.name, a.domain.file.display());

@@ -1,25 +1,20 @@
 //! `porl compile`: the partial-order task hierarchy as text, DOT or JSON.
 
 use miette::Result;
-use porl::baseline::hexq::hexq_with_progress;
+use porl::baseline::hexq::hexq;
 use porl::render::{render_dot, render_json, render_text};
 
 use crate::args::{CompileArgs, HierarchyFormat};
 
 pub fn run(a: CompileArgs) -> Result<()> {
     super::output::preflight(a.output.as_deref())?;
-    let cm = super::load_domain(&a.domain)?;
-    let choice = super::choice(&cm, &a.discovery);
-    let limit = a.domain.max_states;
-    let h = super::decompose(&cm, choice, limit)?;
+    let cm = super::load(&a.domain.file, &a.domain.set)?;
+    let bar = super::Bar::default();
+    let ctx = super::context(&a.domain, &bar);
+    let h = porl::decompose(&cm, super::choice(&cm, &a.discovery), &ctx)?;
     // HEXQ is a baseline: computed only when asked for.
     let hq = if a.hexq {
-        Some(hexq_with_progress(
-            &cm,
-            &h.projections,
-            limit,
-            &super::Bar::default(),
-        )?)
+        Some(hexq(&cm, &h.projections, &ctx)?)
     } else {
         None
     };

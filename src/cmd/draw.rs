@@ -11,11 +11,12 @@ use crate::cmd::error::CliError;
 
 pub fn run(a: DrawArgs) -> Result<()> {
     super::output::preflight(a.output.as_deref())?;
-    let cm = super::load_domain(&a.domain)?;
-    let limit = a.domain.max_states;
+    let cm = super::load(&a.domain.file, &a.domain.set)?;
+    let bar = super::Bar::default();
+    let ctx = super::context(&a.domain, &bar);
     // Everything the command line names is checked before the hierarchy is
     // built: the context's variables and values, the policy file's text.
-    let context = context_state(&cm, &a.context, limit)?;
+    let context = context_state(&cm, &a.context, &ctx)?;
     let policy_text = match &a.policy {
         Some(path) => Some(
             std::fs::read_to_string(path).map_err(|e| CliError::Unreadable {
@@ -27,7 +28,7 @@ pub fn run(a: DrawArgs) -> Result<()> {
         ),
         None => None,
     };
-    let h = super::decompose(&cm, super::choice(&cm, &a.discovery), limit)?;
+    let h = porl::decompose(&cm, super::choice(&cm, &a.discovery), &ctx)?;
     let policy = match &policy_text {
         Some(text) => Some(HierarchicalPolicy::from_json(text, &cm, &h)?),
         None => None,

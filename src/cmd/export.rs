@@ -2,16 +2,15 @@
 //! bar, its size said first), or the rules as PRISM.
 
 use miette::Result;
-use porl::export::{
-    estimate_size, write_drn, write_flat_json_with_progress, write_npz, write_prism, Format,
-};
+use porl::export::{estimate_size, write_drn, write_flat_json, write_npz, write_prism, Format};
 
 use crate::args::{ExportArgs, ExportFormat};
 
 pub fn run(a: ExportArgs) -> Result<()> {
     super::output::preflight(a.output.as_deref())?;
-    let cm = super::load_domain(&a.domain)?;
-    let limit = a.domain.max_states;
+    let cm = super::load(&a.domain.file, &a.domain.set)?;
+    let bar = super::Bar::default();
+    let ctx = super::context(&a.domain, &bar);
     let to_io = |e: porl::Error| match e {
         porl::Error::Write { source, .. } => source,
         other => std::io::Error::other(other.to_string()),
@@ -29,25 +28,24 @@ pub fn run(a: ExportArgs) -> Result<()> {
             };
         }
     };
-    cm.check_limit(limit).map_err(porl::Error::from)?;
-    let states = cm.valid_states(limit).map_err(porl::Error::from)?.len() as u64;
+    // Refused before anything is written, with the limit named.
+    cm.check_limit(&ctx)?;
     // The size before the writing, beside the progress bar: on a terminal
     // only, so that scripts and pipes see standard error stay quiet.
     if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let estimate = estimate_size(&cm, format, limit)?;
+        let states = cm.valid_states(&ctx)?.len();
+        let estimate = estimate_size(&cm, format, &ctx)?;
         super::output::eprint(&format!(
             "{name}: {states} states x {} actions, about {}\n",
             cm.num_actions(),
             porl::error::bytes(u128::from(estimate))
         ));
     }
-    let bar = super::bar(states, "export");
     let fill = |w: &mut dyn std::io::Write| {
-        let progress = |n| bar.inc(n);
         match format {
-            Format::Json => write_flat_json_with_progress(&cm, limit, &mut { w }, &progress),
-            Format::Drn => write_drn(&cm, limit, &mut { w }, &progress),
-            Format::Npz => write_npz(&cm, limit, &mut { w }, &progress),
+            Format::Json => write_flat_json(&cm, &mut { w }, &ctx),
+            Format::Drn => write_drn(&cm, &mut { w }, &ctx),
+            Format::Npz => write_npz(&cm, &mut { w }, &ctx),
         }
         .map_err(to_io)
     };
@@ -55,6 +53,5 @@ pub fn run(a: ExportArgs) -> Result<()> {
         Some(p) => super::write_atomic(p, fill),
         None => super::output::stream_stdout(fill),
     };
-    bar.finish_and_clear();
     Ok(r?)
 }

@@ -19,49 +19,44 @@ pub mod stats;
 use std::path::Path;
 
 use miette::Result;
-use porl::decompose::{Choice, SampleOptions};
+use porl::decompose::Choice;
 use porl::model::Compiled;
+use porl::Context;
 
-use crate::args::{DiscoveryArg, DiscoveryArgs, DomainArgs};
+use crate::args::{DiscoveryArgs, DomainArgs};
 
 pub use output::{emit, write_atomic};
 
 /// Read, parse, check and compile a domain file. Warnings go to standard
 /// error, and the load goes on.
 pub fn load(file: &Path, set: &[(String, f64)]) -> Result<Compiled> {
-    let name = file.display().to_string();
-    let src = std::fs::read_to_string(file).map_err(|e| {
-        miette::Report::new(porl::diagnostics::Error::Unreadable {
-            path: name.clone(),
-            reason: e.to_string(),
-        })
-    })?;
-    let mut cm = porl::compile(&name, &src, set).map_err(miette::Report::new)?;
+    let mut cm = porl::load(file, set).map_err(miette::Report::new)?;
     if let Some(warnings) = cm.warnings.take() {
         output::eprint(&format!("{:?}\n", miette::Report::new(warnings)));
     }
     Ok(cm)
 }
 
-/// Load from the shared domain options, with their memory budget.
-pub fn load_domain(d: &DomainArgs) -> Result<Compiled> {
-    let mut cm = load(&d.file, &d.set)?;
-    cm.memory_budget = d.max_memory;
-    Ok(cm)
+/// The run context of the shared domain options: their state limit and
+/// memory budget (by default the machine's), reporting to `bar`.
+pub fn context<'b>(d: &DomainArgs, bar: &'b Bar) -> Context<'b> {
+    limits(d.max_states, d.max_memory).with_progress(bar)
+}
+
+/// The run context of a state limit and a memory budget (by default the
+/// machine's), without progress.
+pub fn limits(max_states: u64, max_memory: Option<u64>) -> Context<'static> {
+    let ctx = Context::new().with_max_states(max_states);
+    match max_memory {
+        Some(m) => ctx.with_max_memory(m),
+        None => ctx,
+    }
 }
 
 /// The discovery path the options ask for.
 pub fn choice(cm: &Compiled, d: &DiscoveryArgs) -> Choice {
-    let steps = d
-        .explore_steps
-        .unwrap_or_else(|| porl::decompose::default_explore_steps(cm));
-    let opts = SampleOptions::new(steps, d.seed);
-    match d.discovery {
-        DiscoveryArg::Auto => Choice::Auto,
-        DiscoveryArg::Exact => Choice::Exact,
-        DiscoveryArg::Sample => Choice::Sample(opts),
-        DiscoveryArg::Structure => Choice::Structure,
-    }
+    Choice::named(d.discovery.name(), cm, d.explore_steps, d.seed)
+        .expect("the command line offers only the library's names")
 }
 
 /// Whether progress bars are drawn: only when both standard output and
@@ -74,13 +69,6 @@ pub fn show_progress() -> bool {
 
 /// A progress bar with an ETA on standard error when [`show_progress`];
 /// hidden (drawing nothing) otherwise.
-pub fn bar(total: u64, what: &str) -> indicatif::ProgressBar {
-    let bar = unnamed_bar(total);
-    bar.set_message(what.to_string());
-    bar
-}
-
-/// [`bar`] before anything names it.
 fn unnamed_bar(total: u64) -> indicatif::ProgressBar {
     let target = if show_progress() {
         indicatif::ProgressDrawTarget::stderr()
@@ -129,16 +117,4 @@ impl porl::progress::Progress for Bar {
     fn estimate(&self, total: u64) {
         self.0.set_length(total);
     }
-}
-
-/// Decompose with a progress bar for the discovery.
-pub fn decompose(
-    cm: &Compiled,
-    choice: porl::decompose::Choice,
-    limit: u64,
-) -> Result<porl::decompose::Hierarchy> {
-    let b = bar(porl::decompose::work(cm, choice, limit), "discovery");
-    let h = porl::decompose::decompose_with_progress(cm, choice, limit, &|n| b.inc(n));
-    b.finish_and_clear();
-    Ok(h?)
 }

@@ -43,9 +43,10 @@ fn measure(n: u32, max_states: u64, timings: bool) -> Result<Row> {
     let t0 = Instant::now();
     let cm = porl::compile(&name, &src, &[]).map_err(miette::Report::new)?;
     let t1 = Instant::now();
-    let h = decompose(&cm, Choice::Exact, max_states)?;
+    let ctx = super::limits(max_states, None);
+    let h = decompose(&cm, Choice::Exact, &ctx)?;
     let t2 = Instant::now();
-    let hexq = porl::baseline::hexq::hexq(&cm, &h.projections, max_states)?;
+    let hexq = porl::baseline::hexq::hexq(&cm, &h.projections, &ctx)?;
     let ms = |d: std::time::Duration| timings.then_some(d.as_secs_f64() * 1000.0);
     let s = &h.stats;
     Ok(Row {

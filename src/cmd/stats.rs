@@ -1,7 +1,7 @@
 //! `porl stats`: Table 1 rows, one per domain, plus HEXQ's total.
 
 use miette::Result;
-use porl::baseline::hexq::hexq_with_progress;
+use porl::baseline::hexq::hexq;
 use porl::decompose::Stats;
 use serde::Serialize;
 
@@ -23,17 +23,12 @@ struct Row {
 pub fn run(a: StatsArgs) -> Result<()> {
     let mut rows = Vec::new();
     for file in &a.files {
-        let mut cm = super::load(file, &a.set)?;
-        cm.memory_budget = a.max_memory;
-        let choice = super::choice(&cm, &a.discovery);
-        let h = super::decompose(&cm, choice, a.max_states)?;
-        let hq = if cm.check_limit(a.max_states).is_ok() {
-            Some(hexq_with_progress(
-                &cm,
-                &h.projections,
-                a.max_states,
-                &super::Bar::default(),
-            )?)
+        let cm = super::load(file, &a.set)?;
+        let bar = super::Bar::default();
+        let ctx = super::limits(a.max_states, a.max_memory).with_progress(&bar);
+        let h = porl::decompose(&cm, super::choice(&cm, &a.discovery), &ctx)?;
+        let hq = if cm.check_limit(&ctx).is_ok() {
+            Some(hexq(&cm, &h.projections, &ctx)?)
         } else {
             None
         };

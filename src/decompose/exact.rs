@@ -6,6 +6,7 @@ use smallvec::SmallVec;
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
+use crate::context::Context;
 use crate::error::Error;
 use crate::model::{Compiled, Value};
 use crate::numeric::{same_dist, CHUNK};
@@ -178,19 +179,16 @@ pub(crate) fn pair_tables(cm: &Compiled, per_pair: usize) -> u128 {
 }
 
 /// Run the exact analysis over every valid, non-terminal state.
-pub fn discover_exact(
-    cm: &Compiled,
-    limit: u64,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Evidence, Error> {
-    cm.check_limit(limit)?;
+pub fn discover_exact(cm: &Compiled, ctx: &Context) -> Result<Evidence, Error> {
+    cm.check_limit(ctx)?;
     let per_pair = std::mem::size_of::<PairEvidence>() + std::mem::size_of::<Option<Dist>>();
-    Error::check_memory(
-        cm,
+    ctx.reserve(
         "the exact discovery's evidence tables",
         accumulators() * pair_tables(cm, per_pair),
     )?;
     let total = cm.space.len() as u64;
+    let progress = ctx.progress();
+    progress.phase("discovery", total);
     let chunk = CHUNK;
     let chunks: Vec<(u64, u64)> = (0..total.div_ceil(chunk))
         .map(|k| (k * chunk, ((k + 1) * chunk).min(total)))
@@ -237,7 +235,7 @@ pub fn discover_exact(
                         acc.read += 1;
                     }
                 }
-                progress(hi - lo);
+                progress.advance(hi - lo);
             }
             acc
         })

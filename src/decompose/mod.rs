@@ -18,10 +18,10 @@ use smallvec::SmallVec;
 
 pub use evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 pub use exact::discover_exact;
-pub use sample::{default_explore_steps, discover_sampled, SampleOptions};
-pub use sample::{discover_sampled_with_models, PairModel, VarModels};
+pub use sample::{default_explore_steps, discover_sampled, PairModel, SampleOptions, VarModels};
 pub use structure::discover_structure;
 
+use crate::context::Context;
 use crate::error::Error;
 use crate::model::{Compiled, Placement, State, Value};
 
@@ -518,37 +518,43 @@ pub enum Choice {
     Structure,
 }
 
-/// Discover the evidence by the chosen path and build the hierarchy.
-pub fn decompose(cm: &Compiled, choice: Choice, limit: u64) -> Result<Hierarchy, Error> {
-    decompose_with_progress(cm, choice, limit, &|_| {})
-}
+impl Choice {
+    /// The names of the paths, as the command line and Python take them.
+    pub const NAMES: [&'static str; 4] = ["auto", "structure", "exact", "sample"];
 
-/// What [`decompose_with_progress`] reports for `choice`: the states the
-/// exact pass reads, or the steps the sampled one takes.
-pub fn work(cm: &Compiled, choice: Choice, limit: u64) -> u64 {
-    match choice {
-        Choice::Sample(o) => o.steps,
-        Choice::Exact => u64::try_from(cm.space.len().min(limit as u128)).unwrap_or(u64::MAX),
-        Choice::Auto | Choice::Structure => cm.num_actions() as u64,
+    /// The path named `name` (one of [`Choice::NAMES`]). A sampled path
+    /// explores `explore_steps` steps (by default
+    /// [`default_explore_steps`]) seeded with `seed`.
+    pub fn named(
+        name: &str,
+        cm: &Compiled,
+        explore_steps: Option<u64>,
+        seed: u64,
+    ) -> Result<Choice, String> {
+        match name {
+            "auto" => Ok(Choice::Auto),
+            "structure" => Ok(Choice::Structure),
+            "exact" => Ok(Choice::Exact),
+            "sample" => {
+                let steps = explore_steps.unwrap_or_else(|| default_explore_steps(cm));
+                Ok(Choice::Sample(SampleOptions::new(steps, seed)))
+            }
+            other => Err(format!(
+                "discovery is one of {}; not `{other}`",
+                Choice::NAMES.join(", ")
+            )),
+        }
     }
 }
 
-/// [`decompose`], telling `progress` of the states read (exact) or the
-/// steps taken (sampled), in batches.
-pub fn decompose_with_progress(
-    cm: &Compiled,
-    choice: Choice,
-    limit: u64,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Hierarchy, Error> {
+/// Discover the evidence by the chosen path and build the hierarchy,
+/// telling the context's progress of the states read (exact), the steps
+/// taken (sampled) or the actions read (from the rules).
+pub fn decompose(cm: &Compiled, choice: Choice, ctx: &Context) -> Result<Hierarchy, Error> {
     let ev = match choice {
-        Choice::Exact => discover_exact(cm, limit, progress)?,
-        Choice::Auto | Choice::Structure => {
-            let ev = discover_structure(cm)?;
-            progress(cm.num_actions() as u64);
-            ev
-        }
-        Choice::Sample(opts) => discover_sampled_with_models(cm, &opts, progress)?.0,
+        Choice::Exact => discover_exact(cm, ctx)?,
+        Choice::Auto | Choice::Structure => discover_structure(cm, ctx)?,
+        Choice::Sample(opts) => discover_sampled(cm, &opts, ctx)?.0,
     };
     Ok(build(cm, &ev))
 }

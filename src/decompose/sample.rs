@@ -83,6 +83,7 @@ use smallvec::SmallVec;
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
+use crate::context::Context;
 use crate::episode::PROGRESS_EVERY;
 use crate::error::Error;
 use crate::model::{rng, Compiled, Rng as ModelRng, State, Value};
@@ -553,11 +554,6 @@ impl Explorer<'_> {
     }
 }
 
-/// Explore with the sampler, then derive the evidence.
-pub fn discover_sampled(cm: &Compiled, opts: &SampleOptions) -> Result<Evidence, Error> {
-    discover_sampled_with_models(cm, opts, &|_| {}).map(|(ev, _)| ev)
-}
-
 /// The estimated model of one projected pair `(v, a)` of one variable,
 /// pooled over every context the exploration met it in.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -589,26 +585,27 @@ impl VarModels {
     }
 }
 
-/// [`discover_sampled`], also returning the estimated per-variable models
-/// (pooled next-value counts, mean internal rewards) of the same samples.
-pub fn discover_sampled_with_models(
+/// Explore with the sampler, then derive the evidence, with the estimated
+/// per-variable models (pooled next-value counts, mean internal rewards) of
+/// the same samples.
+pub fn discover_sampled(
     cm: &Compiled,
     opts: &SampleOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<(Evidence, VarModels), Error> {
     let fixed = Tally::fixed_bytes(cm);
-    Error::check_memory(cm, "sampled discovery's count tables", fixed)?;
+    ctx.reserve("sampled discovery's count tables", fixed)?;
+    let progress = ctx.progress();
+    progress.phase("exploring", opts.steps);
     let na = cm.num_actions();
     let tried_bytes = cm.space.len() * 8;
-    let tried = (na <= 64
-        && cm.space.len() <= TRIED_STATES
-        && fixed + tried_bytes <= cm.memory_budget as u128)
+    let tried = (na <= 64 && cm.space.len() <= TRIED_STATES && ctx.fits(fixed + tried_bytes))
         .then(|| vec![0u64; cm.space.len() as usize]);
     let used = fixed + if tried.is_some() { tried_bytes } else { 0 };
     let mut ex = Explorer {
         cm,
         opts,
-        tally: Tally::new(cm, cm.memory_budget as u128 - used),
+        tally: Tally::new(cm, ctx.max_memory() as u128 - used),
         tried,
         queue: VecDeque::new(),
         archive: Vec::new(),
@@ -621,7 +618,7 @@ pub fn discover_sampled_with_models(
     let mut reported = 0u64;
     let mut report = |done: u64| {
         while done - reported >= PROGRESS_EVERY {
-            progress(PROGRESS_EVERY);
+            progress.advance(PROGRESS_EVERY);
             reported += PROGRESS_EVERY;
         }
     };
@@ -659,13 +656,13 @@ pub fn discover_sampled_with_models(
         }
         report(ex.done);
     }
-    progress(ex.done - reported);
+    progress.advance(ex.done - reported);
     let mut tally = ex.tally;
     if tally.rows_refused {
         return Err(Error::MemoryBudget {
             what: "sampled discovery's per-context counts".to_string(),
             needed: used + tally.row_bytes + 1,
-            budget: cm.memory_budget,
+            budget: ctx.max_memory(),
         });
     }
     if let Some(i) = tally.overflow {

@@ -36,6 +36,7 @@ use smallvec::SmallVec;
 
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::Discovery;
+use crate::context::Context;
 use crate::error::Error;
 use crate::model::{ActionKind, Compiled, Effect, Step, Value};
 use crate::numeric::same_dist;
@@ -56,6 +57,7 @@ type VarValues = Vec<Vec<Value>>;
 /// the symbolic model.
 struct FromRules<'r, 'a> {
     rules: &'r Rules<'a>,
+    ctx: &'r Context<'r>,
 }
 
 impl FromRules<'_, '_> {
@@ -63,8 +65,7 @@ impl FromRules<'_, '_> {
     fn evidence(&self) -> Result<Evidence, Error> {
         let cm = self.rules.compiled();
         let per_pair = std::mem::size_of::<PairEvidence>() + std::mem::size_of::<Option<Dist>>();
-        Error::check_memory(
-            cm,
+        self.ctx.reserve(
             "the evidence tables",
             super::exact::pair_tables(cm, per_pair),
         )?;
@@ -80,6 +81,8 @@ impl FromRules<'_, '_> {
             }
         }
         let mut memo: HashMap<usize, FactorMemo> = HashMap::new();
+        let progress = self.ctx.progress();
+        progress.phase("discovery", cm.num_actions() as u64);
         for (a, action) in cm.model.actions.iter().enumerate() {
             match &action.kind {
                 ActionKind::Move { object, .. } => {
@@ -99,6 +102,7 @@ impl FromRules<'_, '_> {
                     self.rule_evidence(a, &cases, &effects, &mut acc)?;
                 }
             }
+            progress.advance(1);
         }
         Ok(Evidence {
             actions: acc.actions,
@@ -569,9 +573,7 @@ impl Acc {
 }
 
 /// Exact evidence from the rules alone.
-pub fn discover_structure(cm: &Compiled) -> Result<Evidence, Error> {
-    FromRules {
-        rules: &Rules::new(cm),
-    }
-    .evidence()
+pub fn discover_structure(cm: &Compiled, ctx: &Context) -> Result<Evidence, Error> {
+    let rules = Rules::new(cm);
+    FromRules { rules: &rules, ctx }.evidence()
 }

@@ -19,33 +19,25 @@ use std::io::Write;
 use rayon::prelude::*;
 
 use super::{Explicit, Failure};
+use crate::context::Context;
 use crate::error::Error;
 use crate::model::{Compiled, Outcome};
 
 /// States formatted together, in parallel, before they are written.
 const BLOCK: usize = 1 << 14;
 
-/// Write the DRN export of `cm` to `w`, enumerating at most `limit` states;
-/// `progress` is told how many states each block wrote.
-pub fn write_drn<W: Write>(
-    cm: &Compiled,
-    limit: u64,
-    w: &mut W,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<(), Error> {
-    write(cm, limit, w, progress).map_err(|e| e.into_error("the DRN export"))
+/// Write the DRN export of `cm` to `w`, within the
+/// context's limits, telling its progress how many states each block wrote.
+pub fn write_drn<W: Write>(cm: &Compiled, w: &mut W, ctx: &Context) -> Result<(), Error> {
+    write(cm, w, ctx).map_err(|e| e.into_error("the DRN export"))
 }
 
-fn write<W: Write>(
-    cm: &Compiled,
-    limit: u64,
-    w: &mut W,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<(), Failure> {
-    let ex = Explicit::new(cm, limit)?;
+fn write<W: Write>(cm: &Compiled, w: &mut W, ctx: &Context) -> Result<(), Failure> {
+    let ex = Explicit::new(cm, ctx)?;
+    ctx.progress().phase("export", ex.states.len() as u64);
     let n = ex.states.len() as u64;
     let actions = cm.num_actions();
-    let start = cm.start_states(limit)?;
+    let start = cm.start_states(ctx)?;
     let mut is_start = vec![false; ex.states.len()];
     for (s, _) in &start {
         is_start[ex.dense(*s) as usize] = true;
@@ -82,7 +74,7 @@ fn write<W: Write>(
         for t in texts {
             w.write_all(t.as_bytes())?;
         }
-        progress(block.len() as u64);
+        ctx.progress().advance(block.len() as u64);
     }
     writeln!(w, "state {n} [0] done\n\taction porl_end [0]\n\t\t{n} : 1")?;
     w.flush()?;

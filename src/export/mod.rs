@@ -20,8 +20,9 @@ use std::io::Write;
 
 use serde::Serialize;
 
+use crate::context::Context;
 use crate::error::Error;
-use crate::model::{Compiled, LimitExceeded, State};
+use crate::model::{Compiled, State};
 
 pub mod drn;
 pub mod npz;
@@ -40,13 +41,12 @@ pub(crate) struct Explicit {
 }
 
 impl Explicit {
-    /// Enumerate the valid states of `cm`, within `limit` and the memory budget.
-    pub fn new(cm: &Compiled, limit: u64) -> Result<Explicit, Failure> {
-        cm.check_limit(limit)?;
+    /// Enumerate the valid states of `cm`, within the context's limits.
+    pub fn new(cm: &Compiled, ctx: &Context) -> Result<Explicit, Failure> {
+        cm.check_limit(ctx)?;
         // 4 bytes of index per product state, 8 per valid state.
-        Error::check_memory(cm, "the export's state index", cm.space.len() * 12)
-            .map_err(Failure::Other)?;
-        let states = cm.valid_states(limit)?;
+        ctx.reserve("the export's state index", cm.space.len() * 12)?;
+        let states = cm.valid_states(ctx)?;
         let mut dense = vec![u32::MAX; cm.space.len() as usize];
         for (k, &s) in states.iter().enumerate() {
             dense[s as usize] = k as u32;
@@ -85,24 +85,15 @@ struct TransitionOut {
     outcomes: Vec<OutcomeOut>,
 }
 
-/// Write the flat export of `cm` as JSON to `w`, streaming the transitions.
-pub fn write_flat_json<W: Write>(cm: &Compiled, limit: u64, w: &mut W) -> Result<(), Error> {
-    write_flat_json_with_progress(cm, limit, w, &|_| {})
-}
-
-/// [`write_flat_json`], telling `progress` how many states it has written.
-pub fn write_flat_json_with_progress<W: Write>(
-    cm: &Compiled,
-    limit: u64,
-    w: &mut W,
-    progress: &dyn Fn(u64),
-) -> Result<(), Error> {
-    write_json(cm, limit, w, progress).map_err(|e| e.into_error("the export"))
+/// Write the flat export of `cm` as JSON to `w`, streaming the
+/// transitions, telling the context's progress how many states it has
+/// written.
+pub fn write_flat_json<W: Write>(cm: &Compiled, w: &mut W, ctx: &Context) -> Result<(), Error> {
+    write_json(cm, w, ctx).map_err(|e| e.into_error("the export"))
 }
 
 /// An export stopped by the state limit, the memory budget or the writer.
 pub(crate) enum Failure {
-    Limit(LimitExceeded),
     Io(std::io::Error),
     Other(Error),
 }
@@ -111,7 +102,6 @@ impl Failure {
     /// The error, with the writer's failure named `what`.
     pub fn into_error(self, what: &str) -> Error {
         match self {
-            Failure::Limit(l) => Error::from(l),
             Failure::Io(source) => Error::Write {
                 what: what.to_string(),
                 source,
@@ -121,9 +111,9 @@ impl Failure {
     }
 }
 
-impl From<LimitExceeded> for Failure {
-    fn from(e: LimitExceeded) -> Self {
-        Failure::Limit(e)
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure::Other(e)
     }
 }
 
@@ -183,10 +173,10 @@ pub enum Format {
 
 /// About how many bytes the export of `cm` in `format` takes: the
 /// formatted size of up to 2,000 states spread over the valid ones, scaled
-/// to all of them. Enumerates the valid states (within `limit`) but reads
-/// the outcomes of the sample only.
-pub fn estimate_size(cm: &Compiled, format: Format, limit: u64) -> Result<u64, Error> {
-    let ex = Explicit::new(cm, limit).map_err(|e| e.into_error("the estimate"))?;
+/// to all of them. Enumerates the valid states (within the context's
+/// limits) but reads the outcomes of the sample only.
+pub fn estimate_size(cm: &Compiled, format: Format, ctx: &Context) -> Result<u64, Error> {
+    let ex = Explicit::new(cm, ctx).map_err(|e| e.into_error("the estimate"))?;
     let n = ex.states.len();
     if n == 0 {
         return Ok(256);
@@ -230,13 +220,9 @@ pub fn estimate_size(cm: &Compiled, format: Format, limit: u64) -> Result<u64, E
     Ok((per_state * n as f64) as u64 + fixed)
 }
 
-fn write_json<W: Write>(
-    cm: &Compiled,
-    limit: u64,
-    w: &mut W,
-    progress: &dyn Fn(u64),
-) -> Result<(), Failure> {
-    let ex = Explicit::new(cm, limit)?;
+fn write_json<W: Write>(cm: &Compiled, w: &mut W, ctx: &Context) -> Result<(), Failure> {
+    let ex = Explicit::new(cm, ctx)?;
+    ctx.progress().phase("export", ex.states.len() as u64);
     let states = &ex.states;
     let dense = &ex.dense;
     let m = &cm.model;
@@ -262,7 +248,7 @@ fn write_json<W: Write>(
         write!(w, "{sep}{}", serde_json::to_string(&cm.space.values(s))?)?;
     }
     w.write_all(b"\n  ],\n  \"start\": [")?;
-    let start = cm.start_states(limit)?;
+    let start = cm.start_states(ctx)?;
     for (k, (s, p)) in start.iter().enumerate() {
         let sep = if k == 0 { "\n    " } else { ",\n    " };
         write!(
@@ -277,14 +263,14 @@ fn write_json<W: Write>(
     let mut text = Vec::new();
     for (k, &s) in states.iter().enumerate() {
         if k % 4096 == 4095 {
-            progress(4096);
+            ctx.progress().advance(4096);
         }
         text.clear();
         json_transitions(cm, &ex, s, k == 0, &mut buf, &mut text)?;
         w.write_all(&text)?;
     }
     w.write_all(b"\n  ]\n}\n")?;
-    progress(states.len() as u64 % 4096);
+    ctx.progress().advance(states.len() as u64 % 4096);
     w.flush()?;
     Ok(())
 }

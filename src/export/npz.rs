@@ -25,18 +25,14 @@ use std::collections::HashMap;
 use std::io::Write;
 
 use super::{Explicit, Failure};
+use crate::context::Context;
 use crate::error::Error;
 use crate::model::{Compiled, Outcome};
 
-/// Write the `.npz` export of `cm` to `w`, enumerating at most `limit`
-/// states; `progress` is told how many states it has read.
-pub fn write_npz<W: Write>(
-    cm: &Compiled,
-    limit: u64,
-    w: &mut W,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<(), Error> {
-    write(cm, limit, w, progress).map_err(|e| e.into_error("the npz export"))
+/// Write the `.npz` export of `cm` to `w`, within the
+/// context's limits, telling its progress how many states it has read.
+pub fn write_npz<W: Write>(cm: &Compiled, w: &mut W, ctx: &Context) -> Result<(), Error> {
+    write(cm, w, ctx).map_err(|e| e.into_error("the npz export"))
 }
 
 /// An outcome's kind, its `f64`s by their bits so that they hash.
@@ -61,13 +57,9 @@ fn put(out: &mut Vec<u8>, x: u64, bytes: usize) {
     out.extend_from_slice(&x.to_le_bytes()[..bytes]);
 }
 
-fn write<W: Write>(
-    cm: &Compiled,
-    limit: u64,
-    w: &mut W,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<(), Failure> {
-    let ex = Explicit::new(cm, limit)?;
+fn write<W: Write>(cm: &Compiled, w: &mut W, ctx: &Context) -> Result<(), Failure> {
+    let ex = Explicit::new(cm, ctx)?;
+    ctx.progress().phase("export", ex.states.len() as u64);
     let n = ex.states.len();
     if n as u64 >= u64::from(u32::MAX) {
         return Err(Failure::Io(std::io::Error::other(format!(
@@ -80,7 +72,7 @@ fn write<W: Write>(
     // `u32` kind per outcome, an offset per (state, action).
     let pairs = n * actions;
     let estimate = (pairs as u128 + 1) * 8 + pairs as u128 * 4 * 8;
-    Error::check_memory(cm, "the npz export's arrays", estimate).map_err(Failure::Other)?;
+    ctx.reserve("the npz export's arrays", estimate)?;
     let mut kinds: HashMap<Kind, u32> = HashMap::new();
     let mut table: Vec<(f64, f64, bool)> = Vec::new();
     let mut offsets: Vec<u64> = Vec::with_capacity(pairs + 1);
@@ -103,10 +95,10 @@ fn write<W: Write>(
             offsets.push(nexts.len() as u64);
         }
         if k % 4096 == 4095 {
-            progress(4096);
+            ctx.progress().advance(4096);
         }
     }
-    progress(n as u64 % 4096);
+    ctx.progress().advance(n as u64 % 4096);
     let total = nexts.len() as u64;
 
     let mut z = Zip::new(w);
@@ -134,7 +126,7 @@ fn write<W: Write>(
         z.write(&buf)
     })?;
 
-    let start = cm.start_states(limit)?;
+    let start = cm.start_states(ctx)?;
     z.npy("start_state", "<u4", &[start.len() as u64], |z| {
         for (s, _) in &start {
             z.write(&(ex.dense(*s) as u32).to_le_bytes())?;

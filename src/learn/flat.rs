@@ -16,6 +16,7 @@
 //! its target still bootstraps from the next state).
 
 use super::{flat_episodes, Init, LearnOptions, Method, RunResult};
+use crate::context::Context;
 use crate::episode::Controller;
 use crate::error::Error;
 use crate::model::{Compiled, Rng, State, Transition};
@@ -71,15 +72,10 @@ pub fn memory(cm: &Compiled) -> u128 {
 }
 
 /// The flat Q table of `cm`, every entry `init`, or why it cannot be built.
-pub fn table(cm: &Compiled, max_states: u64, init: f32) -> Result<Vec<f32>, Error> {
+pub fn table(cm: &Compiled, init: f32, ctx: &Context) -> Result<Vec<f32>, Error> {
     let size = cm.space.len();
-    if size > max_states as u128 {
-        return Err(Error::StateLimit {
-            size,
-            limit: max_states,
-        });
-    }
-    Error::check_memory(cm, "the flat Q table", memory(cm))?;
+    cm.check_limit(ctx)?;
+    ctx.reserve("the flat Q table", memory(cm))?;
     Ok(vec![init; size as usize * cm.num_actions()])
 }
 
@@ -136,16 +132,16 @@ pub fn run(
     run: u32,
     seed: u64,
     opts: &LearnOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<RunResult, Error> {
     let q0 = initial_value(cm, alpha, init)?;
     let mut learner = QLearner {
-        q: table(cm, opts.max_states, q0 as f32)?,
+        q: table(cm, q0 as f32, ctx)?,
         actions: cm.num_actions(),
         alpha: alpha as f32,
         epsilon: opts.epsilon,
     };
-    let episodes = flat_episodes(cm, &mut learner, (run, seed), opts, progress)?;
+    let episodes = flat_episodes(cm, &mut learner, (run, seed), opts, ctx)?;
     let entries = learner.q.len();
     Ok(RunResult {
         episodes,

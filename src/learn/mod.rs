@@ -10,11 +10,13 @@
 pub mod curve;
 pub mod flat;
 pub mod pohrl;
+pub mod session;
 pub mod sweep;
 
 use std::fmt;
 use std::str::FromStr;
 
+use crate::context::Context;
 use crate::episode::EpisodeEnd;
 use crate::error::Error;
 use crate::model::Compiled;
@@ -132,8 +134,6 @@ pub struct LearnOptions {
     /// po-hrl: forbid subtask actions whose samples ever terminated (the
     /// spec's strict rule, see [`pohrl`]).
     pub strict_subtasks: bool,
-    /// The most full-product states a flat table may cover.
-    pub max_states: u64,
 }
 
 /// One finished (or capped) episode of one run.
@@ -161,21 +161,21 @@ pub fn run_seed(seed: u64, run: u32) -> u64 {
     derive_seed(seed, SeedUse::Run, u64::from(run))
 }
 
-/// Run `method` once. `progress` is told of primitive steps as they are
-/// taken (in batches).
+/// Run `method` once. The context's progress is told of primitive steps
+/// as they are taken (in batches).
 pub fn run(
     cm: &Compiled,
     method: Method,
     run: u32,
     seed: u64,
     opts: &LearnOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<RunResult, Error> {
     let seed = run_seed(seed, run);
     match method {
-        Method::Flat { alpha, init } => flat::run(cm, (alpha, init), run, seed, opts, progress),
-        Method::Sweep { backups } => sweep::run(cm, backups, run, seed, opts, progress),
-        Method::PoHrl => pohrl::run(cm, run, seed, opts, progress),
+        Method::Flat { alpha, init } => flat::run(cm, (alpha, init), run, seed, opts, ctx),
+        Method::Sweep { backups } => sweep::run(cm, backups, run, seed, opts, ctx),
+        Method::PoHrl => pohrl::run(cm, run, seed, opts, ctx),
     }
 }
 
@@ -198,7 +198,7 @@ pub(crate) fn flat_episodes(
     controller: &mut impl crate::episode::Controller,
     (run, seed): (u32, u64),
     opts: &LearnOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<Vec<Episode>, Error> {
     let mut g = crate::model::rng(seed);
     let mut episodes = Vec::new();
@@ -208,7 +208,7 @@ pub(crate) fn flat_episodes(
         &mut g,
         crate::episode::Limits::steps(opts.steps, opts.episode_cap),
         |e| episodes.push(record(run, e)),
-        progress,
+        ctx,
     )?;
     Ok(episodes)
 }

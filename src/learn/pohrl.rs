@@ -1,7 +1,7 @@
 //! po-hrl: the paper's online path, from nothing.
 //!
 //! 1. **Explore.** [`LearnOptions::explore_steps`] primitive steps of random
-//!    exploration through the sampler ([`discover_sampled_with_models`]).
+//!    exploration through the sampler ([`discover_sampled`]).
 //!    They count on the x-axis before the first learning episode.
 //! 2. **Discover.** The hierarchy is built from that evidence
 //!    ([`build`]), exactly as `porl compile --discovery sample` does.
@@ -52,9 +52,9 @@
 use rand::Rng as _;
 
 use super::{record, LearnOptions, RunResult};
+use crate::context::Context;
 use crate::decompose::{
-    build, discover_sampled_with_models, ChangedSet, Evidence, Hierarchy, SampleOptions, VarModels,
-    LEFT,
+    build, discover_sampled, ChangedSet, Evidence, Hierarchy, SampleOptions, VarModels, LEFT,
 };
 use crate::episode::{self, Controller, Limits};
 use crate::error::Error;
@@ -96,6 +96,7 @@ pub fn subtask_policies(
     models: &VarModels,
     h: &Hierarchy,
     strict: bool,
+    ctx: &Context,
 ) -> Result<Vec<SubtaskPolicy>, Error> {
     let na = cm.num_actions();
     let opts = SolveOptions::default();
@@ -126,7 +127,7 @@ pub fn subtask_policies(
                     b.action(a, pm.internal_reward, outs);
                 }
             }
-            let sol = solve(&b.finish(), &opts);
+            let sol = solve(&b.finish(), &opts, &ctx.quiet());
             if !sol.converged || sol.diverged {
                 return Err(Error::NotConverged {
                     what: format!(
@@ -193,9 +194,10 @@ impl Agent {
         ev: &Evidence,
         models: &VarModels,
         strict: bool,
+        ctx: &Context,
     ) -> Result<Agent, Error> {
         let hierarchy = build(cm, ev);
-        let subtasks = subtask_policies(cm, ev, models, &hierarchy, strict)?;
+        let subtasks = subtask_policies(cm, ev, models, &hierarchy, strict, ctx)?;
         let q = hierarchy
             .abstract_states
             .iter()
@@ -289,11 +291,11 @@ pub fn prepare(
     cm: &Compiled,
     seed: u64,
     opts: &LearnOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<(Agent, Vec<String>), Error> {
     let sample = SampleOptions::new(opts.explore_steps, seed);
-    let (ev, models) = discover_sampled_with_models(cm, &sample, progress)?;
-    let agent = Agent::new(cm, &ev, &models, opts.strict_subtasks)?;
+    let (ev, models) = discover_sampled(cm, &sample, ctx)?;
+    let agent = Agent::new(cm, &ev, &models, opts.strict_subtasks, ctx)?;
     let st = &agent.hierarchy.stats;
     let notes = vec![format!(
         "po-hrl after {} exploration steps: {} abstract states, {} multi-tasking actions, {} subtasks, {} table entries",
@@ -312,14 +314,14 @@ pub fn run(
     run: u32,
     seed: u64,
     opts: &LearnOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<RunResult, Error> {
     let explore = opts.explore_steps.min(opts.steps);
     let explore_opts = LearnOptions {
         explore_steps: explore,
         ..*opts
     };
-    let (mut agent, mut notes) = prepare(cm, seed, &explore_opts, progress)?;
+    let (mut agent, mut notes) = prepare(cm, seed, &explore_opts, ctx)?;
     let mut g = rng(derive_seed(seed, SeedUse::Learning, 0));
     let mut episodes = Vec::new();
     let mut learner = Learner {
@@ -340,7 +342,7 @@ pub fn run(
         &mut g,
         limits,
         |e| episodes.push(record(run, e)),
-        progress,
+        ctx,
     )?;
     let start = cm.sample_start(&mut rng(seed)).ok_or(Error::NoStartState)?;
     if let Some(v) = agent.value(cm, start) {

@@ -30,6 +30,7 @@ use smallvec::SmallVec;
 
 use super::flat::epsilon_greedy;
 use super::{flat_episodes, LearnOptions, RunResult};
+use crate::context::Context;
 use crate::episode::Controller;
 use crate::error::Error;
 use crate::model::{Compiled, Rng, State, Transition};
@@ -182,17 +183,13 @@ pub fn run(
     run: u32,
     seed: u64,
     opts: &LearnOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    ctx: &Context,
 ) -> Result<RunResult, Error> {
     let size = cm.space.len();
-    if size > opts.max_states as u128 || size > END as u128 {
-        return Err(Error::StateLimit {
-            size,
-            limit: opts.max_states.min(END as u64),
-        });
-    }
+    ctx.with_max_states(ctx.max_states().min(END as u64))
+        .enumerate(size)?;
     let actions = cm.num_actions();
-    Error::check_memory(cm, "the prioritized-sweeping table and model", memory(cm))?;
+    ctx.reserve("the prioritized-sweeping table and model", memory(cm))?;
     let (states, pairs) = (size as usize, size as usize * actions);
     let mut learner = Sweeper {
         actions,
@@ -206,7 +203,7 @@ pub fn run(
         waiting: 0,
         heap: BinaryHeap::new(),
     };
-    let episodes = flat_episodes(cm, &mut learner, (run, seed), opts, progress)?;
+    let episodes = flat_episodes(cm, &mut learner, (run, seed), opts, ctx)?;
     let seen = learner.model.iter().filter(|m| m.samples > 0).count();
     let transitions: usize = learner.model.iter().map(|m| m.outcomes.len()).sum();
     Ok(RunResult {

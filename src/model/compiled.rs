@@ -18,7 +18,9 @@
 use rand::Rng;
 use smallvec::SmallVec;
 
+use crate::context::Context;
 use crate::diagnostics::Report;
+use crate::error::Error;
 
 use super::space::{Packed, Space, State, Values};
 use super::types::{ActionKind, Dir, Effect, Grid, Model, Placement, Step, Value};
@@ -105,16 +107,6 @@ pub struct Transition {
 /// How many states [`Compiled::sample_start`] draws before it gives up.
 pub const START_DRAWS: u64 = 1_000_000;
 
-/// The default limit on states a command may enumerate.
-pub const DEFAULT_STATE_LIMIT: u64 = 20_000_000;
-
-/// A state-space limit was exceeded.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct LimitExceeded {
-    pub size: u128,
-    pub limit: u64,
-}
-
 /// Per-object lookup tables.
 #[derive(Clone, Debug)]
 enum Locator {
@@ -174,14 +166,7 @@ pub struct Compiled {
     /// The front end's warnings about the source (`porl::compile` fills
     /// them in), for the caller to show.
     pub warnings: Option<Report>,
-    /// The most bytes a stage may allocate for tables that grow with the
-    /// domain (`--max-memory`); every stage checks its estimate against it
-    /// before it allocates.
-    pub memory_budget: u64,
 }
-
-/// The default memory budget: 8 GiB, a third of the project's machine.
-pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
 
 /// The most condition nodes ([`Cond::size`](super::Cond::size)) a whole-
 /// space tabulation may evaluate, states times nodes per state: a second
@@ -192,7 +177,7 @@ pub const EVALUATION_BUDGET: u128 = 400_000_000;
 /// default state limit (20,000,000 states, 2.5 MB, well under a second), so
 /// that loading a domain no command can enumerate costs nothing. Above it
 /// `is_terminal` evaluates the goals.
-const TERMINAL_BITS_LIMIT: u128 = DEFAULT_STATE_LIMIT as u128;
+const TERMINAL_BITS_LIMIT: u128 = crate::context::DEFAULT_STATE_LIMIT as u128;
 
 const NO_CELL: u32 = u32::MAX;
 
@@ -262,7 +247,6 @@ impl Compiled {
             terminal_bits: None,
             pinned: None,
             warnings: None,
-            memory_budget: DEFAULT_MEMORY_BUDGET,
         };
         let goal_nodes: u128 = cm
             .model
@@ -703,28 +687,26 @@ impl Compiled {
         }
     }
 
-    /// Fail if the full product is larger than `limit`.
-    pub fn check_limit(&self, limit: u64) -> Result<(), LimitExceeded> {
-        if self.space.len() > limit as u128 {
-            Err(LimitExceeded {
-                size: self.space.len(),
-                limit,
-            })
-        } else {
-            Ok(())
-        }
+    /// Fail (`porl::state_limit`) if the full product is larger than the
+    /// context's state limit.
+    pub fn check_limit(&self, ctx: &Context) -> Result<(), Error> {
+        ctx.enumerate(self.space.len())
     }
 
     /// Every valid state, in increasing index (mixed-radix) order.
-    pub fn valid_states(&self, limit: u64) -> Result<Vec<State>, LimitExceeded> {
-        self.check_limit(limit)?;
+    pub fn valid_states(&self, ctx: &Context) -> Result<Vec<State>, Error> {
+        self.check_limit(ctx)?;
+        ctx.reserve(
+            "the list of valid states",
+            self.space.len() * std::mem::size_of::<State>() as u128,
+        )?;
         let n = self.space.len() as u64;
         Ok((0..n).filter(|&s| self.is_valid(s)).collect())
     }
 
     /// The start distribution: uniform over the valid non-terminal states that
     /// satisfy the start condition, as `(state, probability)`.
-    pub fn start_states(&self, limit: u64) -> Result<Vec<(State, f64)>, LimitExceeded> {
+    pub fn start_states(&self, ctx: &Context) -> Result<Vec<(State, f64)>, Error> {
         // A fixed start needs no enumeration.
         if let Some(s) = self.pinned {
             return Ok(if self.is_terminal(s) {
@@ -734,7 +716,7 @@ impl Compiled {
             });
         }
         let states: Vec<State> = self
-            .valid_states(limit)?
+            .valid_states(ctx)?
             .into_iter()
             .filter(|&s| !self.is_terminal(s) && self.starts_in(s))
             .collect();
@@ -749,6 +731,15 @@ impl Compiled {
             state,
         };
         self.model.start.cond.eval(&self.model, &view)
+    }
+
+    /// The error of a start that [`Compiled::sample_start`] could not
+    /// draw: how hard it tried, over how many states.
+    pub fn no_start_found(&self) -> crate::diagnostics::Error {
+        crate::diagnostics::Error::NoStartFound {
+            draws: crate::diagnostics::group(u128::from(START_DRAWS)),
+            size: crate::diagnostics::group(self.space.len()),
+        }
     }
 
     /// Draw a state from the start distribution without enumerating: by

@@ -5,8 +5,7 @@ mod space;
 mod types;
 
 pub use compiled::{
-    Compiled, Delta, DeltaRef, LimitExceeded, Outcome, Overlay, Transition, DEFAULT_MEMORY_BUDGET,
-    DEFAULT_STATE_LIMIT, EVALUATION_BUDGET, START_DRAWS,
+    Compiled, Delta, DeltaRef, Outcome, Overlay, Transition, EVALUATION_BUDGET, START_DRAWS,
 };
 pub use space::{Packed, Space, State, Values};
 pub use types::*;

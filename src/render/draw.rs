@@ -38,6 +38,7 @@ use svg::node::element::{Circle, Group, Line, Path, Polygon, Rectangle, Text, Ti
 use svg::Document;
 
 use super::{render_mta, render_values};
+use crate::context::Context;
 use crate::decompose::{ChangedSet, Hierarchy};
 use crate::error::Error;
 use crate::model::{ActionKind, Compiled, Dir, Grid, Placement, State, Step, Value, VariableKind};
@@ -231,7 +232,7 @@ pub fn draw_svg(
 pub fn context_state(
     cm: &Compiled,
     pairs: &[(String, String)],
-    limit: u64,
+    ctx: &Context,
 ) -> Result<State, Error> {
     let m = &cm.model;
     let mut fixed: Vec<Option<Value>> = vec![None; m.vars.len()];
@@ -264,7 +265,7 @@ pub fn context_state(
     };
     // A start state that fits, when the start distribution can be listed;
     // else the first start state with the given values laid over it.
-    let starts = cm.start_states(limit).unwrap_or_default();
+    let starts = cm.start_states(ctx).unwrap_or_default();
     if let Some(&(s, _)) = starts.iter().find(|&&(s, _)| agrees(s)) {
         return Ok(s);
     }

@@ -10,11 +10,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::ssp::{solve_with_progress, SolveOptions, Ssp, SspBuilder, GOAL};
+use super::ssp::{solve, SolveOptions, Ssp, SspBuilder, GOAL};
+use crate::context::Context;
 use crate::error::Error;
 use crate::model::{Compiled, Outcome, State};
 use crate::numeric::CHUNK;
-use crate::progress::{Progress, Quiet};
 
 /// The flat model in compact arrays.
 pub struct FlatModel {
@@ -45,21 +45,14 @@ impl FlatModel {
             .saturating_add(pairs.saturating_mul(4 + 16))
     }
 
-    /// Read every valid, non-terminal (state, action) of `cm`.
-    pub fn build(cm: &Compiled, limit: u64) -> Result<FlatModel, Error> {
-        Self::build_with_progress(cm, limit, &Quiet)
-    }
-
-    /// [`FlatModel::build`], telling `progress` of the non-terminal states
-    /// read, chunk by chunk, in a phase of their number.
-    pub fn build_with_progress(
-        cm: &Compiled,
-        limit: u64,
-        progress: &dyn Progress,
-    ) -> Result<FlatModel, Error> {
-        cm.check_limit(limit)?;
-        Error::check_memory(cm, "the flat model's arrays", FlatModel::bytes_needed(cm))?;
-        let valid = cm.valid_states(limit)?;
+    /// Read every valid, non-terminal (state, action) of `cm`, telling the
+    /// context's progress of the non-terminal states read, chunk by chunk,
+    /// in a phase of their number.
+    pub fn build(cm: &Compiled, ctx: &Context) -> Result<FlatModel, Error> {
+        cm.check_limit(ctx)?;
+        ctx.reserve("the flat model's arrays", FlatModel::bytes_needed(cm))?;
+        let progress = ctx.progress();
+        let valid = cm.valid_states(ctx)?;
         let states: Vec<State> = valid
             .par_iter()
             .copied()
@@ -196,31 +189,26 @@ impl FlatSolution {
     }
 }
 
-/// The flat optimum of `cm` by value iteration, enumerating at most `limit`
-/// states. Fails when the values grow without bound.
-pub fn solve_flat(cm: &Compiled, opts: &SolveOptions, limit: u64) -> Result<FlatSolution, Error> {
-    solve_flat_with_progress(cm, opts, limit, &Quiet)
-}
-
-/// [`solve_flat`], telling `progress` of the model's reading (a phase of
-/// states) and of value iteration (a phase of sweeps).
-pub fn solve_flat_with_progress(
+/// The flat optimum of `cm` by value iteration, within the context's
+/// limits, telling its progress of the model's reading (a phase of states)
+/// and of value iteration (a phase of sweeps). Fails when the values grow
+/// without bound.
+pub fn solve_flat(
     cm: &Compiled,
     opts: &SolveOptions,
-    limit: u64,
-    progress: &dyn Progress,
+    ctx: &Context,
 ) -> Result<FlatSolution, Error> {
     let t0 = Instant::now();
-    let model = FlatModel::build_with_progress(cm, limit, progress)?;
+    let model = FlatModel::build(cm, ctx)?;
     let build_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let sol = solve_with_progress(
+    let sol = solve(
         &model.ssp,
         &SolveOptions {
             policy: false,
             ..*opts
         },
-        progress,
+        ctx,
     );
     if sol.diverged {
         return Err(Error::Diverged {

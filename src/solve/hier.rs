@@ -21,11 +21,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::policy::{HierarchicalPolicy, SubtaskPolicy};
-use super::ssp::{solve, solve_with_progress, SolveOptions, SspBuilder, GOAL};
+use super::ssp::{solve, SolveOptions, SspBuilder, GOAL};
+use crate::context::Context;
 use crate::decompose::Hierarchy;
 use crate::error::Error;
 use crate::model::{Compiled, State, Value};
-use crate::progress::{Progress, Quiet};
 use crate::subtasks::RegionModels;
 
 /// The hierarchical solution and how it was found.
@@ -50,26 +50,18 @@ pub struct HierarchicalSolution {
     pub solve_secs: f64,
 }
 
-/// Solve the hierarchy `h` of `cm`: every needed subtask, then the root.
+/// Solve the hierarchy `h` of `cm`: every needed subtask, then the root,
+/// telling the context's progress of the root's value iteration (the region
+/// models from the rules and the subtasks' solves are small and
+/// unreported).
 pub fn solve_hierarchical(
     cm: &Compiled,
     h: &Hierarchy,
     opts: &SolveOptions,
-) -> Result<HierarchicalSolution, Error> {
-    solve_hierarchical_with_progress(cm, h, opts, &Quiet)
-}
-
-/// [`solve_hierarchical`], telling `progress` of the root's value iteration
-/// (the region models from the rules and the subtasks' solves are small and
-/// unreported).
-pub fn solve_hierarchical_with_progress(
-    cm: &Compiled,
-    h: &Hierarchy,
-    opts: &SolveOptions,
-    progress: &dyn Progress,
+    ctx: &Context,
 ) -> Result<HierarchicalSolution, Error> {
     let t0 = Instant::now();
-    let rm = RegionModels::from_rules(cm, h)?;
+    let rm = RegionModels::from_rules(cm, h, ctx)?;
     let analyse_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let actions = cm.num_actions();
@@ -105,7 +97,7 @@ pub fn solve_hierarchical_with_progress(
                     }
                 }
             }
-            let sol = solve(&b.finish(), &opts);
+            let sol = solve(&b.finish(), &opts, &ctx.quiet());
             let mut value = sol.value;
             let mut policy = sol.policy;
             if let Some(k) = index(target) {
@@ -188,7 +180,7 @@ pub fn solve_hierarchical_with_progress(
             root.action(m, cost + e.reward, e.outcomes.iter().copied());
         }
     }
-    let sol = solve_with_progress(&root.finish(), &opts, progress);
+    let sol = solve(&root.finish(), &opts, ctx);
     if sol.diverged {
         return Err(Error::Diverged {
             what: "the root of the hierarchy".to_string(),

@@ -7,10 +7,12 @@ pub mod flat;
 pub mod hier;
 pub mod policy;
 pub mod policy_file;
+pub mod report;
 pub mod ssp;
 
-pub use flat::{solve_flat, solve_flat_with_progress, FlatModel, FlatSolution};
-pub use hier::{solve_hierarchical, solve_hierarchical_with_progress, HierarchicalSolution};
+pub use flat::{solve_flat, FlatModel, FlatSolution};
+pub use hier::{solve_hierarchical, HierarchicalSolution};
 pub use policy::{HierarchicalPolicy, Pick, Runner, SubtaskKey, SubtaskPolicy};
 pub use policy_file::PolicyFile;
-pub use ssp::{solve, solve_with_progress, SolveOptions, Ssp, SspBuilder, SspSolution, GOAL};
+pub use report::{solve_report, FlatOutcome, SolveReport, SolveRequest};
+pub use ssp::{solve, SolveOptions, Ssp, SspBuilder, SspSolution, GOAL};

@@ -31,8 +31,9 @@
 
 use rand::Rng;
 
+use crate::context::Context;
 use crate::decompose::Hierarchy;
-use crate::episode::{self, Controller, EpisodeEnd, Limits};
+use crate::episode::{self, Controller, Limits, Returns};
 use crate::error::Error;
 use crate::model::{Compiled, State, Value};
 
@@ -507,23 +508,24 @@ impl Controller for Greedy<'_> {
 }
 
 /// The returns of `episodes` episodes of the greedy policy, from the start
-/// distribution, each cut after `episode_cap` steps.
+/// distribution, each cut after `episode_cap` steps, streamed into running
+/// moments.
 pub fn evaluate(
     cm: &Compiled,
     h: &Hierarchy,
     policy: &HierarchicalPolicy,
-    episodes: u64,
-    episode_cap: u64,
+    (episodes, episode_cap): (u64, u64),
     rng: &mut crate::model::Rng,
-) -> Result<Vec<EpisodeEnd>, Error> {
-    let mut out = Vec::with_capacity(episodes.min(1 << 20) as usize);
+    ctx: &Context,
+) -> Result<Returns, Error> {
+    let mut out = Returns::default();
     episode::run(
         cm,
         &mut Greedy::new(policy, h),
         rng,
         Limits::episodes(episodes, episode_cap),
-        |e| out.push(e),
-        &|_| {},
+        |e| out.add(&e),
+        ctx,
     )?;
     Ok(out)
 }

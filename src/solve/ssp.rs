@@ -40,8 +40,9 @@
 
 use std::collections::HashMap;
 
+use crate::context::Context;
 use crate::numeric::{MAX_SWEEPS, SOLVE_TOLERANCE};
-use crate::progress::{sweeps_estimate, Progress, Quiet};
+use crate::progress::sweeps_estimate;
 
 /// The goal, as a successor.
 pub const GOAL: u32 = u32::MAX;
@@ -452,14 +453,11 @@ fn positive_cycle_possible(ssp: &Ssp) -> bool {
 }
 
 /// Solve `ssp`: values, optionally a proper greedy policy, and how the
-/// iteration went.
-pub fn solve(ssp: &Ssp, opts: &SolveOptions) -> SspSolution {
-    solve_with_progress(ssp, opts, &Quiet)
-}
-
-/// [`solve`], telling `progress` of every sweep in a phase whose total is
-/// the estimate of [`sweeps_estimate`], revised after every sweep.
-pub fn solve_with_progress(ssp: &Ssp, opts: &SolveOptions, progress: &dyn Progress) -> SspSolution {
+/// iteration went, telling the context's progress of every sweep in a
+/// phase whose total is the estimate of [`sweeps_estimate`], revised after
+/// every sweep.
+pub fn solve(ssp: &Ssp, opts: &SolveOptions, ctx: &Context) -> SspSolution {
+    let progress = ctx.progress();
     let n = ssp.len();
     let ok = almost_sure(ssp);
     let doomed = ok.iter().filter(|&&k| !k).count();
@@ -638,7 +636,7 @@ mod tests {
             vec![(0, -1.0, vec![(0.8, Some(1)), (0.2, Some(0))])],
             vec![(0, -1.0, vec![(0.8, None), (0.2, Some(1))])],
         ]);
-        let sol = solve(&p, &exact(1e-12, 10_000));
+        let sol = solve(&p, &exact(1e-12, 10_000), &Context::default());
         assert!(sol.converged && !sol.diverged);
         assert!((sol.value[1] + 1.25).abs() < 1e-10);
         assert!((sol.value[0] + 2.5).abs() < 1e-10);
@@ -660,7 +658,7 @@ mod tests {
             vec![(0, -1.0, vec![(1.0, Some(2))])],
         ]);
         assert_eq!(almost_sure(&p), vec![true, false, false]);
-        let sol = solve(&p, &exact(1e-12, 1000));
+        let sol = solve(&p, &exact(1e-12, 1000), &Context::default());
         assert_eq!(sol.value[0], -5.0);
         assert_eq!(sol.policy[0], Some(1));
         assert_eq!(sol.value[1], f64::NEG_INFINITY);
@@ -676,7 +674,7 @@ mod tests {
             (7, 0.0, vec![(1.0, Some(0))]),
             (8, 0.0, vec![(1.0, None)]),
         ]]);
-        let sol = solve(&p, &exact(1e-12, 100));
+        let sol = solve(&p, &exact(1e-12, 100), &Context::default());
         assert_eq!(sol.value[0], 0.0);
         assert_eq!(sol.policy[0], Some(8));
     }
@@ -700,7 +698,7 @@ mod tests {
             vec![(0, 1.0, vec![(1.0, Some(1))]), (1, 0.0, vec![(1.0, None)])],
             vec![(0, 1.0, vec![(1.0, Some(0))]), (1, 0.0, vec![(1.0, None)])],
         ]);
-        let sol = solve(&p, &exact(1e-9, 1_000_000));
+        let sol = solve(&p, &exact(1e-9, 1_000_000), &Context::default());
         assert!(sol.diverged && !sol.converged);
         assert!(sol.sweeps <= 4 * DIVERGENCE_WINDOW, "{} sweeps", sol.sweeps);
     }
@@ -713,7 +711,7 @@ mod tests {
             0.9 * 10.0 - 0.1,
             vec![(0.9, None), (0.1, Some(0))],
         )]]);
-        let sol = solve(&p, &exact(1e-12, 100_000));
+        let sol = solve(&p, &exact(1e-12, 100_000), &Context::default());
         assert!(sol.converged && !sol.diverged);
         // v = 8.9 + 0.1 v.
         assert!((sol.value[0] - 8.9 / 0.9).abs() < 1e-9);
@@ -722,7 +720,7 @@ mod tests {
     #[test]
     fn no_sweep_is_not_converged() {
         let p = ssp(vec![vec![(0, -1.0, vec![(1.0, None)])]]);
-        let sol = solve(&p, &exact(1e-9, 0));
+        let sol = solve(&p, &exact(1e-9, 0), &Context::default());
         assert!(!sol.converged);
         assert_eq!(sol.sweeps, 0);
     }

@@ -67,6 +67,7 @@ mod rules;
 
 use smallvec::SmallVec;
 
+use crate::context::Context;
 use crate::decompose::Hierarchy;
 use crate::error::Error;
 use crate::model::{Compiled, Value};
@@ -200,11 +201,10 @@ impl RegionModels {
     /// subtask, value and action, a few questions to the rules' decision
     /// diagrams over all its contexts at once, and no pass over the joint
     /// space.
-    pub fn from_rules(cm: &Compiled, h: &Hierarchy) -> Result<RegionModels, Error> {
+    pub fn from_rules(cm: &Compiled, h: &Hierarchy, ctx: &Context) -> Result<RegionModels, Error> {
         let actions = cm.num_actions();
         let (mut rm, total) = RegionModels::layout(h, actions);
-        Error::check_memory(
-            cm,
+        ctx.reserve(
             "the subtasks' region models",
             total as u128 * std::mem::size_of::<Slot>() as u128,
         )?;

@@ -6,6 +6,7 @@ use rayon::prelude::*;
 use smallvec::SmallVec;
 
 use super::{RegionModels, Slot};
+use crate::context::Context;
 use crate::decompose::Hierarchy;
 use crate::error::Error;
 use crate::model::{Compiled, Delta, State, Value};
@@ -16,8 +17,8 @@ impl RegionModels {
     /// in parallel, for the subtasks that some multi-tasking action of `h`
     /// uses. [`RegionModels::from_rules`] computes the same without the
     /// pass; the tests compare the two.
-    pub fn analyse(cm: &Compiled, h: &Hierarchy, limit: u64) -> Result<RegionModels, Error> {
-        cm.check_limit(limit)?;
+    pub fn analyse(cm: &Compiled, h: &Hierarchy, ctx: &Context) -> Result<RegionModels, Error> {
+        cm.check_limit(ctx)?;
         let n = cm.num_vars();
         let actions = cm.num_actions();
         let (
@@ -31,8 +32,7 @@ impl RegionModels {
             subs_of[a].push(t);
         }
         let threads = rayon::current_num_threads();
-        Error::check_memory(
-            cm,
+        ctx.reserve(
             "the subtasks' region models",
             (2 * threads as u128 + 1) * total as u128 * std::mem::size_of::<Slot>() as u128,
         )?;

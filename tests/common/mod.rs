@@ -7,7 +7,8 @@ pub mod compare;
 
 use std::path::{Path, PathBuf};
 
-use porl::model::{Compiled, DEFAULT_STATE_LIMIT};
+use porl::model::Compiled;
+use porl::Context;
 
 /// Runs `f` with snapshots stored in the top-level `snapshots/` folder.
 pub fn with_snapshots(f: impl FnOnce()) {
@@ -25,13 +26,13 @@ pub fn domain_path(name: &str) -> PathBuf {
 }
 
 /// Every bundled domain whose state space can be enumerated (at most
-/// [`DEFAULT_STATE_LIMIT`] states), by file stem, sorted: the ones the exact
+/// [`&Context::default()`] states), by file stem, sorted: the ones the exact
 /// pass, the flat solvers and per-state tests can walk. `tidy_5` (10^10
 /// states) is left out.
 pub fn bundled() -> Vec<String> {
     bundled_all()
         .into_iter()
-        .filter(|n| load(n).check_limit(DEFAULT_STATE_LIMIT).is_ok())
+        .filter(|n| load(n).check_limit(&Context::default()).is_ok())
         .collect()
 }
 

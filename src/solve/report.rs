@@ -1,0 +1,208 @@
+//! `porl solve` as one value: the hierarchy from the rules and its value,
+//! the flat optimum where its model fits (or why it was refused), and the
+//! executed policy's returns. The command line and the Python package
+//! render a [`SolveReport`]; neither computes anything of its own.
+
+use std::time::Instant;
+
+use super::flat::{solve_flat, FlatModel, FlatSolution};
+use super::hier::{solve_hierarchical, HierarchicalSolution};
+use super::policy::evaluate;
+use super::ssp::SolveOptions;
+use crate::context::Context;
+use crate::decompose::{decompose, Choice, Hierarchy};
+use crate::episode::Returns;
+use crate::error::Error;
+use crate::model::{Compiled, State};
+
+/// What `porl solve` is asked for.
+#[derive(Clone, Copy, Debug)]
+pub struct SolveRequest {
+    /// Value iteration's tolerance and sweep cap.
+    pub options: SolveOptions,
+    /// Skip the flat optimum.
+    pub no_flat: bool,
+    /// Episodes of the executed policy: by default none where the flat
+    /// optimum is solved, 1,000 where it is refused.
+    pub episodes: Option<u64>,
+    /// Steps after which an executed episode is cut: by default the
+    /// domain's `limit N steps`, else 100,000.
+    pub episode_cap: Option<u64>,
+    /// Seed of the executed episodes.
+    pub seed: u64,
+}
+
+impl Default for SolveRequest {
+    fn default() -> SolveRequest {
+        SolveRequest {
+            options: SolveOptions::default(),
+            no_flat: false,
+            episodes: None,
+            episode_cap: None,
+            seed: 1,
+        }
+    }
+}
+
+/// The flat side of a solve.
+pub enum FlatOutcome {
+    /// Not asked for.
+    Skipped,
+    /// Its model does not fit the context's limits.
+    Refused {
+        states: u128,
+        actions: usize,
+        /// Bytes of the flat model's arrays.
+        needed: u128,
+        max_states: u64,
+        max_memory: u64,
+    },
+    /// Solved: the solution, its mean value at the start distribution, and
+    /// the seconds of the whole flat solve.
+    Solved {
+        solution: Box<FlatSolution>,
+        value: f64,
+        secs: f64,
+    },
+}
+
+/// The executed policy's episodes.
+#[derive(Clone, Copy, Debug)]
+pub struct Executed {
+    pub returns: Returns,
+    pub seed: u64,
+}
+
+/// Everything `porl solve` reports.
+pub struct SolveReport {
+    /// The start distribution.
+    pub start: Vec<(State, f64)>,
+    pub request: SolveRequest,
+    /// The hierarchy (from the rules) and its solution.
+    pub hierarchy: Hierarchy,
+    pub hierarchical: HierarchicalSolution,
+    /// The hierarchical value at the start distribution.
+    pub hierarchical_value: f64,
+    /// Seconds of the decomposition and of the hierarchical solve.
+    pub decompose_secs: f64,
+    pub hierarchical_secs: f64,
+    pub flat: FlatOutcome,
+    pub executed: Option<Executed>,
+}
+
+impl SolveReport {
+    /// `flat − hierarchical` at the start distribution, where both are
+    /// known.
+    pub fn gap(&self) -> Option<f64> {
+        match &self.flat {
+            FlatOutcome::Solved { value, .. } => Some(value - self.hierarchical_value),
+            _ => None,
+        }
+    }
+}
+
+/// Decompose `cm` from the rules, solve the hierarchy, the flat model where
+/// it fits, and run the policy as `request` asks.
+pub fn solve_report(
+    cm: &Compiled,
+    request: &SolveRequest,
+    ctx: &Context,
+) -> Result<SolveReport, Error> {
+    let start = cm.start_states(ctx)?;
+    if start.is_empty() {
+        return Err(Error::NoStartState);
+    }
+    let opts = SolveOptions {
+        policy: true,
+        ..request.options
+    };
+    let t0 = Instant::now();
+    let hierarchy = decompose(cm, Choice::Auto, ctx)?;
+    let decompose_secs = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let hs = solve_hierarchical(cm, &hierarchy, &opts, ctx)?;
+    let hierarchical_secs = t1.elapsed().as_secs_f64();
+    if !hs.converged {
+        return Err(Error::NotConverged {
+            what: "the hierarchy".to_string(),
+            sweeps: hs.subtask_sweeps.max(hs.root_sweeps),
+            residual: hs.residual,
+        });
+    }
+    let hierarchical_value = hs.policy.mean_value(cm, &hierarchy, &start);
+    let flat = flat_outcome(cm, request, &opts, &start, ctx)?;
+    let episodes = request.episodes.unwrap_or(match flat {
+        FlatOutcome::Refused { .. } => 1000,
+        _ => 0,
+    });
+    let executed = if episodes > 0 {
+        let cap = request
+            .episode_cap
+            .or(cm.model.time_limit)
+            .unwrap_or(100_000);
+        let mut g = crate::model::rng(request.seed);
+        let returns = evaluate(
+            cm,
+            &hierarchy,
+            &hs.policy,
+            (episodes, cap),
+            &mut g,
+            &ctx.quiet(),
+        )?;
+        Some(Executed {
+            returns,
+            seed: request.seed,
+        })
+    } else {
+        None
+    };
+    Ok(SolveReport {
+        start,
+        request: *request,
+        hierarchy,
+        hierarchical: hs,
+        hierarchical_value,
+        decompose_secs,
+        hierarchical_secs,
+        flat,
+        executed,
+    })
+}
+
+/// The flat optimum where its model fits the context's limits.
+fn flat_outcome(
+    cm: &Compiled,
+    request: &SolveRequest,
+    opts: &SolveOptions,
+    start: &[(State, f64)],
+    ctx: &Context,
+) -> Result<FlatOutcome, Error> {
+    if request.no_flat {
+        return Ok(FlatOutcome::Skipped);
+    }
+    let needed = FlatModel::bytes_needed(cm);
+    if cm.check_limit(ctx).is_err() || !ctx.fits(needed) {
+        return Ok(FlatOutcome::Refused {
+            states: cm.space.len(),
+            actions: cm.num_actions(),
+            needed,
+            max_states: ctx.max_states(),
+            max_memory: ctx.max_memory(),
+        });
+    }
+    let t = Instant::now();
+    let fs = solve_flat(cm, opts, ctx)?;
+    if !fs.converged {
+        return Err(Error::NotConverged {
+            what: "the flat model".to_string(),
+            sweeps: fs.sweeps,
+            residual: fs.residual,
+        });
+    }
+    let value = fs.mean_value(cm, start);
+    Ok(FlatOutcome::Solved {
+        solution: Box::new(fs),
+        value,
+        secs: t.elapsed().as_secs_f64(),
+    })
+}
