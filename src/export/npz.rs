@@ -61,6 +61,8 @@ fn put(out: &mut Vec<u8>, x: u64, bytes: usize) {
     out.extend_from_slice(&x.to_le_bytes()[..bytes]);
 }
 
+/// Write the archive: `meta.json`, the states, the start distribution, the
+/// outcome kinds and the transitions, in that order.
 fn write<W: Write>(
     cm: &Compiled,
     limit: u64,
@@ -74,44 +76,21 @@ fn write<W: Write>(
             "it holds under 2^32 states, and this domain has {n}: use --format json or drn"
         ))));
     }
-    let actions = cm.num_actions();
-    let m = &cm.model;
-    // One pass over the outcomes, kept in memory: a `u32` next state and a
-    // `u32` kind per outcome, an offset per (state, action).
-    let pairs = n * actions;
-    let estimate = (pairs as u128 + 1) * 8 + pairs as u128 * 4 * 8;
-    Error::check_memory(cm, "the npz export's arrays", estimate).map_err(Failure::Other)?;
-    let mut kinds: HashMap<Kind, u32> = HashMap::new();
-    let mut table: Vec<(f64, f64, bool)> = Vec::new();
-    let mut offsets: Vec<u64> = Vec::with_capacity(pairs + 1);
-    let mut nexts: Vec<u32> = Vec::with_capacity(pairs * 4);
-    let mut kind_ids: Vec<u32> = Vec::with_capacity(pairs * 4);
-    offsets.push(0);
-    let mut outs = Vec::new();
-    for (k, &s) in ex.states.iter().enumerate() {
-        for a in 0..actions {
-            cm.outcomes_into(s, a, &mut outs);
-            for o in &outs {
-                let id = *kinds.entry(kind_of(o)).or_insert_with(|| {
-                    table.push((o.p, o.reward, o.terminal));
-                    (table.len() - 1) as u32
-                });
-                kind_ids.push(id);
-                // As in the JSON export: no next state only through a door.
-                nexts.push(o.next.map_or(u32::MAX, |t| ex.dense(t) as u32));
-            }
-            offsets.push(nexts.len() as u64);
-        }
-        if k % 4096 == 4095 {
-            progress(4096);
-        }
-    }
-    progress(n as u64 % 4096);
-    let total = nexts.len() as u64;
-
+    let tr = Transitions::read(cm, &ex, progress)?;
     let mut z = Zip::new(w);
     z.entry("meta.json", |z| z.write(meta(cm).as_bytes()))?;
+    write_states(&mut z, cm, &ex)?;
+    write_start(&mut z, cm, &ex, limit)?;
+    tr.write_kinds(&mut z)?;
+    tr.write_columns(&mut z)?;
+    z.finish()?;
+    Ok(())
+}
 
+/// `states`: the value indices of every valid state, in the narrowest type
+/// that holds every variable's values.
+fn write_states<W: Write>(z: &mut Zip<'_, W>, cm: &Compiled, ex: &Explicit) -> Result<(), Failure> {
+    let m = &cm.model;
     let max_value = m
         .vars
         .iter()
@@ -119,7 +98,7 @@ fn write<W: Write>(
         .max()
         .unwrap_or(1);
     let (vdescr, vbytes) = width(max_value.saturating_sub(1));
-    let nvars = m.vars.len();
+    let (n, nvars) = (ex.states.len(), m.vars.len());
     z.npy("states", vdescr, &[n as u64, nvars as u64], |z| {
         let mut buf = Vec::with_capacity(1 << 16);
         for &s in &ex.states {
@@ -132,8 +111,16 @@ fn write<W: Write>(
             }
         }
         z.write(&buf)
-    })?;
+    })
+}
 
+/// `start_state` and `start_p`: the start distribution, by export index.
+fn write_start<W: Write>(
+    z: &mut Zip<'_, W>,
+    cm: &Compiled,
+    ex: &Explicit,
+    limit: u64,
+) -> Result<(), Failure> {
     let start = cm.start_states(limit)?;
     z.npy("start_state", "<u4", &[start.len() as u64], |z| {
         for (s, _) in &start {
@@ -146,31 +133,100 @@ fn write<W: Write>(
             z.write(&p.to_le_bytes())?;
         }
         Ok(())
-    })?;
-    z.npy("kind_p", "<f8", &[table.len() as u64], |z| {
-        table.iter().try_for_each(|t| z.write(&t.0.to_le_bytes()))
-    })?;
-    z.npy("kind_reward", "<f8", &[table.len() as u64], |z| {
-        table.iter().try_for_each(|t| z.write(&t.1.to_le_bytes()))
-    })?;
-    z.npy("kind_terminal", "|b1", &[table.len() as u64], |z| {
-        table.iter().try_for_each(|t| z.write(&[u8::from(t.2)]))
-    })?;
+    })
+}
 
-    // The transitions.
-    let (odescr, obytes) = if total <= ZIP32 {
-        ("<u4", 4)
-    } else {
-        ("<u8", 8)
-    };
-    let (kdescr, kbytes) = width(table.len().saturating_sub(1) as u64);
-    z.npy("offsets", odescr, &[offsets.len() as u64], |z| {
-        column(z, &offsets, obytes)
-    })?;
-    z.npy("next", "<u4", &[total], |z| column(z, &nexts, 4))?;
-    z.npy("kind", kdescr, &[total], |z| column(z, &kind_ids, kbytes))?;
-    z.finish()?;
-    Ok(())
+/// Every outcome of the flat model, read in one pass and kept in memory:
+/// a `u32` next state and a `u32` kind per outcome, an offset per
+/// (state, action).
+struct Transitions {
+    /// The distinct `(p, reward, terminal)`, in order of first use.
+    table: Vec<(f64, f64, bool)>,
+    /// Where the outcomes of each (state, action) start, and the total.
+    offsets: Vec<u64>,
+    /// Each outcome's next state (export index), `u32::MAX` for a door.
+    nexts: Vec<u32>,
+    /// Each outcome's row in `table`.
+    kind_ids: Vec<u32>,
+}
+
+impl Transitions {
+    /// Read the outcomes of every state of `ex`, within the memory budget,
+    /// telling `progress` how many states are read.
+    fn read(
+        cm: &Compiled,
+        ex: &Explicit,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Transitions, Failure> {
+        let n = ex.states.len();
+        let actions = cm.num_actions();
+        let pairs = n * actions;
+        let estimate = (pairs as u128 + 1) * 8 + pairs as u128 * 4 * 8;
+        Error::check_memory(cm, "the npz export's arrays", estimate).map_err(Failure::Other)?;
+        let mut kinds: HashMap<Kind, u32> = HashMap::new();
+        let mut tr = Transitions {
+            table: Vec::new(),
+            offsets: Vec::with_capacity(pairs + 1),
+            nexts: Vec::with_capacity(pairs * 4),
+            kind_ids: Vec::with_capacity(pairs * 4),
+        };
+        tr.offsets.push(0);
+        let mut outs = Vec::new();
+        for (k, &s) in ex.states.iter().enumerate() {
+            for a in 0..actions {
+                cm.outcomes_into(s, a, &mut outs);
+                for o in &outs {
+                    let table = &mut tr.table;
+                    let id = *kinds.entry(kind_of(o)).or_insert_with(|| {
+                        table.push((o.p, o.reward, o.terminal));
+                        (table.len() - 1) as u32
+                    });
+                    tr.kind_ids.push(id);
+                    // As in the JSON export: no next state only through a door.
+                    tr.nexts
+                        .push(o.next.map_or(u32::MAX, |t| ex.dense(t) as u32));
+                }
+                tr.offsets.push(tr.nexts.len() as u64);
+            }
+            if k % 4096 == 4095 {
+                progress(4096);
+            }
+        }
+        progress(n as u64 % 4096);
+        Ok(tr)
+    }
+
+    /// `kind_p`, `kind_reward` and `kind_terminal`: the outcome kinds.
+    fn write_kinds<W: Write>(&self, z: &mut Zip<'_, W>) -> Result<(), Failure> {
+        let table = &self.table;
+        z.npy("kind_p", "<f8", &[table.len() as u64], |z| {
+            table.iter().try_for_each(|t| z.write(&t.0.to_le_bytes()))
+        })?;
+        z.npy("kind_reward", "<f8", &[table.len() as u64], |z| {
+            table.iter().try_for_each(|t| z.write(&t.1.to_le_bytes()))
+        })?;
+        z.npy("kind_terminal", "|b1", &[table.len() as u64], |z| {
+            table.iter().try_for_each(|t| z.write(&[u8::from(t.2)]))
+        })
+    }
+
+    /// `offsets`, `next` and `kind`: the transitions.
+    fn write_columns<W: Write>(&self, z: &mut Zip<'_, W>) -> Result<(), Failure> {
+        let total = self.nexts.len() as u64;
+        let (odescr, obytes) = if total <= ZIP32 {
+            ("<u4", 4)
+        } else {
+            ("<u8", 8)
+        };
+        let (kdescr, kbytes) = width(self.table.len().saturating_sub(1) as u64);
+        z.npy("offsets", odescr, &[self.offsets.len() as u64], |z| {
+            column(z, &self.offsets, obytes)
+        })?;
+        z.npy("next", "<u4", &[total], |z| column(z, &self.nexts, 4))?;
+        z.npy("kind", kdescr, &[total], |z| {
+            column(z, &self.kind_ids, kbytes)
+        })
+    }
 }
 
 /// The names of `meta.json`.

@@ -34,7 +34,7 @@ use std::io::Write;
 
 use crate::error::Error;
 use crate::model::{
-    ActionKind, CmpOp, Compiled, Cond, Dir, Effect, Grid, Model, Placement, Step, Value,
+    ActionKind, Clause, CmpOp, Compiled, Cond, Dir, Effect, Grid, Model, Placement, Step, Value,
     VariableKind,
 };
 
@@ -222,6 +222,10 @@ fn num(x: f64) -> String {
         format!("{x}")
     }
 }
+
+/// The entries of the reward structure, `(action, guard, reward)` in
+/// porl's sign.
+type Rewards = Vec<(usize, String, f64)>;
 
 struct Writer<'a> {
     m: &'a Model,
@@ -569,17 +573,23 @@ impl<'a> Writer<'a> {
         slip: crate::model::Slip,
     ) -> Vec<(String, f64)> {
         let label = self.names.actions[a].clone();
+        let choices = slip.choices(dir);
+        let rewards = match self.compact_var(object, &choices) {
+            Some(var) => self.cell_moves(out, &label, object, var, &choices),
+            None => self.coded_moves(out, &label, object, &choices),
+        };
+        self.extras_command(out, &label, object);
+        rewards
+    }
+
+    /// The cell variable of `object` when its moves have the compact form:
+    /// a cell variable on a grid whose steps are its neighbours.
+    fn compact_var(&self, object: usize, choices: &[(f64, Option<Dir>)]) -> Option<usize> {
         let obj = &self.m.objects[object];
         let grid = &self.m.grids[obj.grid];
-        let choices = slip.choices(dir);
-        let cells = grid.cells();
-        let mut rewards = Vec::new();
-        let exit = self.m.exit_reward;
-        // The compact form needs a cell variable on a grid whose steps are
-        // its neighbours.
-        let compact = match obj.placement {
+        match obj.placement {
             Placement::CellVar { var } => {
-                let regular = (0..cells).all(|c| {
+                let regular = (0..grid.cells()).all(|c| {
                     choices.iter().all(|&(_, d)| match d {
                         Some(d) => match grid.steps[c as usize][d.index()] {
                             Step::Cell(n) => Self::neighbour(grid, c, d) == Some(n),
@@ -591,159 +601,199 @@ impl<'a> Writer<'a> {
                 regular.then_some(var)
             }
             Placement::Encoded { .. } => None,
-        };
-        match compact {
-            Some(var) => {
-                let name = self.names.vars[var].clone();
-                // Cells grouped by which choices leave through a door.
-                let mut groups: BTreeMap<Vec<bool>, Vec<bool>> = BTreeMap::new();
-                for c in 0..cells {
-                    let doors: Vec<bool> = choices
-                        .iter()
-                        .map(|&(_, d)| {
-                            d.is_some_and(|d| grid.steps[c as usize][d.index()] == Step::Door)
-                        })
-                        .collect();
-                    groups
-                        .entry(doors)
-                        .or_insert_with(|| vec![false; cells as usize])[c as usize] = true;
+        }
+    }
+
+    /// The compact moves of `object`, whose cell is `var`: one command per
+    /// set of cells with the same doors, a step an offset of the cell.
+    fn cell_moves(
+        &mut self,
+        out: &mut String,
+        label: &str,
+        object: usize,
+        var: usize,
+        choices: &[(f64, Option<Dir>)],
+    ) -> Vec<(String, f64)> {
+        let m = self.m;
+        let grid = &m.grids[m.objects[object].grid];
+        let cells = grid.cells();
+        let name = self.names.vars[var].clone();
+        // Cells grouped by which choices leave through a door.
+        let mut groups: BTreeMap<Vec<bool>, Vec<bool>> = BTreeMap::new();
+        for c in 0..cells {
+            let doors: Vec<bool> = choices
+                .iter()
+                .map(|&(_, d)| d.is_some_and(|d| grid.steps[c as usize][d.index()] == Step::Door))
+                .collect();
+            groups
+                .entry(doors)
+                .or_insert_with(|| vec![false; cells as usize])[c as usize] = true;
+        }
+        let mut rewards = Vec::new();
+        for (doors, set) in groups {
+            let members: Vec<u32> = (0..cells).filter(|&c| set[c as usize]).collect();
+            let at = Self::cells_expr(&name, grid, &set).text();
+            let guard = format!("porl_running & {at}");
+            let mut branches = Vec::new();
+            let mut p_door = 0.0;
+            for (k, &(p, d)) in choices.iter().enumerate() {
+                if doors[k] {
+                    p_door += p;
+                    branches.push((p, self.sink_update()));
+                    continue;
                 }
-                for (doors, set) in groups {
-                    let members: Vec<u32> = (0..cells).filter(|&c| set[c as usize]).collect();
-                    let guard = format!(
-                        "porl_running & {}",
-                        Self::cells_expr(&name, grid, &set).text()
-                    );
-                    let mut branches = Vec::new();
-                    let mut p_door = 0.0;
-                    for (k, &(p, d)) in choices.iter().enumerate() {
-                        if doors[k] {
-                            p_door += p;
-                            branches.push((p, self.sink_update()));
-                            continue;
-                        }
-                        let Some(d) = d else {
-                            branches.push((p, "true".to_string()));
-                            continue;
-                        };
-                        let open: Vec<bool> = members
-                            .iter()
-                            .map(|&c| matches!(grid.steps[c as usize][d.index()], Step::Cell(_)))
-                            .collect();
-                        let delta = Self::offset(grid, d);
-                        let moved = if delta < 0 {
-                            format!("{name}-{}", -delta)
-                        } else {
-                            format!("{name}+{delta}")
-                        };
-                        let update = if open.iter().all(|&o| o) {
-                            format!("({name}'={moved})")
-                        } else if open.iter().all(|&o| !o) {
-                            "true".to_string()
-                        } else {
-                            let f = self.open_formula(object, d);
-                            format!("({name}'=({f} ? {moved} : {name}))")
-                        };
-                        branches.push((p, update));
-                    }
-                    Self::command(out, &label, &guard, &branches);
-                    if p_door > 0.0 && exit != 0.0 {
-                        rewards.push((
-                            format!(
-                                "porl_running & {}",
-                                Self::cells_expr(&name, grid, &set).text()
-                            ),
-                            p_door * exit,
-                        ));
-                    }
-                }
-                if let VariableKind::Cell { extras, .. } = self.m.vars[var].kind {
-                    if extras > 0 {
-                        let guard = format!("porl_running & {name}>={cells}");
-                        Self::command(out, &label, &guard, &[(1.0, "true".to_string())]);
-                    }
-                }
+                let update = match d {
+                    Some(d) => self.cell_step_update(object, &name, &members, d),
+                    None => "true".to_string(),
+                };
+                branches.push((p, update));
             }
-            None => {
-                // Cells grouped by what each choice does there: leave by a
-                // door, stay, or change the object's variables by the same
-                // amounts. A group is one command, its guard the group's
-                // values of those variables.
-                let vars = self.object_vars(object);
-                let mut groups: BTreeMap<Vec<Moved>, Vec<Vec<Value>>> = BTreeMap::new();
-                for c in 0..cells {
-                    let here = self.object_code(object, c);
-                    let sig: Vec<Moved> = choices
-                        .iter()
-                        .map(|&(_, d)| {
-                            match d.map_or(Step::Blocked, |d| grid.steps[c as usize][d.index()]) {
-                                Step::Blocked => Moved::Stay,
-                                Step::Door => Moved::Door,
-                                Step::Cell(n) => {
-                                    let there = self.object_code(object, n);
-                                    let delta: Vec<i64> = vars
-                                        .iter()
-                                        .zip(here.iter().zip(&there))
-                                        .map(|(&v, (&a, &b))| self.lit(v, b) - self.lit(v, a))
-                                        .collect();
-                                    if delta.iter().all(|&x| x == 0) {
-                                        Moved::Stay
-                                    } else {
-                                        Moved::By(delta)
-                                    }
-                                }
-                            }
-                        })
-                        .collect();
-                    groups.entry(sig).or_default().push(here);
-                }
-                for (sig, codes) in groups {
-                    let at = self.tuples_expr(&vars, &codes).text();
-                    let guard = format!("porl_running & {at}");
-                    let mut branches = Vec::new();
-                    let mut p_door = 0.0;
-                    for (&(p, _), moved) in choices.iter().zip(&sig) {
-                        branches.push((
-                            p,
-                            match moved {
-                                Moved::Stay => "true".to_string(),
-                                Moved::Door => {
-                                    p_door += p;
-                                    self.sink_update()
-                                }
-                                Moved::By(delta) => vars
-                                    .iter()
-                                    .zip(delta)
-                                    .filter(|(_, &d)| d != 0)
-                                    .map(|(&v, &d)| {
-                                        let name = &self.names.vars[v];
-                                        if d < 0 {
-                                            format!("({name}'={name}-{})", -d)
-                                        } else {
-                                            format!("({name}'={name}+{d})")
-                                        }
-                                    })
-                                    .collect::<Vec<_>>()
-                                    .join(" & "),
-                            },
-                        ));
-                    }
-                    Self::command(out, &label, &guard, &branches);
-                    if p_door > 0.0 && exit != 0.0 {
-                        rewards.push((guard, p_door * exit));
-                    }
-                }
-                if let Placement::CellVar { var } = obj.placement {
-                    if let VariableKind::Cell { extras, .. } = self.m.vars[var].kind {
-                        if extras > 0 {
-                            let guard = format!("porl_running & {}>={cells}", self.names.vars[var]);
-                            Self::command(out, &label, &guard, &[(1.0, "true".to_string())]);
-                        }
-                    }
-                }
+            Self::command(out, label, &guard, &branches);
+            if p_door > 0.0 && m.exit_reward != 0.0 {
+                rewards.push((guard, p_door * m.exit_reward));
             }
         }
         rewards
+    }
+
+    /// The update of a step toward `dir` of `object`, whose cell variable is
+    /// `name`, from the cells `members`: the cell moves by its offset where
+    /// that side is open, through the formula `porl_open_OBJECT_DIR` when
+    /// only some of them are.
+    fn cell_step_update(&mut self, object: usize, name: &str, members: &[u32], dir: Dir) -> String {
+        let grid = &self.m.grids[self.m.objects[object].grid];
+        let open: Vec<bool> = members
+            .iter()
+            .map(|&c| matches!(grid.steps[c as usize][dir.index()], Step::Cell(_)))
+            .collect();
+        let delta = Self::offset(grid, dir);
+        let moved = if delta < 0 {
+            format!("{name}-{}", -delta)
+        } else {
+            format!("{name}+{delta}")
+        };
+        if open.iter().all(|&o| o) {
+            format!("({name}'={moved})")
+        } else if open.iter().all(|&o| !o) {
+            "true".to_string()
+        } else {
+            let f = self.open_formula(object, dir);
+            format!("({name}'=({f} ? {moved} : {name}))")
+        }
+    }
+
+    /// The moves of `object` in general (an encoded object, or irregular
+    /// steps): cells grouped by what each choice does there, leave by a
+    /// door, stay, or change the object's variables by the same amounts. A
+    /// group is one command, its guard the group's values of those
+    /// variables.
+    fn coded_moves(
+        &mut self,
+        out: &mut String,
+        label: &str,
+        object: usize,
+        choices: &[(f64, Option<Dir>)],
+    ) -> Vec<(String, f64)> {
+        let vars = self.object_vars(object);
+        let cells = self.m.grids[self.m.objects[object].grid].cells();
+        let mut groups: BTreeMap<Vec<Moved>, Vec<Vec<Value>>> = BTreeMap::new();
+        for c in 0..cells {
+            let sig = self.moved_from(object, &vars, c, choices);
+            groups
+                .entry(sig)
+                .or_default()
+                .push(self.object_code(object, c));
+        }
+        let mut rewards = Vec::new();
+        for (sig, codes) in groups {
+            let at = self.tuples_expr(&vars, &codes).text();
+            let guard = format!("porl_running & {at}");
+            let mut branches = Vec::new();
+            let mut p_door = 0.0;
+            for (&(p, _), moved) in choices.iter().zip(&sig) {
+                let update = match moved {
+                    Moved::Stay => "true".to_string(),
+                    Moved::Door => {
+                        p_door += p;
+                        self.sink_update()
+                    }
+                    Moved::By(delta) => self.by_update(&vars, delta),
+                };
+                branches.push((p, update));
+            }
+            Self::command(out, label, &guard, &branches);
+            if p_door > 0.0 && self.m.exit_reward != 0.0 {
+                rewards.push((guard, p_door * self.m.exit_reward));
+            }
+        }
+        rewards
+    }
+
+    /// What each of `choices` does to `object` on `cell`, its variables
+    /// `vars`.
+    fn moved_from(
+        &self,
+        object: usize,
+        vars: &[usize],
+        cell: u32,
+        choices: &[(f64, Option<Dir>)],
+    ) -> Vec<Moved> {
+        let grid = &self.m.grids[self.m.objects[object].grid];
+        let here = self.object_code(object, cell);
+        choices
+            .iter()
+            .map(|&(_, d)| {
+                match d.map_or(Step::Blocked, |d| grid.steps[cell as usize][d.index()]) {
+                    Step::Blocked => Moved::Stay,
+                    Step::Door => Moved::Door,
+                    Step::Cell(n) => {
+                        let there = self.object_code(object, n);
+                        let delta: Vec<i64> = vars
+                            .iter()
+                            .zip(here.iter().zip(&there))
+                            .map(|(&v, (&a, &b))| self.lit(v, b) - self.lit(v, a))
+                            .collect();
+                        if delta.iter().all(|&x| x == 0) {
+                            Moved::Stay
+                        } else {
+                            Moved::By(delta)
+                        }
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// The update that changes `vars` by the amounts `delta`.
+    fn by_update(&self, vars: &[usize], delta: &[i64]) -> String {
+        vars.iter()
+            .zip(delta)
+            .filter(|(_, &d)| d != 0)
+            .map(|(&v, &d)| {
+                let name = &self.names.vars[v];
+                if d < 0 {
+                    format!("({name}'={name}-{})", -d)
+                } else {
+                    format!("({name}'={name}+{d})")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" & ")
+    }
+
+    /// The move where `object`'s cell variable holds an extra value (off
+    /// the grid): it stays.
+    fn extras_command(&self, out: &mut String, label: &str, object: usize) {
+        let m = self.m;
+        let cells = m.grids[m.objects[object].grid].cells();
+        if let Placement::CellVar { var } = m.objects[object].placement {
+            if let VariableKind::Cell { extras, .. } = m.vars[var].kind {
+                if extras > 0 {
+                    let guard = format!("porl_running & {}>={cells}", self.names.vars[var]);
+                    Self::command(out, label, &guard, &[(1.0, "true".to_string())]);
+                }
+            }
+        }
     }
 
     /// The variables that place `object`.
@@ -860,16 +910,35 @@ impl<'a> Writer<'a> {
         name
     }
 
+    /// The whole export: the header and formulas, the module, the start,
+    /// the labels and the reward structure.
     fn write(mut self) -> String {
-        let m = self.m;
-        let mut head = String::new();
-        let mut module = String::new();
-        // (action, guard, reward) of the reward structure, in porl's sign.
-        let mut rewards: Vec<(usize, String, f64)> = Vec::new();
+        // The commands come first: they make the `porl_open_…` formulas
+        // that the header declares.
+        let mut rewards: Rewards = Vec::new();
+        let module = self.commands(&mut rewards);
+        let mut text = self.header();
+        self.goal_formulas(&mut text);
+        let valid = self.valid_formula(&mut text);
+        self.open_formulas(&mut text);
+        let _ = writeln!(text);
+        let _ = writeln!(text, "module {}", self.names.module);
+        for (k, name) in self.names.vars.iter().enumerate() {
+            let _ = writeln!(text, "  {name} : [{}..{}];", self.low(k), self.high(k));
+        }
+        let _ = writeln!(text, "  porl_done : bool;\n");
+        text.push_str(&module);
+        let _ = writeln!(text, "endmodule\n");
+        self.init_and_rewards(&mut text, valid, rewards);
+        text
+    }
 
-        // The commands.
+    /// The module's commands, action by action, then those of the terminal
+    /// states and the sink; the reward structure's entries go to `rewards`.
+    fn commands(&mut self, rewards: &mut Rewards) -> String {
+        let m = self.m;
+        let mut module = String::new();
         for (a, action) in m.actions.iter().enumerate() {
-            let label = self.names.actions[a].clone();
             let _ = writeln!(module, "  // {}", action.name);
             match &action.kind {
                 ActionKind::Move { object, dir, slip } => {
@@ -881,78 +950,89 @@ impl<'a> Writer<'a> {
                     }
                 }
                 ActionKind::Rule { clauses } => {
-                    let mut guards = Vec::new();
-                    let mut always = false;
-                    for clause in clauses {
-                        let g = self.cond_with(&clause.guard, &[]);
-                        let g = match g {
-                            Part::Const(false) => continue,
-                            Part::Const(true) => {
-                                always = true;
-                                "true".to_string()
-                            }
-                            Part::Expr(e) => e,
-                        };
-                        guards.push(g.clone());
-                        let guard = if g == "true" {
-                            "porl_running".to_string()
-                        } else {
-                            format!("porl_running & {g}")
-                        };
-                        let effects: Vec<&Effect> =
-                            clause.effects.iter().filter(|e| e.p > 0.0).collect();
-                        let branches: Vec<(f64, String)> = effects
-                            .iter()
-                            .map(|e| (e.p, self.effect_update(e)))
-                            .collect();
-                        Self::command(&mut module, &label, &guard, &branches);
-                        // An effect's reward is the step's whole reward.
-                        let r: f64 = effects.iter().map(|e| e.p * e.reward).sum();
-                        if r != 0.0 {
-                            rewards.push((a, guard.clone(), r));
-                        }
-                    }
-                    if !always {
-                        let guard = if guards.is_empty() {
-                            "porl_running".to_string()
-                        } else {
-                            format!("porl_running & !({})", guards.join(" | "))
-                        };
-                        Self::command(&mut module, &label, &guard, &[(1.0, "true".to_string())]);
-                        if m.step_reward != 0.0 {
-                            rewards.push((a, guard, m.step_reward));
-                        }
-                    }
+                    self.rule_commands(&mut module, a, clauses, rewards);
                 }
             }
         }
-        // Terminal states: every action leads to the sink, paying the goal.
-        if !m.goals.is_empty() {
-            let _ = writeln!(
-                module,
-                "  // terminal (goal) states: every action ends the episode"
-            );
-            for a in 0..m.actions.len() {
-                let label = self.names.actions[a].clone();
-                Self::command(
-                    &mut module,
-                    &label,
-                    "porl_terminal",
-                    &[(1.0, self.sink_update())],
-                );
-            }
-            for (k, goal) in m.goals.iter().enumerate() {
-                if goal.reward != 0.0 {
-                    for a in 0..m.actions.len() {
-                        rewards.push((a, format!("porl_goal_{}", k + 1), goal.reward));
-                    }
-                }
-            }
-        }
+        self.terminal_commands(&mut module, rewards);
         let _ = writeln!(module, "  // the sink, where every episode has ended");
         let _ = writeln!(module, "  [] porl_done -> true;");
+        module
+    }
 
-        // The header: what the values mean.
+    /// The commands of rule action `a`: one per clause that may hold, and
+    /// the no-op where none holds.
+    fn rule_commands(&self, out: &mut String, a: usize, clauses: &[Clause], rewards: &mut Rewards) {
+        let label = &self.names.actions[a];
+        let mut guards = Vec::new();
+        let mut always = false;
+        for clause in clauses {
+            let g = match self.cond_with(&clause.guard, &[]) {
+                Part::Const(false) => continue,
+                Part::Const(true) => {
+                    always = true;
+                    "true".to_string()
+                }
+                Part::Expr(e) => e,
+            };
+            guards.push(g.clone());
+            let guard = if g == "true" {
+                "porl_running".to_string()
+            } else {
+                format!("porl_running & {g}")
+            };
+            let effects: Vec<&Effect> = clause.effects.iter().filter(|e| e.p > 0.0).collect();
+            let branches: Vec<(f64, String)> = effects
+                .iter()
+                .map(|e| (e.p, self.effect_update(e)))
+                .collect();
+            Self::command(out, label, &guard, &branches);
+            // An effect's reward is the step's whole reward.
+            let r: f64 = effects.iter().map(|e| e.p * e.reward).sum();
+            if r != 0.0 {
+                rewards.push((a, guard.clone(), r));
+            }
+        }
+        if !always {
+            let guard = if guards.is_empty() {
+                "porl_running".to_string()
+            } else {
+                format!("porl_running & !({})", guards.join(" | "))
+            };
+            Self::command(out, label, &guard, &[(1.0, "true".to_string())]);
+            if self.m.step_reward != 0.0 {
+                rewards.push((a, guard, self.m.step_reward));
+            }
+        }
+    }
+
+    /// Terminal states: every action leads to the sink, paying the goal.
+    fn terminal_commands(&self, out: &mut String, rewards: &mut Rewards) {
+        let m = self.m;
+        if m.goals.is_empty() {
+            return;
+        }
+        let _ = writeln!(
+            out,
+            "  // terminal (goal) states: every action ends the episode"
+        );
+        for label in &self.names.actions {
+            Self::command(out, label, "porl_terminal", &[(1.0, self.sink_update())]);
+        }
+        for (k, goal) in m.goals.iter().enumerate() {
+            if goal.reward != 0.0 {
+                for a in 0..m.actions.len() {
+                    rewards.push((a, format!("porl_goal_{}", k + 1), goal.reward));
+                }
+            }
+        }
+    }
+
+    /// The header: where the export comes from, how to read porl's optimum,
+    /// and what the variables' values and the renamed actions mean.
+    fn header(&self) -> String {
+        let m = self.m;
+        let mut head = String::new();
         let _ = writeln!(
             head,
             "// The domain `{}`, exported by porl {} from its rules.",
@@ -976,53 +1056,8 @@ impl<'a> Writer<'a> {
             head,
             "// Variables (porl's value index; a range holds its integer):"
         );
-        for (k, var) in m.vars.iter().enumerate() {
-            let name = &self.names.vars[k];
-            let renamed = if *name != var.name {
-                format!(" (porl's `{}`)", var.name)
-            } else {
-                String::new()
-            };
-            match &var.kind {
-                VariableKind::Range { lo } => {
-                    let _ = writeln!(
-                        head,
-                        "//   {name}{renamed}: the integers {lo}..{}",
-                        self.high(k)
-                    );
-                }
-                VariableKind::Named => {
-                    let vals: Vec<String> = var
-                        .labels
-                        .iter()
-                        .enumerate()
-                        .map(|(i, l)| format!("{i} = {l}"))
-                        .collect();
-                    let _ = writeln!(head, "//   {name}{renamed}: {}", vals.join(", "));
-                }
-                VariableKind::Cell { grid, extras } => {
-                    let g = &m.grids[*grid];
-                    let _ = write!(
-                        head,
-                        "//   {name}{renamed}: a cell of {} ({} x {}), x + {}*y with y north",
-                        g.name, g.width, g.height, g.width
-                    );
-                    let marks: Vec<String> = g
-                        .landmarks
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(c, l)| l.as_ref().map(|l| format!("{l} = {c}")))
-                        .collect();
-                    if !marks.is_empty() {
-                        let _ = write!(head, "; {}", marks.join(", "));
-                    }
-                    for e in 0..*extras {
-                        let v = g.cells() as usize + e;
-                        let _ = write!(head, "; {v} = {}", var.labels[v]);
-                    }
-                    let _ = writeln!(head);
-                }
-            }
+        for k in 0..m.vars.len() {
+            self.describe_var(&mut head, k);
         }
         for (a, action) in m.actions.iter().enumerate() {
             if self.names.actions[a] != action.name {
@@ -1034,8 +1069,65 @@ impl<'a> Writer<'a> {
             }
         }
         let _ = writeln!(head, "\nmdp\n");
+        head
+    }
 
-        // Formulas.
+    /// The header's line on variable `k`: its PRISM name and what its
+    /// values mean.
+    fn describe_var(&self, head: &mut String, k: usize) {
+        let var = &self.m.vars[k];
+        let name = &self.names.vars[k];
+        let renamed = if *name != var.name {
+            format!(" (porl's `{}`)", var.name)
+        } else {
+            String::new()
+        };
+        match &var.kind {
+            VariableKind::Range { lo } => {
+                let _ = writeln!(
+                    head,
+                    "//   {name}{renamed}: the integers {lo}..{}",
+                    self.high(k)
+                );
+            }
+            VariableKind::Named => {
+                let vals: Vec<String> = var
+                    .labels
+                    .iter()
+                    .enumerate()
+                    .map(|(i, l)| format!("{i} = {l}"))
+                    .collect();
+                let _ = writeln!(head, "//   {name}{renamed}: {}", vals.join(", "));
+            }
+            VariableKind::Cell { grid, extras } => {
+                let g = &self.m.grids[*grid];
+                let _ = write!(
+                    head,
+                    "//   {name}{renamed}: a cell of {} ({} x {}), x + {}*y with y north",
+                    g.name, g.width, g.height, g.width
+                );
+                let marks: Vec<String> = g
+                    .landmarks
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(c, l)| l.as_ref().map(|l| format!("{l} = {c}")))
+                    .collect();
+                if !marks.is_empty() {
+                    let _ = write!(head, "; {}", marks.join(", "));
+                }
+                for e in 0..*extras {
+                    let v = g.cells() as usize + e;
+                    let _ = write!(head, "; {v} = {}", var.labels[v]);
+                }
+                let _ = writeln!(head);
+            }
+        }
+    }
+
+    /// The formulas `porl_terminal` and `porl_running`, and one
+    /// `porl_goal_K` per rewarded goal: the first goal that holds pays.
+    fn goal_formulas(&self, head: &mut String) {
+        let m = self.m;
         let goals: Vec<String> = m.goals.iter().map(|g| self.cond(&g.cond)).collect();
         let any_goal = if goals.is_empty() {
             "false".to_string()
@@ -1060,6 +1152,12 @@ impl<'a> Writer<'a> {
             }
             let _ = writeln!(head, "formula porl_goal_{} = {f};", k + 1);
         }
+    }
+
+    /// The formula `porl_valid`, that every encoded object whose codes do
+    /// not fill its variables stands on a cell; whether there is one.
+    fn valid_formula(&self, head: &mut String) -> bool {
+        let m = self.m;
         let mut valid = Vec::new();
         for (o, obj) in m.objects.iter().enumerate() {
             if let Placement::Encoded { vars, codes } = &obj.placement {
@@ -1082,6 +1180,12 @@ impl<'a> Writer<'a> {
                 valid.join(" & ")
             );
         }
+        !valid.is_empty()
+    }
+
+    /// The formulas `porl_open_OBJECT_DIR` that the moves used.
+    fn open_formulas(&self, head: &mut String) {
+        let m = self.m;
         for (&(object, d), name) in &self.open {
             let obj = &m.objects[object];
             let grid = &m.grids[obj.grid];
@@ -1097,26 +1201,17 @@ impl<'a> Writer<'a> {
                 Self::cells_expr(&self.names.vars[var], grid, &set).text()
             );
         }
-        let _ = writeln!(head);
+    }
 
-        let mut text = head;
-        let _ = writeln!(text, "module {}", self.names.module);
-        for (k, name) in self.names.vars.iter().enumerate() {
-            let _ = writeln!(text, "  {name} : [{}..{}];", self.low(k), self.high(k));
-        }
-        let _ = writeln!(text, "  porl_done : bool;\n");
-        text.push_str(&module);
-        let _ = writeln!(text, "endmodule\n");
-
-        let start = match self.cond(&m.start.cond).as_str() {
+    /// The start (`init … endinit`), the labels and the reward structure
+    /// `"cost"`, porl's rewards negated; `valid` says whether the start
+    /// needs `porl_valid`.
+    fn init_and_rewards(&self, text: &mut String, valid: bool, rewards: Rewards) {
+        let start = match self.cond(&self.m.start.cond).as_str() {
             "true" => String::new(),
             c => format!(" & {c}"),
         };
-        let valid = if valid.is_empty() {
-            ""
-        } else {
-            " & porl_valid"
-        };
+        let valid = if valid { " & porl_valid" } else { "" };
         let _ = writeln!(
             text,
             "// The start: uniform over these states.\ninit porl_running{valid}{start} endinit\n"
@@ -1129,6 +1224,5 @@ impl<'a> Writer<'a> {
             let _ = writeln!(text, "  [{}] {guard} : {};", self.names.actions[a], num(-r));
         }
         let _ = writeln!(text, "endrewards");
-        text
     }
 }
