@@ -694,6 +694,76 @@ struct Panel<'a> {
     k: usize,
 }
 
+/// One variable's exits, by (value, action): their changed sets.
+type ExitsByPair = BTreeMap<(Value, usize), Vec<ChangedSet>>;
+
+/// The hierarchy's marks on one panel's grid, each with the lines of its
+/// tooltip.
+#[derive(Default)]
+struct HierarchyMarks {
+    /// Exit bars, by (cell, direction index): the object's own move.
+    bars: BTreeMap<(u32, usize), Vec<String>>,
+    /// Exit dots, by cell: another action.
+    dots: BTreeMap<u32, Vec<String>>,
+    /// Multi-tasking actions that end with the object's own move.
+    tris: BTreeMap<(u32, usize), Vec<String>>,
+    /// Multi-tasking actions that end with another action.
+    dias: BTreeMap<u32, Vec<String>>,
+    /// The exits by other objects' moves, which are not drawn.
+    others: usize,
+}
+
+impl HierarchyMarks {
+    /// The legend's lines on the hierarchy: the kinds of mark drawn.
+    fn legend(&self, legend: &mut Legend) {
+        legend.push((Swatch::Heading, "The hierarchy".to_string()));
+        let lines = [
+            (
+                !self.bars.is_empty(),
+                Swatch::ExitBar,
+                "exit by this object's move, on its side",
+            ),
+            (
+                !self.dots.is_empty(),
+                Swatch::ExitDot,
+                "exit by another action",
+            ),
+            (
+                !self.tris.is_empty(),
+                Swatch::MtaTriangle,
+                "multi-tasking action: its targets, then this move",
+            ),
+            (
+                !self.dias.is_empty(),
+                Swatch::MtaDiamond,
+                "multi-tasking action: its targets, then another action",
+            ),
+        ];
+        let mut none = true;
+        for (shown, s, what) in lines {
+            if shown {
+                none = false;
+                legend.push((s, what.to_string()));
+            }
+        }
+        if self.others > 0 {
+            legend.push((
+                Swatch::None,
+                format!(
+                    "{} exits by other objects' moves are not drawn.",
+                    self.others
+                ),
+            ));
+        }
+        if none {
+            legend.push((
+                Swatch::None,
+                "no exit or multi-tasking action on the grid".to_string(),
+            ));
+        }
+    }
+}
+
 /// Draw one panel: grid `g`, with `piece`'s regions and marks when it has
 /// an object. Returns the group, its width and its height.
 fn draw_panel(
@@ -1100,18 +1170,63 @@ impl Panel<'_> {
         let Some(p) = self.piece else {
             return (exits, mtas);
         };
-        let (cm, h, m, frame) = (self.cm, self.h, &self.cm.model, &self.frame);
-        let names: Vec<String> = m.vars.iter().map(|v| v.name.clone()).collect();
-        let mut bars: BTreeMap<(u32, usize), Vec<String>> = BTreeMap::new();
-        let mut dots: BTreeMap<u32, Vec<String>> = BTreeMap::new();
-        let mut others = 0usize;
-        // Per variable of the object: its exits by (value, action).
-        let mut by_pair: Vec<BTreeMap<(Value, usize), Vec<ChangedSet>>> =
-            vec![BTreeMap::new(); p.vars.len()];
+        let frame = &self.frame;
+        let marks = self.hierarchy_marks(p);
+        for (&(c, d), what) in &marks.bars {
+            let (a, b) = frame.edge(c, Dir::ALL[d], 3.5);
+            let (a, b) = part(a, b, 0.2, 0.8);
+            exits = exits.add(with_title(line(a, b, EXIT, 3.0), &what.join("\n")));
+        }
+        for (&c, what) in &marks.dots {
+            let (x, y) = frame.corner(c);
+            exits = exits.add(with_title(dot((x + 7.0, y + CELL - 7.0)), &what.join("\n")));
+        }
+        for (&(c, d), what) in &marks.tris {
+            mtas = mtas.add(with_title(
+                edge_triangle(frame.centre(c), Dir::ALL[d], CELL / 2.0, 5.0),
+                &what.join("\n"),
+            ));
+        }
+        for (&c, what) in &marks.dias {
+            let (x, y) = frame.corner(c);
+            mtas = mtas.add(with_title(
+                diamond((x + CELL - 8.0, y + CELL - 8.0), 5.0),
+                &what.join("\n"),
+            ));
+        }
+        marks.legend(legend);
+        (exits, mtas)
+    }
+
+    /// Where the hierarchy's marks go on the grid of `p`'s object, each
+    /// with the lines of its tooltip.
+    fn hierarchy_marks(&self, p: &Piece) -> HierarchyMarks {
+        let mut marks = HierarchyMarks::default();
+        let by_pair = self.exits_by_pair(p, &mut marks.others);
+        self.exit_marks(p, &by_pair, &mut marks);
+        for (a, st) in self.h.abstract_states.iter().enumerate() {
+            for mta in &st.actions {
+                let Some(c) = p.cell_of(&mta.targets) else {
+                    continue;
+                };
+                let what = format!("A{a}: {}", render_mta(self.cm, mta));
+                match kind(self.cm, mta.action, p.object) {
+                    Kind::Own(d) => marks.tris.entry((c, d.index())).or_default().push(what),
+                    _ => marks.dias.entry(c).or_default().push(what),
+                }
+            }
+        }
+        marks
+    }
+
+    /// Per variable of `p`'s object: its exits by (value, action), but for
+    /// those by other objects' moves, which are counted in `others`.
+    fn exits_by_pair(&self, p: &Piece, others: &mut usize) -> Vec<ExitsByPair> {
+        let mut by_pair: Vec<ExitsByPair> = vec![BTreeMap::new(); p.vars.len()];
         for (j, &v) in p.vars.iter().enumerate() {
-            for e in &h.projections[v].exits {
-                if kind(cm, e.action, p.object) == Kind::OtherMove {
-                    others += 1;
+            for e in &self.h.projections[v].exits {
+                if kind(self.cm, e.action, p.object) == Kind::OtherMove {
+                    *others += 1;
                 } else {
                     by_pair[j]
                         .entry((e.value, e.action))
@@ -1120,6 +1235,15 @@ impl Panel<'_> {
                 }
             }
         }
+        by_pair
+    }
+
+    /// The exit bars and dots: a cell and action where every variable of
+    /// `p`'s object has an exit, a bar on the side of the object's own
+    /// move that moves it, a dot for another action.
+    fn exit_marks(&self, p: &Piece, by_pair: &[ExitsByPair], marks: &mut HierarchyMarks) {
+        let (cm, m) = (self.cm, &self.cm.model);
+        let names: Vec<String> = m.vars.iter().map(|v| v.name.clone()).collect();
         for c in 0..self.grid.cells() {
             let code = &p.codes[c as usize];
             for a in 0..m.actions.len() {
@@ -1163,88 +1287,13 @@ impl Panel<'_> {
                             .flat_map(|cs| cs.iter())
                             .any(|ch| p.vars.iter().any(|&v| ch.contains(v)));
                         if moves_object {
-                            bars.entry((c, d.index())).or_default().extend(what);
+                            marks.bars.entry((c, d.index())).or_default().extend(what);
                         }
                     }
-                    _ => dots.entry(c).or_default().extend(what),
+                    _ => marks.dots.entry(c).or_default().extend(what),
                 }
             }
         }
-        for (&(c, d), what) in &bars {
-            let (a, b) = frame.edge(c, Dir::ALL[d], 3.5);
-            let (a, b) = part(a, b, 0.2, 0.8);
-            exits = exits.add(with_title(line(a, b, EXIT, 3.0), &what.join("\n")));
-        }
-        for (&c, what) in &dots {
-            let (x, y) = frame.corner(c);
-            exits = exits.add(with_title(dot((x + 7.0, y + CELL - 7.0)), &what.join("\n")));
-        }
-        let mut tris: BTreeMap<(u32, usize), Vec<String>> = BTreeMap::new();
-        let mut dias: BTreeMap<u32, Vec<String>> = BTreeMap::new();
-        for (a, st) in h.abstract_states.iter().enumerate() {
-            for mta in &st.actions {
-                let Some(c) = p.cell_of(&mta.targets) else {
-                    continue;
-                };
-                let what = format!("A{a}: {}", render_mta(cm, mta));
-                match kind(cm, mta.action, p.object) {
-                    Kind::Own(d) => tris.entry((c, d.index())).or_default().push(what),
-                    _ => dias.entry(c).or_default().push(what),
-                }
-            }
-        }
-        for (&(c, d), what) in &tris {
-            mtas = mtas.add(with_title(
-                edge_triangle(frame.centre(c), Dir::ALL[d], CELL / 2.0, 5.0),
-                &what.join("\n"),
-            ));
-        }
-        for (&c, what) in &dias {
-            let (x, y) = frame.corner(c);
-            mtas = mtas.add(with_title(
-                diamond((x + CELL - 8.0, y + CELL - 8.0), 5.0),
-                &what.join("\n"),
-            ));
-        }
-        legend.push((Swatch::Heading, "The hierarchy".to_string()));
-        let lines = [
-            (
-                !bars.is_empty(),
-                Swatch::ExitBar,
-                "exit by this object's move, on its side",
-            ),
-            (!dots.is_empty(), Swatch::ExitDot, "exit by another action"),
-            (
-                !tris.is_empty(),
-                Swatch::MtaTriangle,
-                "multi-tasking action: its targets, then this move",
-            ),
-            (
-                !dias.is_empty(),
-                Swatch::MtaDiamond,
-                "multi-tasking action: its targets, then another action",
-            ),
-        ];
-        let mut none = true;
-        for (shown, s, what) in lines {
-            if shown {
-                none = false;
-                legend.push((s, what.to_string()));
-            }
-        }
-        if others > 0 {
-            legend.push((
-                Swatch::None,
-                format!("{others} exits by other objects' moves are not drawn."),
-            ));
-        }
-        if none {
-            legend.push((
-                Swatch::None,
-                "no exit or multi-tasking action on the grid".to_string(),
-            ));
-        }
-        (exits, mtas)
     }
 
     /// What the policy does first from each cell, the other variables at
