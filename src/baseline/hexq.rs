@@ -575,172 +575,25 @@ fn next_states(tab: &Tables, levels: &[Level], var: usize) -> Level {
 /// The transitions, edges, regions and exits of `level`, the level after
 /// `levels`, whose not-yet-included variables are `later`.
 fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
-    let cm = tab.cm;
-    let below = levels.last().expect("level 1 exists");
-    let stride = cm.space.stride(level.var);
-    let n = cm.num_vars();
-    let upto = levels.len();
-    let mut level_mask = 0u64;
-    for lv in levels.iter().chain(std::iter::once(&*level)) {
-        level_mask |= 1 << lv.var;
-    }
-    let contexts: u64 = later.iter().map(|&j| cm.space.radix(j)).product();
-    // The level itself joins the lookup chain for next states.
-    let mut chain: Vec<Level> = levels.to_vec();
-    chain.push(Level {
-        var: level.var,
-        radix: level.radix,
-        state_of: level.state_of.clone(),
-        ..Level::default()
-    });
-    let chain = &chain;
-
-    let name = format!("HEXQ level {}", upto + 1);
+    let scan = LevelScan::new(tab, levels, level, later);
+    let name = format!("HEXQ level {}", levels.len() + 1);
     tab.progress.phase(&name, level.states.len() as u64);
     let results: Vec<Vec<PairResult>> = level
         .states
         .par_iter()
         .enumerate()
-        .map(|(sid, &(r, v))| {
-            let sid = sid as u32;
-            let mut pairs: Vec<(State, usize)> = below.exits[r as usize]
-                .iter()
-                .map(|e| (e.at, e.action))
-                .collect();
-            pairs.dedup();
-            let mut buf: Vec<Delta> = Vec::with_capacity(8);
-            let mut ctx = vec![0 as Value; later.len()];
-            let mut vals = vec![0 as Value; n];
-            let mut sig: Signature = SmallVec::new();
-            let mut last: Signature = SmallVec::new();
-            // Next level states by the outcome's changes to the level's
-            // variables, for the current pair: the level's values are fixed
-            // by the pair, so those changes determine the next level state.
-            let mut memo: SmallVec<[(Changes, u32); 8]> = SmallVec::new();
-            let done = pairs
-                .into_iter()
-                .map(|(at, action)| {
-                    let base = at + v as u64 * stride;
-                    let mut res = PairResult {
-                        at: base,
-                        action,
-                        stationary: true,
-                        ..PairResult::default()
-                    };
-                    let mut reference: Option<SmallVec<[(u32, f64); 4]>> = None;
-                    last.clear();
-                    memo.clear();
-                    ctx.iter_mut().for_each(|c| *c = 0);
-                    cm.space.decode(base, &mut vals);
-                    for k in 0..contexts {
-                        if k > 0 {
-                            // Odometer over the later variables, last fastest.
-                            for i in (0..later.len()).rev() {
-                                ctx[i] += 1;
-                                if (ctx[i] as u64) < cm.space.radix(later[i]) {
-                                    vals[later[i]] = ctx[i];
-                                    break;
-                                }
-                                ctx[i] = 0;
-                                vals[later[i]] = 0;
-                            }
-                        }
-                        let s = later
-                            .iter()
-                            .zip(&ctx)
-                            .fold(base, |acc, (&j, &c)| acc + c as u64 * cm.space.stride(j));
-                        if !tab.live(s) {
-                            continue;
-                        }
-                        cm.deltas_into(s, &vals, action, &mut buf);
-                        // What the analysis reads of each outcome: its next
-                        // level state, changed set, the change restricted to
-                        // the level's variables, and probability.
-                        sig.clear();
-                        for d in &buf {
-                            let bits = changed_bits(d);
-                            let lbits = bits & level_mask;
-                            let (sym, changed) = if d.left {
-                                (LEFT_SYM, ChangedSet::ALL)
-                            } else {
-                                // The level state moves only when a level
-                                // variable does.
-                                let ours =
-                                    || d.changes.iter().filter(|c| level_mask >> c.0 & 1 == 1);
-                                let sym = if lbits == 0 {
-                                    sid
-                                } else if let Some(m) = memo.iter().find(|m| m.0.iter().eq(ours()))
-                                {
-                                    m.1
-                                } else {
-                                    let next = Overlay {
-                                        base: &vals,
-                                        changes: &d.changes,
-                                    };
-                                    let w = match level_state(chain, upto, |j| next.value(j)) {
-                                        NONE => LOST_SYM,
-                                        w => w,
-                                    };
-                                    memo.push((ours().copied().collect(), w));
-                                    w
-                                };
-                                let c = if d.terminal {
-                                    ChangedSet::ALL
-                                } else {
-                                    ChangedSet(bits)
-                                };
-                                (sym, c)
-                            };
-                            sig.push((sym, changed, lbits, d.p));
-                        }
-                        // Most contexts repeat the previous one exactly.
-                        if sig == last {
-                            continue;
-                        }
-                        std::mem::swap(&mut sig, &mut last);
-                        let mut dist: SmallVec<[(u32, f64); 4]> = SmallVec::new();
-                        for &(sym, changed, restricted, p) in &last {
-                            match dist.iter_mut().find(|(x, _)| *x == sym) {
-                                Some(e) => e.1 += p,
-                                None => dist.push((sym, p)),
-                            }
-                            if changed.is_all() || changed.0 & !level_mask != 0 {
-                                push_unique(&mut res.exit_sets, changed);
-                            }
-                            if sym != sid {
-                                push_unique(&mut res.change_sets, changed);
-                                if sym != LEFT_SYM && sym != LOST_SYM {
-                                    match res.next.iter_mut().find(|(w, _)| *w == sym) {
-                                        Some((_, sets)) => push_unique(sets, restricted),
-                                        None => {
-                                            let mut sets = SmallVec::new();
-                                            sets.push(restricted);
-                                            res.next.push((sym, sets));
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                        dist.sort_by_key(|e| e.0);
-                        match &reference {
-                            None => reference = Some(dist),
-                            Some(r) => {
-                                if !same_dist(r, &dist) {
-                                    res.stationary = false;
-                                }
-                            }
-                        }
-                    }
-                    res
-                })
-                .collect::<Vec<PairResult>>();
-            tab.progress.advance(1);
-            done
-        })
+        .map(|(sid, &(r, v))| scan.state_pairs(sid as u32, r, v))
         .collect();
+    let (sccs, region_of) = stationary_regions(&results);
+    level.exits = region_exits(&results, &region_of, sccs.len());
+    level.region_of = region_of;
+    level.regions = sccs;
+}
 
-    // Regions: strongly connected components of the stationary edges.
-    let count = level.states.len();
+/// The regions of a level: the strongly connected components of its
+/// stationary edges, and the region of each level state.
+fn stationary_regions(results: &[Vec<PairResult>]) -> (Vec<Vec<u32>>, Vec<u32>) {
+    let count = results.len();
     let mut edges = Vec::with_capacity(count * 4);
     for (sid, rs) in results.iter().enumerate() {
         for res in rs.iter().filter(|r| r.stationary) {
@@ -752,9 +605,17 @@ fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
         .into_iter()
         .map(|r| r.expect("every level state is kept") as u32)
         .collect();
+    (sccs, region_of)
+}
 
-    // Exits, per region.
-    let mut exits: Vec<BTreeSet<FlatExit>> = vec![BTreeSet::new(); sccs.len()];
+/// The exits of each of `regions` regions, sorted and distinct: the exit
+/// outcomes of every pair, and the stationary edges that leave the region.
+fn region_exits(
+    results: &[Vec<PairResult>],
+    region_of: &[u32],
+    regions: usize,
+) -> Vec<Vec<FlatExit>> {
+    let mut exits: Vec<BTreeSet<FlatExit>> = vec![BTreeSet::new(); regions];
     for (sid, rs) in results.iter().enumerate() {
         let set = &mut exits[region_of[sid] as usize];
         let state = sid as u32;
@@ -779,9 +640,245 @@ fn analyse(tab: &Tables, levels: &[Level], level: &mut Level, later: &[usize]) {
             }
         }
     }
-    level.region_of = region_of;
-    level.regions = sccs;
-    level.exits = exits.into_iter().map(|s| s.into_iter().collect()).collect();
+    exits.into_iter().map(|s| s.into_iter().collect()).collect()
+}
+
+/// What the analysis of one level reads throughout: the level below, the
+/// lookup chain through the level itself, and the contexts.
+struct LevelScan<'a> {
+    tab: &'a Tables<'a>,
+    /// The level below, whose exits are this level's actions.
+    below: &'a Level,
+    /// The levels below and this one (its states only), so that next states
+    /// are looked up through this level too.
+    chain: Vec<Level>,
+    /// This level's index in `chain`.
+    upto: usize,
+    /// The variables of this level and those below, as bits.
+    level_mask: u64,
+    /// The stride of this level's variable.
+    stride: u64,
+    /// The variables not yet included: a pair's contexts.
+    later: &'a [usize],
+    /// The number of contexts, the product of `later`'s domains.
+    contexts: u64,
+}
+
+/// The buffers that one level state's pairs reuse.
+struct Scratch {
+    /// The outcomes of the current step.
+    buf: Vec<Delta>,
+    /// The current context: the values of the later variables.
+    ctx: Vec<Value>,
+    /// The current state's values.
+    vals: Vec<Value>,
+    /// The current context's signature, and the last one that differed.
+    sig: Signature,
+    last: Signature,
+    /// Next level states by the outcome's changes to the level's
+    /// variables, for the current pair: the level's values are fixed by
+    /// the pair, so those changes determine the next level state.
+    memo: SmallVec<[(Changes, u32); 8]>,
+}
+
+impl<'a> LevelScan<'a> {
+    /// The scan of `level`, the level after `levels`, whose
+    /// not-yet-included variables are `later`.
+    fn new(
+        tab: &'a Tables<'a>,
+        levels: &'a [Level],
+        level: &Level,
+        later: &'a [usize],
+    ) -> LevelScan<'a> {
+        let cm = tab.cm;
+        let mut level_mask = 0u64;
+        for lv in levels.iter().chain(std::iter::once(level)) {
+            level_mask |= 1 << lv.var;
+        }
+        let mut chain: Vec<Level> = levels.to_vec();
+        chain.push(Level {
+            var: level.var,
+            radix: level.radix,
+            state_of: level.state_of.clone(),
+            ..Level::default()
+        });
+        LevelScan {
+            tab,
+            below: levels.last().expect("level 1 exists"),
+            chain,
+            upto: levels.len(),
+            level_mask,
+            stride: cm.space.stride(level.var),
+            later,
+            contexts: later.iter().map(|&j| cm.space.radix(j)).product(),
+        }
+    }
+
+    /// What each exit action of region `r` of the level below shows at
+    /// level state `sid`, which pairs `r` with value `v`.
+    fn state_pairs(&self, sid: u32, r: u32, v: Value) -> Vec<PairResult> {
+        let mut pairs: Vec<(State, usize)> = self.below.exits[r as usize]
+            .iter()
+            .map(|e| (e.at, e.action))
+            .collect();
+        pairs.dedup();
+        let mut sc = Scratch {
+            buf: Vec::with_capacity(8),
+            ctx: vec![0 as Value; self.later.len()],
+            vals: vec![0 as Value; self.tab.cm.num_vars()],
+            sig: SmallVec::new(),
+            last: SmallVec::new(),
+            memo: SmallVec::new(),
+        };
+        let done = pairs
+            .into_iter()
+            .map(|(at, action)| self.pair(sid, at + v as u64 * self.stride, action, &mut sc))
+            .collect();
+        self.tab.progress.advance(1);
+        done
+    }
+
+    /// What the pair (`base`, `action`) of level state `sid` shows over
+    /// every valid, non-terminal context.
+    fn pair(&self, sid: u32, base: State, action: usize, sc: &mut Scratch) -> PairResult {
+        let cm = self.tab.cm;
+        let mut res = PairResult {
+            at: base,
+            action,
+            stationary: true,
+            ..PairResult::default()
+        };
+        let mut reference: Option<SmallVec<[(u32, f64); 4]>> = None;
+        sc.last.clear();
+        sc.memo.clear();
+        sc.ctx.iter_mut().for_each(|c| *c = 0);
+        cm.space.decode(base, &mut sc.vals);
+        for k in 0..self.contexts {
+            if k > 0 {
+                self.next_context(sc);
+            }
+            let s = self
+                .later
+                .iter()
+                .zip(&sc.ctx)
+                .fold(base, |acc, (&j, &c)| acc + c as u64 * cm.space.stride(j));
+            if !self.tab.live(s) {
+                continue;
+            }
+            cm.deltas_into(s, &sc.vals, action, &mut sc.buf);
+            self.signature(sid, sc);
+            // Most contexts repeat the previous one exactly.
+            if sc.sig == sc.last {
+                continue;
+            }
+            std::mem::swap(&mut sc.sig, &mut sc.last);
+            let dist = self.record(sid, &sc.last, &mut res);
+            match &reference {
+                None => reference = Some(dist),
+                Some(r) => {
+                    if !same_dist(r, &dist) {
+                        res.stationary = false;
+                    }
+                }
+            }
+        }
+        res
+    }
+
+    /// The next context: an odometer over the later variables, last
+    /// fastest.
+    fn next_context(&self, sc: &mut Scratch) {
+        let later = self.later;
+        for i in (0..later.len()).rev() {
+            sc.ctx[i] += 1;
+            if (sc.ctx[i] as u64) < self.tab.cm.space.radix(later[i]) {
+                sc.vals[later[i]] = sc.ctx[i];
+                break;
+            }
+            sc.ctx[i] = 0;
+            sc.vals[later[i]] = 0;
+        }
+    }
+
+    /// What the analysis reads of each outcome in `sc.buf`, into `sc.sig`:
+    /// its next level state, changed set, the change restricted to the
+    /// level's variables, and probability.
+    fn signature(&self, sid: u32, sc: &mut Scratch) {
+        let level_mask = self.level_mask;
+        let Scratch {
+            buf,
+            vals,
+            sig,
+            memo,
+            ..
+        } = sc;
+        sig.clear();
+        for d in buf.iter() {
+            let bits = changed_bits(d);
+            let lbits = bits & level_mask;
+            let (sym, changed) = if d.left {
+                (LEFT_SYM, ChangedSet::ALL)
+            } else {
+                // The level state moves only when a level variable does.
+                let ours = || d.changes.iter().filter(|c| level_mask >> c.0 & 1 == 1);
+                let sym = if lbits == 0 {
+                    sid
+                } else if let Some(m) = memo.iter().find(|m| m.0.iter().eq(ours())) {
+                    m.1
+                } else {
+                    let next = Overlay {
+                        base: vals,
+                        changes: &d.changes,
+                    };
+                    let w = match level_state(&self.chain, self.upto, |j| next.value(j)) {
+                        NONE => LOST_SYM,
+                        w => w,
+                    };
+                    memo.push((ours().copied().collect(), w));
+                    w
+                };
+                let c = if d.terminal {
+                    ChangedSet::ALL
+                } else {
+                    ChangedSet(bits)
+                };
+                (sym, c)
+            };
+            sig.push((sym, changed, lbits, d.p));
+        }
+    }
+
+    /// Record the outcomes `sig` of level state `sid` in `res`: the exit
+    /// sets, the change sets and the next level states. Returns the
+    /// distribution of the next level state, by symbol.
+    fn record(&self, sid: u32, sig: &Signature, res: &mut PairResult) -> SmallVec<[(u32, f64); 4]> {
+        let level_mask = self.level_mask;
+        let mut dist: SmallVec<[(u32, f64); 4]> = SmallVec::new();
+        for &(sym, changed, restricted, p) in sig {
+            match dist.iter_mut().find(|(x, _)| *x == sym) {
+                Some(e) => e.1 += p,
+                None => dist.push((sym, p)),
+            }
+            if changed.is_all() || changed.0 & !level_mask != 0 {
+                push_unique(&mut res.exit_sets, changed);
+            }
+            if sym != sid {
+                push_unique(&mut res.change_sets, changed);
+                if sym != LEFT_SYM && sym != LOST_SYM {
+                    match res.next.iter_mut().find(|(w, _)| *w == sym) {
+                        Some((_, sets)) => push_unique(sets, restricted),
+                        None => {
+                            let mut sets = SmallVec::new();
+                            sets.push(restricted);
+                            res.next.push((sym, sets));
+                        }
+                    }
+                }
+            }
+        }
+        dist.sort_by_key(|e| e.0);
+        dist
+    }
 }
 
 /// Distinct exit states of each region.
@@ -811,7 +908,6 @@ fn hexq_ordered(
         .map(|&i| cm.model.vars[i].name.clone())
         .collect();
     let a = cm.num_actions() as u64;
-    let mut out: Vec<HexqLevel> = Vec::new();
     let Some(&first) = order.first() else {
         return Ok(Hexq {
             order: names,
@@ -820,44 +916,17 @@ fn hexq_ordered(
             levels: Vec::new(),
         });
     };
-    let projection = match level1.iter().find(|p| p.var == first) {
-        Some(p) => p.clone(),
-        None => {
-            // Not given: compute it.
-            let ev = crate::decompose::discover_exact(cm, limit, &|_| {})?;
-            crate::decompose::project(&ev, &ev.present[first], first)
-        }
-    };
+    let projection = first_projection(cm, level1, first, limit)?;
     let mut levels = vec![first_level(cm, &projection)];
     let rate = |i: usize| rates.get(i).copied().unwrap_or(0.0);
+    // At level 1 every state has every primitive action.
     let l1 = &levels[0];
-    if order.len() == 1 {
-        out.push(HexqLevel {
-            var: names[0].clone(),
-            change_rate: rate(first),
-            states: l1.states.len() as u64,
-            regions: None,
-            exits: None,
-            subtasks: 0,
-            entries: l1.states.len() as u64 * a,
-        });
+    let all_actions = vec![a; l1.states.len()];
+    let mut out: Vec<HexqLevel> = vec![if order.len() == 1 {
+        top_row(names[0].clone(), rate(first), l1, &all_actions)
     } else {
-        let per = exit_states(l1);
-        out.push(HexqLevel {
-            var: names[0].clone(),
-            change_rate: rate(first),
-            states: l1.states.len() as u64,
-            regions: Some(l1.regions.len() as u64),
-            exits: Some(l1.exits.iter().map(|e| e.len() as u64).sum()),
-            subtasks: per.iter().sum(),
-            entries: l1
-                .regions
-                .iter()
-                .zip(&per)
-                .map(|(r, &k)| k * r.len() as u64 * a)
-                .sum(),
-        });
-    }
+        level_row(names[0].clone(), rate(first), l1, &all_actions)
+    }];
     for (e, &var) in order.iter().enumerate().skip(1) {
         let mut level = next_states(tab, &levels, var);
         let below = levels.last().expect("level 1 exists");
@@ -867,33 +936,11 @@ fn hexq_ordered(
             .map(|&(r, _)| below.exits[r as usize].len() as u64)
             .collect();
         if e + 1 == order.len() {
-            out.push(HexqLevel {
-                var: names[e].clone(),
-                change_rate: rate(var),
-                states: level.states.len() as u64,
-                regions: None,
-                exits: None,
-                subtasks: 0,
-                entries: actions_at.iter().sum(),
-            });
+            out.push(top_row(names[e].clone(), rate(var), &level, &actions_at));
             break;
         }
         analyse(tab, &levels, &mut level, &order[e + 1..]);
-        let per = exit_states(&level);
-        out.push(HexqLevel {
-            var: names[e].clone(),
-            change_rate: rate(var),
-            states: level.states.len() as u64,
-            regions: Some(level.regions.len() as u64),
-            exits: Some(level.exits.iter().map(|x| x.len() as u64).sum()),
-            subtasks: per.iter().sum(),
-            entries: level
-                .regions
-                .iter()
-                .zip(&per)
-                .map(|(states, &k)| k * states.iter().map(|&s| actions_at[s as usize]).sum::<u64>())
-                .sum(),
-        });
+        out.push(level_row(names[e].clone(), rate(var), &level, &actions_at));
         levels.push(level);
     }
     let level_entries: Vec<u64> = out.iter().map(|l| l.entries).collect();
@@ -903,6 +950,58 @@ fn hexq_ordered(
         level_entries,
         levels: out,
     })
+}
+
+/// The projection analysis of variable `first`: the caller's, or computed
+/// when not given.
+fn first_projection(
+    cm: &Compiled,
+    level1: &[Projection],
+    first: usize,
+    limit: u64,
+) -> Result<Projection, Error> {
+    match level1.iter().find(|p| p.var == first) {
+        Some(p) => Ok(p.clone()),
+        None => {
+            let ev = crate::decompose::discover_exact(cm, limit, &|_| {})?;
+            Ok(crate::decompose::project(&ev, &ev.present[first], first))
+        }
+    }
+}
+
+/// The row of a level below the top, which adds `var`: its regions,
+/// exits and subtasks, each subtask storing its region's actions, of which
+/// state `s` has `actions_at[s]`.
+fn level_row(var: String, change_rate: f64, level: &Level, actions_at: &[u64]) -> HexqLevel {
+    let per = exit_states(level);
+    HexqLevel {
+        var,
+        change_rate,
+        states: level.states.len() as u64,
+        regions: Some(level.regions.len() as u64),
+        exits: Some(level.exits.iter().map(|x| x.len() as u64).sum()),
+        subtasks: per.iter().sum(),
+        entries: level
+            .regions
+            .iter()
+            .zip(&per)
+            .map(|(states, &k)| k * states.iter().map(|&s| actions_at[s as usize]).sum::<u64>())
+            .sum(),
+    }
+}
+
+/// The row of the top level, which adds `var`: one entry per action at
+/// each of its states, of which state `s` has `actions_at[s]`.
+fn top_row(var: String, change_rate: f64, level: &Level, actions_at: &[u64]) -> HexqLevel {
+    HexqLevel {
+        var,
+        change_rate,
+        states: level.states.len() as u64,
+        regions: None,
+        exits: None,
+        subtasks: 0,
+        entries: actions_at.iter().sum(),
+    }
 }
 
 #[cfg(test)]
@@ -1235,12 +1334,11 @@ mod tests {
         assert_eq!(order_by_rate(&[0.1, 0.3, 0.3, 0.2]), vec![1, 2, 3, 0]);
     }
 
-    /// A `size`×`size` kitchen with the breakfast rules: bowl, milk and
-    /// cereal (which can also be in the stomach) slip into the other three
-    /// directions, `eat` at the table, and the goal with bowl in the sink
-    /// and milk in the fridge. A door in the west wall ends the episode.
-    fn kitchen(size: u32) -> Compiled {
-        let steps = (0..size * size)
+    /// The `size`×`size` kitchen's grid: open inside, with a door in the
+    /// west wall on the second row.
+    fn kitchen_grid(size: u32) -> Grid {
+        let cells = size * size;
+        let steps = (0..cells)
             .map(|cell| {
                 let (x, y) = (cell % size, cell / size);
                 [
@@ -1269,8 +1367,7 @@ mod tests {
                 ]
             })
             .collect();
-        let cells = size * size;
-        let grid = Grid {
+        Grid {
             name: "kitchen".into(),
             width: size,
             height: size,
@@ -1278,7 +1375,16 @@ mod tests {
             landmarks: vec![None; cells as usize],
             sets: Vec::new(),
             span: span(),
-        };
+        }
+    }
+
+    /// A `size`×`size` kitchen with the breakfast rules: bowl, milk and
+    /// cereal (which can also be in the stomach) slip into the other three
+    /// directions, `eat` at the table, and the goal with bowl in the sink
+    /// and milk in the fridge. A door in the west wall ends the episode.
+    fn kitchen(size: u32) -> Compiled {
+        let cells = size * size;
+        let grid = kitchen_grid(size);
         let var = |name: &str, extras: usize| Variable {
             name: name.into(),
             labels: (0..cells as usize + extras)
