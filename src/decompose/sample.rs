@@ -595,8 +595,6 @@ pub fn discover_sampled(
 ) -> Result<(Evidence, VarModels), Error> {
     let fixed = Tally::fixed_bytes(cm);
     ctx.reserve("sampled discovery's count tables", fixed)?;
-    let progress = ctx.progress();
-    progress.phase("exploring", opts.steps);
     let na = cm.num_actions();
     let tried_bytes = cm.space.len() * 8;
     let tried = (na <= 64 && cm.space.len() <= TRIED_STATES && ctx.fits(fixed + tried_bytes))
@@ -613,50 +611,7 @@ pub fn discover_sampled(
         next: vec![0; cm.num_vars()],
         done: 0,
     };
-    let mut g = rng(derive_seed(opts.seed, SeedUse::Exploration, 0));
-    let mut revisit_steps = 0u64;
-    let mut reported = 0u64;
-    let mut report = |done: u64| {
-        while done - reported >= PROGRESS_EVERY {
-            progress.advance(PROGRESS_EVERY);
-            reported += PROGRESS_EVERY;
-        }
-    };
-    while ex.done < opts.steps {
-        if revisit_steps * 2 <= ex.done {
-            if let Some((s, reps)) = ex.queue.pop_front() {
-                let before = ex.done;
-                'revisit: for _ in 0..reps {
-                    for a in 0..na {
-                        if ex.done >= opts.steps {
-                            break 'revisit;
-                        }
-                        ex.step(s, a, &mut g);
-                    }
-                }
-                revisit_steps += ex.done - before;
-                report(ex.done);
-                continue;
-            }
-        }
-        let start = if !ex.archive.is_empty() && g.gen_bool(0.25) {
-            ex.archive[g.gen_range(0..ex.archive.len())]
-        } else {
-            cm.sample_any(&mut g).ok_or(Error::NothingToExplore)?
-        };
-        let mut s = start;
-        let mut len = 0;
-        while ex.done < opts.steps && len < opts.episode_steps.max(1) {
-            let a = ex.pick(s, &mut g);
-            len += 1;
-            match ex.step(s, a, &mut g) {
-                Some(nx) if !ex.all_tried(nx) => s = nx,
-                _ => break,
-            }
-        }
-        report(ex.done);
-    }
-    progress.advance(ex.done - reported);
+    ex.explore(ctx)?;
     let mut tally = ex.tally;
     if tally.rows_refused {
         return Err(Error::MemoryBudget {
@@ -671,34 +626,7 @@ pub fn discover_sampled(
             limit: SYMBOLS,
         });
     }
-    let models = VarModels {
-        actions: cm.num_actions(),
-        pairs: (0..tally.pairs.len())
-            .map(|i| {
-                (0..tally.pairs[i].len())
-                    .map(|idx| {
-                        let next: SmallVec<[(Value, u32); 4]> = tally.symbols[i][idx]
-                            .iter()
-                            .zip(&tally.counts[i][idx])
-                            .filter(|&(_, &c)| c > 0)
-                            .map(|(&v, &c)| (v, c))
-                            .collect();
-                        let (internal, sum) = tally.internal[i][idx];
-                        PairModel {
-                            samples: next.iter().map(|&(_, c)| c).sum(),
-                            next,
-                            internal,
-                            internal_reward: if internal == 0 {
-                                0.0
-                            } else {
-                                sum / internal as f64
-                            },
-                        }
-                    })
-                    .collect()
-            })
-            .collect(),
-    };
+    let models = tally.models(cm.num_actions());
     let threshold = (tally.tests() as f64 / opts.alpha).ln();
     let mut pairs = std::mem::take(&mut tally.pairs);
     for (i, ps) in pairs.iter_mut().enumerate() {
@@ -718,6 +646,97 @@ pub fn discover_sampled(
         },
     };
     Ok((ev, models))
+}
+
+impl Explorer<'_> {
+    /// The exploration: revisits of states where a rare outcome occurred
+    /// (at most half the steps), else walks from a restart, until the
+    /// budget is spent, telling the context's progress of the steps.
+    fn explore(&mut self, ctx: &Context) -> Result<(), Error> {
+        let (cm, opts) = (self.cm, self.opts);
+        let na = cm.num_actions();
+        let progress = ctx.progress();
+        progress.phase("exploring", opts.steps);
+        let mut g = rng(derive_seed(opts.seed, SeedUse::Exploration, 0));
+        let mut revisit_steps = 0u64;
+        let mut reported = 0u64;
+        let mut report = |done: u64| {
+            while done - reported >= PROGRESS_EVERY {
+                progress.advance(PROGRESS_EVERY);
+                reported += PROGRESS_EVERY;
+            }
+        };
+        while self.done < opts.steps {
+            if revisit_steps * 2 <= self.done {
+                if let Some((s, reps)) = self.queue.pop_front() {
+                    let before = self.done;
+                    'revisit: for _ in 0..reps {
+                        for a in 0..na {
+                            if self.done >= opts.steps {
+                                break 'revisit;
+                            }
+                            self.step(s, a, &mut g);
+                        }
+                    }
+                    revisit_steps += self.done - before;
+                    report(self.done);
+                    continue;
+                }
+            }
+            let start = if !self.archive.is_empty() && g.gen_bool(0.25) {
+                self.archive[g.gen_range(0..self.archive.len())]
+            } else {
+                cm.sample_any(&mut g).ok_or(Error::NothingToExplore)?
+            };
+            let mut s = start;
+            let mut len = 0;
+            while self.done < opts.steps && len < opts.episode_steps.max(1) {
+                let a = self.pick(s, &mut g);
+                len += 1;
+                match self.step(s, a, &mut g) {
+                    Some(nx) if !self.all_tried(nx) => s = nx,
+                    _ => break,
+                }
+            }
+            report(self.done);
+        }
+        progress.advance(self.done - reported);
+        Ok(())
+    }
+}
+
+impl Tally {
+    /// The estimated per-variable models of the samples counted.
+    fn models(&self, actions: usize) -> VarModels {
+        VarModels {
+            actions,
+            pairs: (0..self.pairs.len())
+                .map(|i| {
+                    (0..self.pairs[i].len())
+                        .map(|idx| {
+                            let next: SmallVec<[(Value, u32); 4]> = self.symbols[i][idx]
+                                .iter()
+                                .zip(&self.counts[i][idx])
+                                .filter(|&(_, &c)| c > 0)
+                                .map(|(&v, &c)| (v, c))
+                                .collect();
+                            let (internal, sum) = self.internal[i][idx];
+                            PairModel {
+                                samples: next.iter().map(|&(_, c)| c).sum(),
+                                next,
+                                internal,
+                                internal_reward: if internal == 0 {
+                                    0.0
+                                } else {
+                                    sum / internal as f64
+                                },
+                            }
+                        })
+                        .collect()
+                })
+                .collect(),
+        }
+    }
 }
 
 /// The default exploration budget for `cm`: 100 steps per valid

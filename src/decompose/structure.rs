@@ -144,95 +144,135 @@ impl FromRules<'_, '_> {
         let fac = self.rules.factor(f);
         let cells = cm.model.grids[cm.model.objects[o].grid].cells();
         let cell_var = fac.codes.is_none();
-        // Classes of outcomes, for the variables outside the factor.
-        let mut moved: BTreeSet<(u32, u32, u64)> = BTreeSet::new();
-        let mut doors: BTreeSet<u32> = BTreeSet::new();
-        let mut stays: BTreeMap<(u32, u64), f64> = BTreeMap::new();
+        let mut classes = MoveClasses::default();
         for x in 0..fac.size {
             let s = self.rules.signature(f, x);
             if !fm.live[s as usize] {
                 continue;
             }
-            let cell = if cell_var {
-                (x < cells).then_some(x)
-            } else {
-                Some(x)
-            };
-            let Some(cell) = cell else {
+            if cell_var && x >= cells {
                 // Off the grid (an extra value): the move leaves it be.
                 for &i in &fac.vars {
                     acc.observe(i, x, a, smallvec::smallvec![(x, 1.0)]);
                 }
-                stays.insert((s, 0f64.to_bits()), 0.0);
+                classes.stays.insert((s, 0f64.to_bits()), 0.0);
                 continue;
-            };
-            let dist = cm.move_dist(a, cell);
-            for &i in &fac.vars {
-                let v = self.rules.var_value(i, x);
-                let mut d: Dist = SmallVec::new();
-                for &(p, to) in &dist {
-                    let sym = match to {
-                        Step::Cell(c) => self.rules.var_value(i, c),
-                        Step::Blocked => v,
-                        Step::Door => LEFT,
-                    };
-                    add_mass(&mut d, sym, p);
-                }
-                d.sort_unstable_by_key(|e| e.0);
-                acc.observe(i, v, a, d);
             }
-            let mut pdoor = 0.0;
-            for &(p, to) in &dist {
-                match to {
-                    Step::Blocked => {}
-                    Step::Door => {
-                        pdoor += p;
-                        doors.insert(s);
-                        for &i in &fac.vars {
-                            let v = self.rules.var_value(i, x);
-                            acc.exit(i, v, a, ChangedSet::ALL);
-                            acc.change(i, v, a, ChangedSet::ALL, None);
-                        }
-                    }
-                    Step::Cell(c) if c == x => {}
-                    Step::Cell(c) => {
-                        let s2 = self.rules.signature(f, c);
-                        let (nonterm, term) = fm.pair(self.rules, s, s2);
-                        let mut bits = 0u64;
-                        for &i in &fac.vars {
-                            if self.rules.var_value(i, x) != self.rules.var_value(i, c) {
-                                bits |= 1 << i;
-                            }
-                        }
-                        let changed = ChangedSet(bits);
-                        for &i in &fac.vars {
-                            let v = self.rules.var_value(i, x);
-                            let next = (bits >> i & 1 == 1).then(|| self.rules.var_value(i, c));
-                            if nonterm {
-                                if changed.has_other_than(i) {
-                                    acc.exit(i, v, a, changed);
-                                }
-                                if next.is_some() {
-                                    acc.change(i, v, a, changed, next);
-                                }
-                            }
-                            if term {
-                                acc.exit(i, v, a, ChangedSet::ALL);
-                                if next.is_some() {
-                                    acc.change(i, v, a, ChangedSet::ALL, next);
-                                }
-                            }
-                        }
-                        moved.insert((s, s2, bits));
-                    }
-                }
-            }
-            stays.insert((s, pdoor.to_bits()), pdoor);
+            self.move_from(a, f, (x, s), fm, acc, &mut classes);
         }
+        self.move_outside(a, f, classes, fm, acc);
+    }
+
+    /// Move `a` from value `x` (signature `s`) of factor `f`: the
+    /// projected distribution of each of the factor's variables, its exits,
+    /// and the classes of outcomes for the other variables.
+    fn move_from(
+        &self,
+        a: usize,
+        f: usize,
+        (x, s): (u32, u32),
+        fm: &mut FactorMemo,
+        acc: &mut Acc,
+        classes: &mut MoveClasses,
+    ) {
+        let cm = self.rules.compiled();
+        let fac = self.rules.factor(f);
+        let dist = cm.move_dist(a, x);
+        for &i in &fac.vars {
+            let v = self.rules.var_value(i, x);
+            let mut d: Dist = SmallVec::new();
+            for &(p, to) in &dist {
+                let sym = match to {
+                    Step::Cell(c) => self.rules.var_value(i, c),
+                    Step::Blocked => v,
+                    Step::Door => LEFT,
+                };
+                add_mass(&mut d, sym, p);
+            }
+            d.sort_unstable_by_key(|e| e.0);
+            acc.observe(i, v, a, d);
+        }
+        let mut pdoor = 0.0;
+        for &(p, to) in &dist {
+            match to {
+                Step::Blocked => {}
+                Step::Door => {
+                    pdoor += p;
+                    classes.doors.insert(s);
+                    for &i in &fac.vars {
+                        let v = self.rules.var_value(i, x);
+                        acc.exit(i, v, a, ChangedSet::ALL);
+                        acc.change(i, v, a, ChangedSet::ALL, None);
+                    }
+                }
+                Step::Cell(c) if c == x => {}
+                Step::Cell(c) => {
+                    let s2 = self.rules.signature(f, c);
+                    let bits = self.move_into(a, f, (x, s), (c, s2), fm, acc);
+                    classes.moved.insert((s, s2, bits));
+                }
+            }
+        }
+        classes.stays.insert((s, pdoor.to_bits()), pdoor);
+    }
+
+    /// Move `a` of factor `f` from value `x` (signature `s`) into `c`
+    /// (signature `s2`): the exits and changes of the factor's variables.
+    /// Returns the variables that change.
+    fn move_into(
+        &self,
+        a: usize,
+        f: usize,
+        (x, s): (u32, u32),
+        (c, s2): (u32, u32),
+        fm: &mut FactorMemo,
+        acc: &mut Acc,
+    ) -> u64 {
+        let fac = self.rules.factor(f);
+        let (nonterm, term) = fm.pair(self.rules, s, s2);
+        let mut bits = 0u64;
+        for &i in &fac.vars {
+            if self.rules.var_value(i, x) != self.rules.var_value(i, c) {
+                bits |= 1 << i;
+            }
+        }
+        let changed = ChangedSet(bits);
+        for &i in &fac.vars {
+            let v = self.rules.var_value(i, x);
+            let next = (bits >> i & 1 == 1).then(|| self.rules.var_value(i, c));
+            if nonterm {
+                if changed.has_other_than(i) {
+                    acc.exit(i, v, a, changed);
+                }
+                if next.is_some() {
+                    acc.change(i, v, a, changed, next);
+                }
+            }
+            if term {
+                acc.exit(i, v, a, ChangedSet::ALL);
+                if next.is_some() {
+                    acc.change(i, v, a, ChangedSet::ALL, next);
+                }
+            }
+        }
+        bits
+    }
+
+    /// What the classes of move `a`'s outcomes say about the variables
+    /// outside factor `f`: one query per class, not per value.
+    fn move_outside(
+        &self,
+        a: usize,
+        f: usize,
+        classes: MoveClasses,
+        fm: &mut FactorMemo,
+        acc: &mut Acc,
+    ) {
+        let n = self.rules.compiled().num_vars();
         let outside = |i: usize| self.rules.place(i).0 != f;
-        for (s, s2, bits) in moved {
+        for (s, s2, bits) in classes.moved {
             let (nonterm, term) = fm.pair_values(self.rules, s, s2);
-            for i in (0..cm.num_vars()).filter(|&i| outside(i)) {
+            for i in (0..n).filter(|&i| outside(i)) {
                 for &v in &nonterm[i] {
                     acc.exit(i, v, a, ChangedSet(bits));
                 }
@@ -242,18 +282,18 @@ impl FromRules<'_, '_> {
             }
         }
         // Leaving through a door takes every variable to the symbol LEFT.
-        for s in doors {
+        for s in classes.doors {
             let vals = fm.values_of(self.rules, s);
-            for i in (0..cm.num_vars()).filter(|&i| outside(i)) {
+            for i in (0..n).filter(|&i| outside(i)) {
                 for &v in &vals[i] {
                     acc.exit(i, v, a, ChangedSet::ALL);
                     acc.change(i, v, a, ChangedSet::ALL, None);
                 }
             }
         }
-        for ((s, _), pdoor) in stays {
+        for ((s, _), pdoor) in classes.stays {
             let vals = fm.values_of(self.rules, s);
-            for i in (0..cm.num_vars()).filter(|&i| outside(i)) {
+            for i in (0..n).filter(|&i| outside(i)) {
                 for &v in &vals[i] {
                     let d: Dist = if pdoor > 0.0 {
                         smallvec::smallvec![(v, 1.0 - pdoor), (LEFT, pdoor)]
@@ -520,6 +560,17 @@ impl FactorMemo {
             .or_insert_with(|| rules.var_values(nt))
             .clone()
     }
+}
+
+/// The classes of a move's outcomes, for the variables outside its
+/// factor: moves between signatures with the variables they change, the
+/// signatures from which it can leave through a door, and the signatures
+/// with their chance of leaving, for the projections that stay.
+#[derive(Default)]
+struct MoveClasses {
+    moved: BTreeSet<(u32, u32, u64)>,
+    doors: BTreeSet<u32>,
+    stays: BTreeMap<(u32, u64), f64>,
 }
 
 /// The evidence tables being filled.

@@ -64,166 +64,218 @@ pub fn solve_hierarchical(
     let rm = RegionModels::from_rules(cm, h, ctx)?;
     let analyse_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let actions = cm.num_actions();
     let opts = SolveOptions {
         policy: true,
         ..*opts
     };
-    let solved: Vec<(SubtaskPolicy, usize, f64, bool)> = rm
-        .keys
-        .par_iter()
-        .enumerate()
-        .map(|(t, &(a, i, target))| {
-            let region = h.abstract_states[a].regions[i];
-            let values = h.projections[i].regions[region].values.clone();
-            let index = |v: Value| values.binary_search(&v).ok();
-            let mut b = SspBuilder::new();
-            for &u in &values {
-                b.state();
-                if u == target {
-                    continue;
-                }
-                for act in 0..actions {
-                    if let Some((reward, dist)) = rm.allowed(t, u, act) {
-                        let outs = dist.iter().map(|&(w, p)| {
-                            let to = if w == target {
-                                GOAL
-                            } else {
-                                index(w).map_or(GOAL, |k| k as u32)
-                            };
-                            (p, to)
-                        });
-                        b.action(act, reward, outs);
-                    }
-                }
-            }
-            let sol = solve(&b.finish(), &opts, &ctx.quiet());
-            let mut value = sol.value;
-            let mut policy = sol.policy;
-            if let Some(k) = index(target) {
-                value[k] = 0.0;
-                policy[k] = None;
-            }
-            (
-                SubtaskPolicy {
-                    abstract_state: a,
-                    var: i,
-                    region,
-                    target,
-                    values,
-                    value,
-                    policy,
-                },
-                sol.sweeps,
-                sol.residual,
-                sol.converged && !sol.diverged,
-            )
-        })
-        .collect();
-    let mut subtask_sweeps = 0;
-    let mut residual = 0.0f64;
-    let mut converged = true;
-    let mut subtasks = Vec::with_capacity(solved.len());
-    for (st, sw, res, conv) in solved {
-        subtask_sweeps += sw;
-        residual = residual.max(res);
-        converged &= conv;
-        subtasks.push(st);
-    }
-    // The root: outcomes of every exit action from its full state.
-    let mut policy = HierarchicalPolicy::new(h, subtasks, Vec::new());
-    struct Exit {
-        reward: f64,
-        outcomes: Vec<(f64, u32)>,
-    }
-    let mut points: HashMap<State, u32> = HashMap::new();
-    let mut order: Vec<State> = Vec::new();
-    let mut exits: Vec<Vec<Option<Exit>>> = Vec::with_capacity(h.abstract_states.len());
-    for st in &h.abstract_states {
-        let mut row = Vec::with_capacity(st.actions.len());
-        for m in &st.actions {
-            let s = cm.space.encode(&m.targets);
-            if !cm.is_valid(s) || cm.is_terminal(s) {
-                row.push(None);
-                continue;
-            }
-            let mut reward = 0.0;
-            let mut outcomes = Vec::new();
-            for o in cm.outcomes(s, m.action) {
-                reward += o.p * o.reward;
-                let t = match (o.terminal, o.next) {
-                    (false, Some(t)) => *points.entry(t).or_insert_with(|| {
-                        order.push(t);
-                        order.len() as u32 - 1
-                    }),
-                    _ => GOAL,
-                };
-                outcomes.push((o.p, t));
-            }
-            row.push(Some(Exit { reward, outcomes }));
-        }
-        exits.push(row);
-    }
-    // The root SSP over decision points: an action is an available m.
-    let mut root = SspBuilder::new();
-    for &d in &order {
-        root.state();
-        let Some(a) = h.abstract_of(cm, d) else {
-            continue;
-        };
-        for (m, e) in exits[a].iter().enumerate() {
-            let Some(e) = e else { continue };
-            let cost = policy.subtask_value(cm, h, a, m, d);
-            if cost == f64::NEG_INFINITY {
-                continue;
-            }
-            root.action(m, cost + e.reward, e.outcomes.iter().copied());
-        }
-    }
-    let sol = solve(&root.finish(), &opts, ctx);
+    let subtasks = solve_subtasks(cm, h, &rm, &opts, ctx);
+    let mut policy = HierarchicalPolicy::new(h, subtasks.policies, Vec::new());
+    let root = Root::new(cm, h);
+    let sol = solve(&root.ssp(cm, h, &policy).finish(), &opts, ctx);
     if sol.diverged {
         return Err(Error::Diverged {
             what: "the root of the hierarchy".to_string(),
             sweeps: sol.sweeps,
         });
     }
-    residual = residual.max(sol.residual);
-    converged &= sol.converged;
-    policy.root_q = exits
-        .iter()
-        .map(|row| {
-            row.iter()
-                .map(|e| match e {
-                    None => f64::NEG_INFINITY,
-                    Some(e) => {
-                        e.reward
-                            + e.outcomes
-                                .iter()
-                                .map(|&(p, t)| {
-                                    if t == GOAL {
-                                        0.0
-                                    } else {
-                                        p * sol.value[t as usize]
-                                    }
-                                })
-                                .sum::<f64>()
-                    }
-                })
-                .collect()
-        })
-        .collect();
+    policy.root_q = root.q(&sol.value);
     let (allowed_slots, barred_slots, varying_slots) = rm.counts();
     Ok(HierarchicalSolution {
         policy,
-        subtask_sweeps,
+        subtask_sweeps: subtasks.sweeps,
         root_sweeps: sol.sweeps,
-        residual,
-        converged,
-        decision_points: order.len(),
+        residual: subtasks.residual.max(sol.residual),
+        converged: subtasks.converged && sol.converged,
+        decision_points: root.order.len(),
         allowed_slots,
         barred_slots,
         varying_slots,
         analyse_secs,
         solve_secs: t1.elapsed().as_secs_f64(),
     })
+}
+
+/// Every needed subtask solved, and how their solves went together.
+struct Subtasks {
+    policies: Vec<SubtaskPolicy>,
+    sweeps: usize,
+    residual: f64,
+    converged: bool,
+}
+
+/// Solve every subtask of `rm` on its region MDP, in parallel.
+fn solve_subtasks(
+    cm: &Compiled,
+    h: &Hierarchy,
+    rm: &RegionModels,
+    opts: &SolveOptions,
+    ctx: &Context,
+) -> Subtasks {
+    let solved: Vec<(SubtaskPolicy, usize, f64, bool)> = rm
+        .keys
+        .par_iter()
+        .enumerate()
+        .map(|(t, &key)| solve_subtask(cm, h, rm, (t, key), opts, ctx))
+        .collect();
+    let mut out = Subtasks {
+        policies: Vec::with_capacity(solved.len()),
+        sweeps: 0,
+        residual: 0.0,
+        converged: true,
+    };
+    for (st, sweeps, residual, converged) in solved {
+        out.sweeps += sweeps;
+        out.residual = out.residual.max(residual);
+        out.converged &= converged;
+        out.policies.push(st);
+    }
+    out
+}
+
+/// Subtask `t = (a, i, target)` of `rm`: the SSP of its region, solved.
+fn solve_subtask(
+    cm: &Compiled,
+    h: &Hierarchy,
+    rm: &RegionModels,
+    (t, (a, i, target)): (usize, (usize, usize, Value)),
+    opts: &SolveOptions,
+    ctx: &Context,
+) -> (SubtaskPolicy, usize, f64, bool) {
+    let region = h.abstract_states[a].regions[i];
+    let values = h.projections[i].regions[region].values.clone();
+    let index = |v: Value| values.binary_search(&v).ok();
+    let mut b = SspBuilder::new();
+    for &u in &values {
+        b.state();
+        if u == target {
+            continue;
+        }
+        for act in 0..cm.num_actions() {
+            if let Some((reward, dist)) = rm.allowed(t, u, act) {
+                let outs = dist.iter().map(|&(w, p)| {
+                    let to = if w == target {
+                        GOAL
+                    } else {
+                        index(w).map_or(GOAL, |k| k as u32)
+                    };
+                    (p, to)
+                });
+                b.action(act, reward, outs);
+            }
+        }
+    }
+    let sol = solve(&b.finish(), opts, &ctx.quiet());
+    let mut value = sol.value;
+    let mut policy = sol.policy;
+    if let Some(k) = index(target) {
+        value[k] = 0.0;
+        policy[k] = None;
+    }
+    let st = SubtaskPolicy {
+        abstract_state: a,
+        var: i,
+        region,
+        target,
+        values,
+        value,
+        policy,
+    };
+    (st, sol.sweeps, sol.residual, sol.converged && !sol.diverged)
+}
+
+/// The exit action of one multi-tasking action, from its joint state: its
+/// expected reward and its outcomes (a decision point, or [`GOAL`]).
+struct RootExit {
+    reward: f64,
+    outcomes: Vec<(f64, u32)>,
+}
+
+/// The root's decision points (the non-terminal outcomes of the exit
+/// actions) and each multi-tasking action's exit, by abstract state.
+struct Root {
+    order: Vec<State>,
+    exits: Vec<Vec<Option<RootExit>>>,
+}
+
+impl Root {
+    /// The outcomes of every exit action from its full state.
+    fn new(cm: &Compiled, h: &Hierarchy) -> Root {
+        let mut points: HashMap<State, u32> = HashMap::new();
+        let mut order: Vec<State> = Vec::new();
+        let mut exits = Vec::with_capacity(h.abstract_states.len());
+        for st in &h.abstract_states {
+            let mut row = Vec::with_capacity(st.actions.len());
+            for m in &st.actions {
+                let s = cm.space.encode(&m.targets);
+                if !cm.is_valid(s) || cm.is_terminal(s) {
+                    row.push(None);
+                    continue;
+                }
+                let mut reward = 0.0;
+                let mut outcomes = Vec::new();
+                for o in cm.outcomes(s, m.action) {
+                    reward += o.p * o.reward;
+                    let t = match (o.terminal, o.next) {
+                        (false, Some(t)) => *points.entry(t).or_insert_with(|| {
+                            order.push(t);
+                            order.len() as u32 - 1
+                        }),
+                        _ => GOAL,
+                    };
+                    outcomes.push((o.p, t));
+                }
+                row.push(Some(RootExit { reward, outcomes }));
+            }
+            exits.push(row);
+        }
+        Root { order, exits }
+    }
+
+    /// The root SSP over the decision points: an action is a multi-tasking
+    /// action available there, costing its subtasks' values and its exit.
+    fn ssp(&self, cm: &Compiled, h: &Hierarchy, policy: &HierarchicalPolicy) -> SspBuilder {
+        let mut root = SspBuilder::new();
+        for &d in &self.order {
+            root.state();
+            let Some(a) = h.abstract_of(cm, d) else {
+                continue;
+            };
+            for (m, e) in self.exits[a].iter().enumerate() {
+                let Some(e) = e else { continue };
+                let cost = policy.subtask_value(cm, h, a, m, d);
+                if cost == f64::NEG_INFINITY {
+                    continue;
+                }
+                root.action(m, cost + e.reward, e.outcomes.iter().copied());
+            }
+        }
+        root
+    }
+
+    /// `Q(m)` of every multi-tasking action, from the root's values.
+    fn q(&self, value: &[f64]) -> Vec<Vec<f64>> {
+        let after = |e: &RootExit| {
+            e.outcomes
+                .iter()
+                .map(|&(p, t)| {
+                    if t == GOAL {
+                        0.0
+                    } else {
+                        p * value[t as usize]
+                    }
+                })
+                .sum::<f64>()
+        };
+        self.exits
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .map(|e| {
+                        e.as_ref()
+                            .map_or(f64::NEG_INFINITY, |e| e.reward + after(e))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
 }

@@ -19,16 +19,10 @@ impl RegionModels {
     /// pass; the tests compare the two.
     pub fn analyse(cm: &Compiled, h: &Hierarchy, ctx: &Context) -> Result<RegionModels, Error> {
         cm.check_limit(ctx)?;
-        let n = cm.num_vars();
         let actions = cm.num_actions();
-        let (
-            RegionModels {
-                keys, base, pos, ..
-            },
-            total,
-        ) = RegionModels::layout(h, actions);
+        let (layout, total) = RegionModels::layout(h, actions);
         let mut subs_of: Vec<Vec<usize>> = vec![Vec::new(); h.abstract_states.len()];
-        for (t, &(a, _, _)) in keys.iter().enumerate() {
+        for (t, &(a, _, _)) in layout.keys.iter().enumerate() {
             subs_of[a].push(t);
         }
         let threads = rayon::current_num_threads();
@@ -36,8 +30,14 @@ impl RegionModels {
             "the subtasks' region models",
             (2 * threads as u128 + 1) * total as u128 * std::mem::size_of::<Slot>() as u128,
         )?;
+        let reader = Reader {
+            cm,
+            h,
+            layout: &layout,
+            subs_of,
+            tolerated: cm.model.tolerated_goals(),
+        };
         let empty = vec![Slot::Unseen; total];
-        let tolerated = cm.model.tolerated_goals();
         let size = cm.space.len() as u64;
         let chunks: Vec<(u64, u64)> = (0..size)
             .step_by(CHUNK as usize)
@@ -49,60 +49,10 @@ impl RegionModels {
             .par_chunks(group)
             .map(|g| {
                 let mut slots = empty.clone();
+                let mut scratch = Scratch::new(cm.num_vars());
                 for &(lo, hi) in g {
-                    let mut values = vec![0 as Value; n];
-                    let mut regions = vec![0usize; n];
-                    let mut deltas: Vec<Delta> = Vec::with_capacity(8);
-                    let mut live: Vec<usize> = Vec::new();
-                    let mut here: Vec<Option<Slot>> = vec![None; n];
                     for s in lo..hi {
-                        if !cm.is_valid(s) || cm.is_terminal(s) {
-                            continue;
-                        }
-                        let Some(a) = h.abstract_of(cm, s) else {
-                            continue;
-                        };
-                        cm.space.decode(s, &mut values);
-                        regions.copy_from_slice(&h.abstract_states[a].regions);
-                        // The subtasks this state is a context of: those
-                        // whose target, put in place, does not end the
-                        // episode.
-                        live.clear();
-                        for &t in &subs_of[a] {
-                            let (_, i, v) = keys[t];
-                            let set = cm.space.set(s, i, v);
-                            if v == values[i] || !(cm.is_valid(set) && cm.is_terminal(set)) {
-                                live.push(t);
-                            }
-                        }
-                        if live.is_empty() {
-                            continue;
-                        }
-                        for act in 0..actions {
-                            cm.deltas_into(s, &values, act, &mut deltas);
-                            here.iter_mut().for_each(|x| *x = None);
-                            for &t in &live {
-                                let i = keys[t].1;
-                                let k = base[t] + pos[i][values[i] as usize] * actions + act;
-                                if slots[k] == Slot::Barred {
-                                    continue;
-                                }
-                                let slot = here[i].get_or_insert_with(|| {
-                                    judge(
-                                        cm,
-                                        s,
-                                        &deltas,
-                                        &values,
-                                        i,
-                                        regions[i],
-                                        &h.projections[i].region_of,
-                                        &tolerated,
-                                    )
-                                });
-                                let old = std::mem::replace(&mut slots[k], Slot::Unseen);
-                                slots[k] = old.merge(slot.clone());
-                            }
-                        }
+                        reader.read(s, &mut scratch, &mut slots);
                     }
                 }
                 slots
@@ -111,13 +61,92 @@ impl RegionModels {
                 || empty.clone(),
                 |a, b| a.into_iter().zip(b).map(|(x, y)| x.merge(y)).collect(),
             );
-        Ok(RegionModels {
-            actions,
-            keys,
-            base,
-            pos,
-            slots,
-        })
+        Ok(RegionModels { slots, ..layout })
+    }
+}
+
+/// What the reference reads every state with.
+struct Reader<'a> {
+    cm: &'a Compiled,
+    h: &'a Hierarchy,
+    /// The subtasks and where their slots lie.
+    layout: &'a RegionModels,
+    /// The subtasks of each abstract state.
+    subs_of: Vec<Vec<usize>>,
+    tolerated: Vec<bool>,
+}
+
+/// Buffers reused from state to state.
+struct Scratch {
+    values: Vec<Value>,
+    deltas: Vec<Delta>,
+    live: Vec<usize>,
+    here: Vec<Option<Slot>>,
+}
+
+impl Scratch {
+    fn new(n: usize) -> Scratch {
+        Scratch {
+            values: vec![0; n],
+            deltas: Vec::with_capacity(8),
+            live: Vec::new(),
+            here: vec![None; n],
+        }
+    }
+}
+
+impl Reader<'_> {
+    /// Merge what state `s` says into the slots of the subtasks it is a
+    /// context of: those of its abstract state whose target, put in place,
+    /// does not end the episode.
+    fn read(&self, s: State, x: &mut Scratch, slots: &mut [Slot]) {
+        let (cm, h, rm) = (self.cm, self.h, self.layout);
+        if !cm.is_valid(s) || cm.is_terminal(s) {
+            return;
+        }
+        let Some(a) = h.abstract_of(cm, s) else {
+            return;
+        };
+        cm.space.decode(s, &mut x.values);
+        let regions = &h.abstract_states[a].regions;
+        x.live.clear();
+        for &t in &self.subs_of[a] {
+            let (_, i, v) = rm.keys[t];
+            let set = cm.space.set(s, i, v);
+            if v == x.values[i] || !(cm.is_valid(set) && cm.is_terminal(set)) {
+                x.live.push(t);
+            }
+        }
+        if x.live.is_empty() {
+            return;
+        }
+        let actions = rm.actions;
+        for act in 0..actions {
+            cm.deltas_into(s, &x.values, act, &mut x.deltas);
+            x.here.iter_mut().for_each(|e| *e = None);
+            for &t in &x.live {
+                let i = rm.keys[t].1;
+                let k = rm.base[t] + rm.pos[i][x.values[i] as usize] * actions + act;
+                if slots[k] == Slot::Barred {
+                    continue;
+                }
+                let (deltas, values) = (&x.deltas, &x.values);
+                let slot = x.here[i].get_or_insert_with(|| {
+                    judge(
+                        cm,
+                        s,
+                        deltas,
+                        values,
+                        i,
+                        regions[i],
+                        &h.projections[i].region_of,
+                        &self.tolerated,
+                    )
+                });
+                let old = std::mem::replace(&mut slots[k], Slot::Unseen);
+                slots[k] = old.merge(slot.clone());
+            }
+        }
     }
 }
 

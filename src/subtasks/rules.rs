@@ -33,7 +33,7 @@ use smallvec::SmallVec;
 
 use super::Slot;
 use crate::decompose::Hierarchy;
-use crate::model::{ActionKind, Step, Value};
+use crate::model::{ActionKind, Clause, Effect, Step, Value};
 use crate::symbolic::{add_mass, Rules};
 
 /// The decision diagrams one subtask analysis reuses.
@@ -145,143 +145,201 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
         region: usize,
         act: usize,
     ) -> Slot {
-        let rules = self.rules;
-        let cm = rules.compiled();
-        rules.ask();
+        self.rules.ask();
         if c.is_false() {
             return Slot::Unseen;
         }
-        let region_of = &h.projections[i].region_of;
-        let in_region = |w: Value| region_of[w as usize] == Some(region);
-        let step = cm.model.step_reward;
-        match &cm.model.actions[act].kind {
-            ActionKind::Move { object, .. } => {
-                let f = rules.object_factor(*object);
-                if !rules.factor_vars(f).contains(&i) {
-                    // Another object: allowed only where it cannot move.
-                    let stays = self.stays[act].as_ref().expect("a move");
-                    rules.ask();
-                    return if c.and_not(stays).is_false() {
-                        Slot::stay(u, step)
-                    } else {
-                        Slot::Barred
-                    };
-                }
-                let encoded = rules.factor_is_encoded(f);
-                let cells = cm.model.grids[cm.model.objects[*object].grid].cells();
-                let mut slot = Slot::Unseen;
-                // A plain variable is its own factor: `C` fixes it to `u`.
-                let xs = if encoded {
-                    rules.factor_values(c, f)
-                } else {
-                    vec![u]
-                };
-                for x in xs {
-                    let here = match (encoded, x < cells) {
-                        (false, false) => Slot::stay(u, step),
-                        _ => {
-                            let mut dist = SmallVec::new();
-                            let mut barred = false;
-                            for (p, to) in cm.move_dist(act, x) {
-                                match to {
-                                    Step::Blocked => add_mass(&mut dist, u, p),
-                                    Step::Door => barred = true,
-                                    Step::Cell(to) => {
-                                        let others_change = rules.factor_vars(f).iter().any(|&j| {
-                                            j != i
-                                                && rules.var_value(j, x) != rules.var_value(j, to)
-                                        });
-                                        let w = rules.var_value(i, to);
-                                        if others_change
-                                            || !in_region(w)
-                                            || rules.untolerated_after_move(c, f, x, to)
-                                        {
-                                            barred = true;
-                                        }
-                                        add_mass(&mut dist, w, p);
-                                    }
-                                }
-                            }
-                            if barred {
-                                return Slot::Barred;
-                            }
-                            dist.sort_unstable_by_key(|e| e.0);
-                            Slot::Allowed { reward: step, dist }
-                        }
-                    };
-                    slot = slot.merge(here);
-                }
-                slot
+        let at = At {
+            region_of: &h.projections[i].region_of,
+            c,
+            i,
+            u,
+            region,
+            step: self.rules.compiled().model.step_reward,
+        };
+        match &self.rules.compiled().model.actions[act].kind {
+            ActionKind::Move { object, .. } => self.judge_move(&at, act, *object),
+            ActionKind::Rule { clauses } => self.judge_rule(&at, act, clauses),
+        }
+    }
+
+    /// A move of `object`: another factor's object is allowed only where it
+    /// cannot move; the subtask's own is judged at each of its cells.
+    fn judge_move(&self, at: &At, act: usize, object: usize) -> Slot {
+        let rules = self.rules;
+        let cm = rules.compiled();
+        let f = rules.object_factor(object);
+        if !rules.factor_vars(f).contains(&at.i) {
+            let stays = self.stays[act].as_ref().expect("a move");
+            rules.ask();
+            return if at.c.and_not(stays).is_false() {
+                Slot::stay(at.u, at.step)
+            } else {
+                Slot::Barred
+            };
+        }
+        let encoded = rules.factor_is_encoded(f);
+        let cells = cm.model.grids[cm.model.objects[object].grid].cells();
+        // A plain variable is its own factor: `C` fixes it to `u`.
+        let xs = if encoded {
+            rules.factor_values(at.c, f)
+        } else {
+            vec![at.u]
+        };
+        let mut slot = Slot::Unseen;
+        for x in xs {
+            let here = if !encoded && x >= cells {
+                // Off the grid (an extra value): the move leaves it be.
+                Slot::stay(at.u, at.step)
+            } else {
+                self.move_at(at, act, f, x)
+            };
+            if here == Slot::Barred {
+                return Slot::Barred;
             }
-            ActionKind::Rule { clauses } => {
-                let cases = self.cases[act].as_ref().expect("a rule");
-                let mut slot = Slot::Unseen;
-                for (k, case) in cases.iter().enumerate() {
-                    let cc = c.and(case);
-                    rules.ask();
-                    if cc.is_false() {
-                        continue;
+            slot = slot.merge(here);
+        }
+        slot
+    }
+
+    /// The move `act` of factor `f`'s object from its value `x` (a cell).
+    fn move_at(&self, at: &At, act: usize, f: usize, x: u32) -> Slot {
+        let rules = self.rules;
+        let mut dist = SmallVec::new();
+        for (p, to) in rules.compiled().move_dist(act, x) {
+            match to {
+                Step::Blocked => add_mass(&mut dist, at.u, p),
+                Step::Door => return Slot::Barred,
+                Step::Cell(to) => {
+                    let others_change = rules
+                        .factor_vars(f)
+                        .iter()
+                        .any(|&j| j != at.i && rules.var_value(j, x) != rules.var_value(j, to));
+                    let w = rules.var_value(at.i, to);
+                    if others_change
+                        || !at.in_region(w)
+                        || rules.untolerated_after_move(at.c, f, x, to)
+                    {
+                        return Slot::Barred;
                     }
-                    let Some(clause) = clauses.get(k) else {
-                        slot = slot.merge(Slot::stay(u, step));
-                        continue;
-                    };
-                    let mut reward = 0.0;
-                    let mut dist = SmallVec::new();
-                    for e in clause.effects.iter().filter(|e| e.p > 0.0) {
-                        // The assignment, last one winning.
-                        let mut assign: SmallVec<[(usize, Value); 4]> = SmallVec::new();
-                        for &(var, val) in &e.assign {
-                            match assign.iter_mut().find(|x| x.0 == var) {
-                                Some(x) => x.1 = val,
-                                None => assign.push((var, val)),
-                            }
-                        }
-                        let mut w = u;
-                        for &(j, val) in &assign {
-                            if j == i {
-                                w = val;
-                                continue;
-                            }
-                            rules.ask();
-                            if !cc.and(&self.differs(j, val)).is_false() {
-                                return Slot::Barred;
-                            }
-                        }
-                        if !in_region(w) {
-                            return Slot::Barred;
-                        }
-                        // A step into a goal state is tolerated only into
-                        // a tolerated goal.
-                        let untolerated = if w == u {
-                            rules.mk_false()
-                        } else {
-                            cc.and(&rules.untolerated_after_set(&cc, i, w))
-                        };
-                        rules.ask();
-                        if !untolerated.is_false() {
-                            return Slot::Barred;
-                        }
-                        if e.terminate {
-                            // Ends the episode: tolerated only into a goal.
-                            let into_goal = if w == u {
-                                rules.mk_false()
-                            } else {
-                                rules.goal_after_set(&cc, i, w)
-                            };
-                            rules.ask();
-                            if !cc.and_not(&into_goal).is_false() {
-                                return Slot::Barred;
-                            }
-                        }
-                        reward += e.p * e.reward;
-                        add_mass(&mut dist, w, e.p);
-                    }
-                    dist.sort_unstable_by_key(|e| e.0);
-                    slot = slot.merge(Slot::Allowed { reward, dist });
+                    add_mass(&mut dist, w, p);
                 }
-                slot
             }
         }
+        dist.sort_unstable_by_key(|e| e.0);
+        Slot::Allowed {
+            reward: at.step,
+            dist,
+        }
+    }
+
+    /// A rule: judged per case of its clauses that holds somewhere in the
+    /// contexts (and the case where none holds, which stays).
+    fn judge_rule(&self, at: &At, act: usize, clauses: &[Clause]) -> Slot {
+        let cases = self.cases[act].as_ref().expect("a rule");
+        let mut slot = Slot::Unseen;
+        for (k, case) in cases.iter().enumerate() {
+            let cc = at.c.and(case);
+            self.rules.ask();
+            if cc.is_false() {
+                continue;
+            }
+            let here = match clauses.get(k) {
+                None => Slot::stay(at.u, at.step),
+                Some(clause) => self.clause_slot(at, &cc, clause),
+            };
+            if here == Slot::Barred {
+                return Slot::Barred;
+            }
+            slot = slot.merge(here);
+        }
+        slot
+    }
+
+    /// One clause over the contexts `cc` where it is the one that holds.
+    fn clause_slot(&self, at: &At, cc: &Bdd, clause: &Clause) -> Slot {
+        let mut reward = 0.0;
+        let mut dist = SmallVec::new();
+        for e in clause.effects.iter().filter(|e| e.p > 0.0) {
+            let Some(w) = self.effect_target(at, cc, e) else {
+                return Slot::Barred;
+            };
+            reward += e.p * e.reward;
+            add_mass(&mut dist, w, e.p);
+        }
+        dist.sort_unstable_by_key(|e| e.0);
+        Slot::Allowed { reward, dist }
+    }
+
+    /// The value of `s^i` that effect `e` leaves over the contexts `cc`, or
+    /// `None` where it bars the action: it changes another variable, leaves
+    /// the region, steps into a goal that is not tolerated, or ends the
+    /// episode outside a goal.
+    fn effect_target(&self, at: &At, cc: &Bdd, e: &Effect) -> Option<Value> {
+        let rules = self.rules;
+        // The assignment, last one winning.
+        let mut assign: SmallVec<[(usize, Value); 4]> = SmallVec::new();
+        for &(var, val) in &e.assign {
+            match assign.iter_mut().find(|x| x.0 == var) {
+                Some(x) => x.1 = val,
+                None => assign.push((var, val)),
+            }
+        }
+        let (i, u) = (at.i, at.u);
+        let mut w = u;
+        for &(j, val) in &assign {
+            if j == i {
+                w = val;
+                continue;
+            }
+            rules.ask();
+            if !cc.and(&self.differs(j, val)).is_false() {
+                return None;
+            }
+        }
+        if !at.in_region(w) {
+            return None;
+        }
+        // A step into a goal state is tolerated only into a tolerated goal.
+        let untolerated = if w == u {
+            rules.mk_false()
+        } else {
+            cc.and(&rules.untolerated_after_set(cc, i, w))
+        };
+        rules.ask();
+        if !untolerated.is_false() {
+            return None;
+        }
+        if e.terminate {
+            // Ends the episode: tolerated only into a goal.
+            let into_goal = if w == u {
+                rules.mk_false()
+            } else {
+                rules.goal_after_set(cc, i, w)
+            };
+            rules.ask();
+            if !cc.and_not(&into_goal).is_false() {
+                return None;
+            }
+        }
+        Some(w)
+    }
+}
+
+/// Where one slot is judged: the contexts `c`, all with `s^i = u`, in
+/// region `region` of variable `i`.
+struct At<'h> {
+    region_of: &'h [Option<usize>],
+    c: &'h Bdd,
+    i: usize,
+    u: Value,
+    region: usize,
+    /// The domain's step reward.
+    step: f64,
+}
+
+impl At<'_> {
+    fn in_region(&self, w: Value) -> bool {
+        self.region_of[w as usize] == Some(self.region)
     }
 }

@@ -81,60 +81,71 @@ fn bits_for(size: u32) -> usize {
     (u32::BITS - size.saturating_sub(1).leading_zeros()) as usize
 }
 
+/// The factors of `cm`: one per encoded object, one per other variable,
+/// ordered by their first variable.
+fn factor_specs(cm: &Compiled) -> Vec<FactorSpec> {
+    let model = &cm.model;
+    let n = cm.num_vars();
+    let mut owner: Vec<Option<usize>> = vec![None; n];
+    for (o, obj) in model.objects.iter().enumerate() {
+        if let Placement::Encoded { vars, .. } = &obj.placement {
+            for &v in vars {
+                owner[v] = Some(o);
+            }
+        }
+    }
+    let mut specs: Vec<FactorSpec> = Vec::new();
+    let mut done = vec![false; n];
+    for i in 0..n {
+        if done[i] {
+            continue;
+        }
+        match owner[i] {
+            Some(o) => {
+                let Placement::Encoded { vars, codes } = &model.objects[o].placement else {
+                    unreachable!("owner points at encoded objects only")
+                };
+                vars.iter().for_each(|&v| done[v] = true);
+                specs.push((vars.clone(), codes.len() as u32, Some(codes.clone())));
+            }
+            None => {
+                done[i] = true;
+                specs.push((vec![i], cm.space.radix(i) as u32, None));
+            }
+        }
+    }
+    specs
+}
+
+/// The factors with their bits, in one variable set, most significant bit
+/// of each factor first.
+fn factors_with_bits(specs: Vec<FactorSpec>) -> (BddVariableSet, Vec<Factor>) {
+    let widths: Vec<usize> = specs.iter().map(|s| bits_for(s.1)).collect();
+    let total: usize = widths.iter().sum();
+    let set = BddVariableSet::new_anonymous(total as u16);
+    let all = set.variables();
+    let mut factors = Vec::with_capacity(specs.len());
+    let mut at = 0;
+    for ((vars, size, codes), w) in specs.into_iter().zip(widths) {
+        let bits = all[at..at + w].to_vec();
+        let others = all[..at].iter().chain(&all[at + w..]).copied().collect();
+        at += w;
+        factors.push(Factor {
+            vars,
+            size,
+            bits,
+            others,
+            codes,
+        });
+    }
+    (set, factors)
+}
+
 impl<'a> Rules<'a> {
     /// The rules of `cm` as decision diagrams.
     pub fn new(cm: &'a Compiled) -> Rules<'a> {
-        let model = &cm.model;
-        let n = cm.num_vars();
-        // Factors: one per encoded object, one per other variable, ordered
-        // by their first variable.
-        let mut owner: Vec<Option<usize>> = vec![None; n];
-        for (o, obj) in model.objects.iter().enumerate() {
-            if let Placement::Encoded { vars, .. } = &obj.placement {
-                for &v in vars {
-                    owner[v] = Some(o);
-                }
-            }
-        }
-        let mut specs: Vec<FactorSpec> = Vec::new();
-        let mut done = vec![false; n];
-        for i in 0..n {
-            if done[i] {
-                continue;
-            }
-            match owner[i] {
-                Some(o) => {
-                    let Placement::Encoded { vars, codes } = &model.objects[o].placement else {
-                        unreachable!("owner points at encoded objects only")
-                    };
-                    vars.iter().for_each(|&v| done[v] = true);
-                    specs.push((vars.clone(), codes.len() as u32, Some(codes.clone())));
-                }
-                None => {
-                    done[i] = true;
-                    specs.push((vec![i], cm.space.radix(i) as u32, None));
-                }
-            }
-        }
-        let widths: Vec<usize> = specs.iter().map(|s| bits_for(s.1)).collect();
-        let total: usize = widths.iter().sum();
-        let set = BddVariableSet::new_anonymous(total as u16);
-        let all = set.variables();
-        let mut factors = Vec::with_capacity(specs.len());
-        let mut at = 0;
-        for ((vars, size, codes), w) in specs.into_iter().zip(widths) {
-            let bits = all[at..at + w].to_vec();
-            let others = all[..at].iter().chain(&all[at + w..]).copied().collect();
-            at += w;
-            factors.push(Factor {
-                vars,
-                size,
-                bits,
-                others,
-                codes,
-            });
-        }
-        let mut place = vec![(0, 0); n];
+        let (set, factors) = factors_with_bits(factor_specs(cm));
+        let mut place = vec![(0, 0); cm.num_vars()];
         for (f, fac) in factors.iter().enumerate() {
             for (k, &v) in fac.vars.iter().enumerate() {
                 place[v] = (f, k);
@@ -153,17 +164,26 @@ impl<'a> Rules<'a> {
             goal_factors: Vec::new(),
             queries: std::cell::Cell::new(0),
         };
-        let mut valid = rules.set.mk_true();
-        for f in 0..rules.factors.len() {
-            let size = rules.factors[f].size as usize;
-            valid = valid.and(&rules.set_bdd(f, &vec![true; size]));
+        let atoms = rules.goals();
+        rules.signatures(atoms);
+        rules
+    }
+
+    /// Validity, the goal, the goals a subtask may not step into and the
+    /// factors the goal reads; the goal's atoms per factor.
+    fn goals(&mut self) -> Vec<Vec<Atom>> {
+        let model = &self.cm.model;
+        let mut valid = self.set.mk_true();
+        for f in 0..self.factors.len() {
+            let size = self.factors[f].size as usize;
+            valid = valid.and(&self.set_bdd(f, &vec![true; size]));
         }
-        let mut atoms: Vec<Vec<Atom>> = vec![Vec::new(); rules.factors.len()];
-        let mut goal = rules.set.mk_false();
-        let mut untolerated = rules.set.mk_false();
+        let mut atoms: Vec<Vec<Atom>> = vec![Vec::new(); self.factors.len()];
+        let mut goal = self.set.mk_false();
+        let mut untolerated = self.set.mk_false();
         let tolerated = model.tolerated_goals();
         for (k, g) in model.goals.iter().enumerate() {
-            let holds = rules.cond_atoms(&g.cond, &mut atoms);
+            let holds = self.cond_atoms(&g.cond, &mut atoms);
             if !tolerated[k] {
                 // The first goal that holds gives the reward: this one,
                 // where no earlier one holds.
@@ -171,19 +191,23 @@ impl<'a> Rules<'a> {
             }
             goal = goal.or(&holds);
         }
-        rules.untolerated = untolerated.and(&valid);
-        rules.goal = goal.and(&valid);
-        rules.nt = valid.and_not(&rules.goal);
+        self.untolerated = untolerated.and(&valid);
+        self.goal = goal.and(&valid);
+        self.nt = valid.and_not(&self.goal);
         let support = goal.support_set();
-        rules.goal_factors = (0..rules.factors.len())
-            .filter(|&f| rules.factors[f].bits.iter().any(|b| support.contains(b)))
+        self.goal_factors = (0..self.factors.len())
+            .filter(|&f| self.factors[f].bits.iter().any(|b| support.contains(b)))
             .collect();
-        // Signatures: values of a factor that satisfy the same goal atoms
-        // restrict the goal (and validity) to the same function.
+        atoms
+    }
+
+    /// Signatures: values of a factor that satisfy the same goal atoms
+    /// restrict the goal (and validity) to the same function.
+    fn signatures(&mut self, mut atoms: Vec<Vec<Atom>>) {
         for (f, fac_atoms) in atoms.iter_mut().enumerate() {
             fac_atoms.sort();
             fac_atoms.dedup();
-            let size = rules.factors[f].size as usize;
+            let size = self.factors[f].size as usize;
             let mut ids: HashMap<Vec<bool>, u32> = HashMap::new();
             let mut sig = Vec::with_capacity(size);
             let mut reps = Vec::new();
@@ -196,10 +220,9 @@ impl<'a> Rules<'a> {
                 });
                 sig.push(id);
             }
-            rules.sig.push(sig);
-            rules.reps.push(reps);
+            self.sig.push(sig);
+            self.reps.push(reps);
         }
-        rules
     }
 
     pub(crate) fn ask(&self) {
