@@ -559,107 +559,11 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
             value: top_expr(ch.next()?)?,
             span,
         }),
-        Rule::grid_decl => {
-            let name = ident(ch.next()?);
-            let width = top_expr(ch.next()?)?;
-            let height = top_expr(ch.next()?)?;
-            let map = match ch.next() {
-                Ok(block) => {
-                    let text = Children::of(&block).next()?;
-                    Some(MapText {
-                        text: text.as_str().to_string(),
-                        span: span_of(&text),
-                    })
-                }
-                Err(_) => None,
-            };
-            Item::Grid(GridDecl {
-                name,
-                width,
-                height,
-                map,
-                span,
-            })
-        }
-        Rule::cell_decl => {
-            let name = ident(ch.next()?);
-            let first = ch.next()?;
-            let (grid, at) = if first.as_rule() == Rule::coord {
-                (None, CellRef::Coord(coord(first, 0)?))
-            } else {
-                match ch.next() {
-                    Ok(second) if second.as_rule() == Rule::coord => {
-                        (Some(ident(first)), CellRef::Coord(coord(second, 0)?))
-                    }
-                    Ok(second) => (Some(ident(first)), CellRef::Mark(ident(second))),
-                    Err(_) => (None, CellRef::Mark(ident(first))),
-                }
-            };
-            Item::Cell(CellDecl {
-                name,
-                grid,
-                at,
-                span,
-            })
-        }
-        Rule::var_decl => {
-            let name = ident(ch.next()?);
-            let ty = ch.next()?;
-            let ty_span = span_of(&ty);
-            let mut parts = Children::of(&ty);
-            let ty = if ty.as_rule() == Rule::range {
-                VarType::Range {
-                    lo: top_expr(parts.next()?)?,
-                    hi: top_expr(parts.next()?)?,
-                    span: ty_span,
-                }
-            } else {
-                VarType::Names(parts.rest().map(ident).collect())
-            };
-            Item::Var(VarDecl { name, ty, span })
-        }
-        Rule::object_decl => {
-            let name = ident(ch.next()?);
-            let grid = ident(ch.next()?);
-            let mut fields = Vec::new();
-            for f in ch.rest() {
-                let fspan = span_of(&f);
-                let mut fc = Children::of(&f);
-                fields.push(Field {
-                    var: ident(fc.next()?),
-                    expr: top_expr(fc.next()?)?,
-                    span: fspan,
-                });
-            }
-            Item::Object(ObjectDecl {
-                name,
-                grid,
-                fields,
-                span,
-            })
-        }
-        Rule::move_decl => {
-            let mut objects = Vec::new();
-            let mut dirs = Vec::new();
-            let mut slip = None;
-            let mut into = Vec::new();
-            for c in ch.rest() {
-                match c.as_rule() {
-                    Rule::ident => objects.push(ident(c)),
-                    Rule::dir_word => dirs.push(dir_word(&c)),
-                    Rule::slip => slip = Some(slip_decl(c)?),
-                    Rule::into_rule => into.push(into_rule(c)?),
-                    _ => return Err(internal(span_of(&c))),
-                }
-            }
-            Item::Move(MoveDecl {
-                objects,
-                dirs,
-                slip,
-                into,
-                span,
-            })
-        }
+        Rule::grid_decl => Item::Grid(grid_decl(ch, span)?),
+        Rule::cell_decl => Item::Cell(cell_decl(ch, span)?),
+        Rule::var_decl => Item::Var(var_decl(ch, span)?),
+        Rule::object_decl => Item::Object(object_decl(ch, span)?),
+        Rule::move_decl => Item::Move(move_decl(ch, span)?),
         Rule::action_decl => {
             let name = ident(ch.next()?);
             let mut clauses = Vec::new();
@@ -676,43 +580,160 @@ fn build_item(p: Pair<'_, Rule>) -> Res<Item> {
             value: top_expr(ch.next()?)?,
             span,
         }),
-        Rule::goal_decl => {
-            let g = ch.next()?;
-            let mut gc = Children::of(&g);
-            Item::Goal(if g.as_rule() == Rule::goal_exit {
-                GoalDecl::Exit {
-                    reward: top_expr(gc.next()?)?,
-                    span,
-                }
-            } else {
-                let cond = cond(gc.next()?, 0)?;
-                let reward = match gc.next() {
-                    Ok(r) => Some(top_expr(Children::of(&r).next()?)?),
-                    Err(_) => None,
-                };
-                GoalDecl::When { cond, reward, span }
-            })
-        }
+        Rule::goal_decl => Item::Goal(goal_decl(ch, span)?),
         Rule::limit_decl => Item::Limit(LimitDecl {
             steps: top_expr(ch.next()?)?,
             span,
         }),
-        Rule::start_decl => {
-            let s = ch.next()?;
-            let cond = if s.as_rule() == Rule::start_uniform {
-                let mut sc = Children::of(&s);
-                sc.next()?; // `uniform`
-                match sc.next() {
-                    Ok(c) => Some(cond(c, 0)?),
-                    Err(_) => None,
-                }
-            } else {
-                Some(cond(s, 0)?)
-            };
-            Item::Start(StartDecl { cond, span })
-        }
+        Rule::start_decl => Item::Start(start_decl(ch, span)?),
         _ => return Err(internal(span)),
     })
+}
+
+/// `grid NAME W x H`, with its map if one follows.
+fn grid_decl(mut ch: Children<'_>, span: SourceSpan) -> Res<GridDecl> {
+    let name = ident(ch.next()?);
+    let width = top_expr(ch.next()?)?;
+    let height = top_expr(ch.next()?)?;
+    let map = match ch.next() {
+        Ok(block) => {
+            let text = Children::of(&block).next()?;
+            Some(MapText {
+                text: text.as_str().to_string(),
+                span: span_of(&text),
+            })
+        }
+        Err(_) => None,
+    };
+    Ok(GridDecl {
+        name,
+        width,
+        height,
+        map,
+        span,
+    })
+}
+
+/// `cell NAME = [GRID] (x, y)` or `cell NAME = [GRID] LETTER`.
+fn cell_decl(mut ch: Children<'_>, span: SourceSpan) -> Res<CellDecl> {
+    let name = ident(ch.next()?);
+    let first = ch.next()?;
+    let (grid, at) = if first.as_rule() == Rule::coord {
+        (None, CellRef::Coord(coord(first, 0)?))
+    } else {
+        match ch.next() {
+            Ok(second) if second.as_rule() == Rule::coord => {
+                (Some(ident(first)), CellRef::Coord(coord(second, 0)?))
+            }
+            Ok(second) => (Some(ident(first)), CellRef::Mark(ident(second))),
+            Err(_) => (None, CellRef::Mark(ident(first))),
+        }
+    };
+    Ok(CellDecl {
+        name,
+        grid,
+        at,
+        span,
+    })
+}
+
+/// `var NAME : LO..HI` or `var NAME : A | B | …`.
+fn var_decl(mut ch: Children<'_>, span: SourceSpan) -> Res<VarDecl> {
+    let name = ident(ch.next()?);
+    let ty = ch.next()?;
+    let ty_span = span_of(&ty);
+    let mut parts = Children::of(&ty);
+    let ty = if ty.as_rule() == Rule::range {
+        VarType::Range {
+            lo: top_expr(parts.next()?)?,
+            hi: top_expr(parts.next()?)?,
+            span: ty_span,
+        }
+    } else {
+        VarType::Names(parts.rest().map(ident).collect())
+    };
+    Ok(VarDecl { name, ty, span })
+}
+
+/// `object NAME on GRID : VAR = EXPR, …`.
+fn object_decl(mut ch: Children<'_>, span: SourceSpan) -> Res<ObjectDecl> {
+    let name = ident(ch.next()?);
+    let grid = ident(ch.next()?);
+    let mut fields = Vec::new();
+    for f in ch.rest() {
+        let fspan = span_of(&f);
+        let mut fc = Children::of(&f);
+        fields.push(Field {
+            var: ident(fc.next()?),
+            expr: top_expr(fc.next()?)?,
+            span: fspan,
+        });
+    }
+    Ok(ObjectDecl {
+        name,
+        grid,
+        fields,
+        span,
+    })
+}
+
+/// `move OBJECT, …: DIRS`, with its slip and `into` rules.
+fn move_decl(ch: Children<'_>, span: SourceSpan) -> Res<MoveDecl> {
+    let mut objects = Vec::new();
+    let mut dirs = Vec::new();
+    let mut slip = None;
+    let mut into = Vec::new();
+    for c in ch.rest() {
+        match c.as_rule() {
+            Rule::ident => objects.push(ident(c)),
+            Rule::dir_word => dirs.push(dir_word(&c)),
+            Rule::slip => slip = Some(slip_decl(c)?),
+            Rule::into_rule => into.push(into_rule(c)?),
+            _ => return Err(internal(span_of(&c))),
+        }
+    }
+    Ok(MoveDecl {
+        objects,
+        dirs,
+        slip,
+        into,
+        span,
+    })
+}
+
+/// `goal exit reward R` or `goal when COND [reward R]`.
+fn goal_decl(mut ch: Children<'_>, span: SourceSpan) -> Res<GoalDecl> {
+    let g = ch.next()?;
+    let mut gc = Children::of(&g);
+    Ok(if g.as_rule() == Rule::goal_exit {
+        GoalDecl::Exit {
+            reward: top_expr(gc.next()?)?,
+            span,
+        }
+    } else {
+        let cond = cond(gc.next()?, 0)?;
+        let reward = match gc.next() {
+            Ok(r) => Some(top_expr(Children::of(&r).next()?)?),
+            Err(_) => None,
+        };
+        GoalDecl::When { cond, reward, span }
+    })
+}
+
+/// `start COND` or `start uniform [when COND]`.
+fn start_decl(mut ch: Children<'_>, span: SourceSpan) -> Res<StartDecl> {
+    let s = ch.next()?;
+    let cond = if s.as_rule() == Rule::start_uniform {
+        let mut sc = Children::of(&s);
+        sc.next()?; // `uniform`
+        match sc.next() {
+            Ok(c) => Some(cond(c, 0)?),
+            Err(_) => None,
+        }
+    } else {
+        Some(cond(s, 0)?)
+    };
+    Ok(StartDecl { cond, span })
 }
 
 fn dir_word(p: &Pair<'_, Rule>) -> DirWord {
