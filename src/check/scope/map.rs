@@ -55,28 +55,9 @@ pub fn read_map(
     text: &str,
     base: usize,
 ) -> Result<Map, Vec<Error>> {
-    let malformed = |message: String, span: SourceSpan| Error::MalformedMap {
-        grid: grid.to_string(),
-        message,
-        span,
-    };
-    // Lines with their byte offsets, without surrounding blank lines.
-    let mut lines: Vec<(usize, &str)> = Vec::new();
-    let mut offset = 0;
-    for raw in text.split_inclusive('\n') {
-        let line = raw.trim_end_matches(['\n', '\r']);
-        lines.push((offset, line));
-        offset += raw.len();
-    }
-    while lines.first().is_some_and(|(_, l)| l.trim().is_empty()) {
-        lines.remove(0);
-    }
-    while lines.last().is_some_and(|(_, l)| l.trim().is_empty()) {
-        lines.pop();
-    }
+    let lines = map_lines(text);
     let whole = SourceSpan::from((base, text.len()));
-    let (w, h) = (width as usize, height as usize);
-    let expected_lines = 2 * h + 1;
+    let expected_lines = 2 * height as usize + 1;
     if lines.len() != expected_lines {
         let span = match (lines.first(), lines.last()) {
             (Some(&(a, _)), Some(&(b, last))) => SourceSpan::from((base + a, b + last.len() - a)),
@@ -91,111 +72,191 @@ pub fn read_map(
             span,
         }]);
     }
+    let drawn = Drawn {
+        grid,
+        width,
+        height,
+        base,
+        indent: indent_of(&lines),
+        lines,
+    };
+    let chars = drawn.chars()?;
+    let marks = drawn.marks(&chars)?;
+    Ok(Map {
+        steps: steps_of(&chars, width as usize, height as usize),
+        marks,
+    })
+}
 
-    // The common indentation: the column of the first `+` of the top border.
+/// The lines of a map's text with their byte offsets, without surrounding
+/// blank lines.
+fn map_lines(text: &str) -> Vec<(usize, &str)> {
+    let mut lines: Vec<(usize, &str)> = Vec::new();
+    let mut offset = 0;
+    for raw in text.split_inclusive('\n') {
+        let line = raw.trim_end_matches(['\n', '\r']);
+        lines.push((offset, line));
+        offset += raw.len();
+    }
+    while lines.first().is_some_and(|(_, l)| l.trim().is_empty()) {
+        lines.remove(0);
+    }
+    while lines.last().is_some_and(|(_, l)| l.trim().is_empty()) {
+        lines.pop();
+    }
+    lines
+}
+
+/// The common indentation: the column of the first `+` of the top border.
+fn indent_of(lines: &[(usize, &str)]) -> usize {
     let first = lines.first().map(|(_, l)| *l).unwrap_or("");
-    let indent = match first.find('+') {
+    match first.find('+') {
         Some(i) if first[..i].chars().all(|c| c == ' ') => i,
         _ => lines
             .iter()
             .map(|(_, l)| l.len() - l.trim_start_matches(' ').len())
             .min()
             .unwrap_or(0),
-    };
-
-    let mut errors = Vec::new();
-    let width_chars = 2 * w + 1;
-    let mut grid_chars: Vec<Vec<u8>> = Vec::with_capacity(expected_lines);
-    for &(start, line) in &lines {
-        let at = |col: usize, len: usize| SourceSpan::from((base + start + col, len));
-        if let Some(i) = line.find(|c: char| !c.is_ascii() || c == '\t') {
-            let len = line[i..].chars().next().map_or(1, char::len_utf8);
-            errors.push(malformed(
-                "only ASCII characters and spaces (no tabs) may draw a map".to_string(),
-                at(i, len),
-            ));
-            grid_chars.push(Vec::new());
-            continue;
-        }
-        let head = &line[..indent.min(line.len())];
-        if let Some(i) = head.find(|c| c != ' ') {
-            errors.push(malformed(
-                format!(
-                    "this line starts left of the map's border (column {})",
-                    indent + 1
-                ),
-                at(i, 1),
-            ));
-            grid_chars.push(Vec::new());
-            continue;
-        }
-        let body = line.get(indent..).unwrap_or("").trim_end();
-        if body.len() > width_chars {
-            errors.push(Error::MapSize {
-                grid: grid.to_string(),
-                found: format!("a line of {} characters", body.len()),
-                expected: format!("{width_chars} characters"),
-                width,
-                height,
-                span: at(indent, body.len()),
-            });
-            grid_chars.push(Vec::new());
-            continue;
-        }
-        let mut chars = body.as_bytes().to_vec();
-        chars.resize(width_chars, b' ');
-        grid_chars.push(chars);
     }
-    if !errors.is_empty() {
-        return Err(errors);
+}
+
+/// A map of the right number of lines, being read.
+struct Drawn<'t> {
+    grid: &'t str,
+    width: u32,
+    height: u32,
+    /// The byte offset of the map's text in the source file.
+    base: usize,
+    indent: usize,
+    lines: Vec<(usize, &'t str)>,
+}
+
+impl Drawn<'_> {
+    fn malformed(&self, message: String, span: SourceSpan) -> Error {
+        Error::MalformedMap {
+            grid: self.grid.to_string(),
+            message,
+            span,
+        }
     }
 
-    let span_of = |r: usize, c: usize| SourceSpan::from((base + lines[r].0 + indent + c, 1));
-    let ch = |r: usize, c: usize| grid_chars[r][c];
-    let mut marks = Vec::new();
-    for r in 0..expected_lines {
-        for c in 0..width_chars {
-            let b = ch(r, c);
-            let ok = match (r % 2, c % 2) {
-                (0, 1) => b == b'-' || b == b' ',
-                (0, _) => matches!(b, b'+' | b' ' | b'-' | b'|'),
-                (_, 0) => b == b'|' || b == b' ',
-                _ => b == b'.' || b.is_ascii_alphabetic(),
-            };
-            if ok {
-                if r % 2 == 1 && c % 2 == 1 && b.is_ascii_alphabetic() {
-                    let (x, y) = (c / 2, h - 1 - r / 2);
-                    marks.push((b as char, (y * w + x) as u32, span_of(r, c)));
-                }
+    /// The characters of every line, from the indentation on and padded
+    /// with spaces to `2W+1`; or the lines that cannot be read so.
+    fn chars(&self) -> Result<Vec<Vec<u8>>, Vec<Error>> {
+        let mut errors = Vec::new();
+        let width_chars = 2 * self.width as usize + 1;
+        let indent = self.indent;
+        let mut grid_chars: Vec<Vec<u8>> = Vec::with_capacity(self.lines.len());
+        for &(start, line) in &self.lines {
+            let at = |col: usize, len: usize| SourceSpan::from((self.base + start + col, len));
+            if let Some(i) = line.find(|c: char| !c.is_ascii() || c == '\t') {
+                let len = line[i..].chars().next().map_or(1, char::len_utf8);
+                errors.push(self.malformed(
+                    "only ASCII characters and spaces (no tabs) may draw a map".to_string(),
+                    at(i, len),
+                ));
+                grid_chars.push(Vec::new());
                 continue;
             }
-            let found = if b == b' ' {
-                "a space".to_string()
-            } else {
-                format!("`{}`", b as char)
-            };
-            let message = match (r % 2, c % 2) {
-                (0, 1) => {
-                    format!("{found} in a border line: over a cell write `-` (wall) or ` ` (open)")
-                }
-                (0, _) => format!("{found} at a corner: write `+` or ` `"),
-                (_, 0) => format!("{found} between cells: write `|` (wall) or ` ` (open)"),
-                _ => format!(
-                    "{found} where cell ({}, {}) belongs: write `.` or a letter",
-                    c / 2,
-                    h - 1 - r / 2
-                ),
-            };
-            errors.push(malformed(message, span_of(r, c)));
-            if errors.len() >= 10 {
-                return Err(errors);
+            let head = &line[..indent.min(line.len())];
+            if let Some(i) = head.find(|c| c != ' ') {
+                errors.push(self.malformed(
+                    format!(
+                        "this line starts left of the map's border (column {})",
+                        indent + 1
+                    ),
+                    at(i, 1),
+                ));
+                grid_chars.push(Vec::new());
+                continue;
             }
+            let body = line.get(indent..).unwrap_or("").trim_end();
+            if body.len() > width_chars {
+                errors.push(Error::MapSize {
+                    grid: self.grid.to_string(),
+                    found: format!("a line of {} characters", body.len()),
+                    expected: format!("{width_chars} characters"),
+                    width: self.width,
+                    height: self.height,
+                    span: at(indent, body.len()),
+                });
+                grid_chars.push(Vec::new());
+                continue;
+            }
+            let mut chars = body.as_bytes().to_vec();
+            chars.resize(width_chars, b' ');
+            grid_chars.push(chars);
+        }
+        if errors.is_empty() {
+            Ok(grid_chars)
+        } else {
+            Err(errors)
         }
     }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
 
+    /// The marked cells, once every character is checked against its place
+    /// (at most ten wrong ones are reported).
+    fn marks(&self, chars: &[Vec<u8>]) -> Result<Vec<(char, u32, SourceSpan)>, Vec<Error>> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let span_of = |r: usize, c: usize| {
+            SourceSpan::from((self.base + self.lines[r].0 + self.indent + c, 1))
+        };
+        let mut errors = Vec::new();
+        let mut marks = Vec::new();
+        for (r, row) in chars.iter().enumerate() {
+            for (c, &b) in row.iter().enumerate() {
+                let ok = match (r % 2, c % 2) {
+                    (0, 1) => b == b'-' || b == b' ',
+                    (0, _) => matches!(b, b'+' | b' ' | b'-' | b'|'),
+                    (_, 0) => b == b'|' || b == b' ',
+                    _ => b == b'.' || b.is_ascii_alphabetic(),
+                };
+                if ok {
+                    if r % 2 == 1 && c % 2 == 1 && b.is_ascii_alphabetic() {
+                        let (x, y) = (c / 2, h - 1 - r / 2);
+                        marks.push((b as char, (y * w + x) as u32, span_of(r, c)));
+                    }
+                    continue;
+                }
+                errors.push(self.malformed(misplaced(b, r, c, h), span_of(r, c)));
+                if errors.len() >= 10 {
+                    return Err(errors);
+                }
+            }
+        }
+        if errors.is_empty() {
+            Ok(marks)
+        } else {
+            Err(errors)
+        }
+    }
+}
+
+/// What is wrong with byte `b` at line `r`, column `c` of a map `h` cells
+/// high.
+fn misplaced(b: u8, r: usize, c: usize, h: usize) -> String {
+    let found = if b == b' ' {
+        "a space".to_string()
+    } else {
+        format!("`{}`", b as char)
+    };
+    match (r % 2, c % 2) {
+        (0, 1) => {
+            format!("{found} in a border line: over a cell write `-` (wall) or ` ` (open)")
+        }
+        (0, _) => format!("{found} at a corner: write `+` or ` `"),
+        (_, 0) => format!("{found} between cells: write `|` (wall) or ` ` (open)"),
+        _ => format!(
+            "{found} where cell ({}, {}) belongs: write `.` or a letter",
+            c / 2,
+            h - 1 - r / 2
+        ),
+    }
+}
+
+/// Where each move leads, read from the walls and the gaps in the border.
+fn steps_of(chars: &[Vec<u8>], w: usize, h: usize) -> Vec<[Step; 4]> {
+    let ch = |r: usize, c: usize| chars[r][c];
     let index = |x: usize, y: usize| (y * w + x) as u32;
     let mut steps = Vec::with_capacity(w * h);
     for y in 0..h {
@@ -219,7 +280,7 @@ pub fn read_map(
             steps.push(s);
         }
     }
-    Ok(Map { steps, marks })
+    steps
 }
 
 #[cfg(test)]
