@@ -7,7 +7,7 @@
 //! an action can be taken, so terminal (goal) states are not checked for
 //! them.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use miette::SourceSpan;
 
@@ -56,8 +56,32 @@ pub fn report_sums(sums: &[SumProblem], errors: &mut Vec<Error>) {
 /// warnings.
 pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
     let mut errors = Vec::new();
+    if let Some(reason) = skip_reason(cm, &pending.sums) {
+        report_sums(&pending.sums, &mut errors);
+        errors.push(Error::ChecksSkipped {
+            reason,
+            help: format!(
+                "not checked: overlapping guards, goals that no state satisfies, an empty \
+                 start, outcomes that break an encoding; they run when the product has at \
+                 most {} states and testing the conditions in all of them evaluates at most \
+                 {} condition nodes",
+                super::group(ENUMERATION_LIMIT),
+                super::group(EVALUATION_BUDGET)
+            ),
+            size: super::group(cm.space.len()),
+            span: pending.domain_span,
+        });
+        return errors;
+    }
+    let found = Findings::scan(cm, &pending.sums);
+    found.report(&cm.model, pending, &mut errors);
+    errors
+}
+
+/// Why the states are not enumerated: too many of them, or too many
+/// condition nodes to test in them all; `None` when they are.
+fn skip_reason(cm: &Compiled, sums: &[SumProblem]) -> Option<String> {
     let (model, space) = (&cm.model, &cm.space);
-    let (sums, guard_spans) = (&pending.sums, &pending.guard_spans);
     // What one state costs: every goal, the start, every guard.
     let nodes: u128 = model
         .goals
@@ -73,7 +97,7 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
         .sum::<u128>()
         + effects_work(model);
     let work = space.len().saturating_mul(nodes);
-    let reason = if space.len() > ENUMERATION_LIMIT {
+    if space.len() > ENUMERATION_LIMIT {
         Some(format!(
             "the product of the domains has {} states, more than {}",
             super::group(space.len()),
@@ -89,156 +113,192 @@ pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
         ))
     } else {
         None
-    };
-    if let Some(reason) = reason {
-        report_sums(sums, &mut errors);
-        errors.push(Error::ChecksSkipped {
-            reason,
-            help: format!(
-                "not checked: overlapping guards, goals that no state satisfies, an empty \
-                 start, outcomes that break an encoding; they run when the product has at \
-                 most {} states and testing the conditions in all of them evaluates at most \
-                 {} condition nodes",
-                super::group(ENUMERATION_LIMIT),
-                super::group(EVALUATION_BUDGET)
-            ),
-            size: super::group(space.len()),
-            span: pending.domain_span,
-        });
-        return errors;
     }
-    let mut sum_examples: Vec<Option<String>> = vec![None; sums.len()];
-    let mut goal_hit = vec![false; model.goals.len()];
-    let mut start_found = false;
-    // Per rule action: the first overlap found.
-    let mut overlaps: Vec<Option<(usize, usize, String)>> = vec![None; model.actions.len()];
-    // Per (action, clause, effect): whether a bad next state was reported.
-    let mut bad_next: Vec<(usize, usize, usize, usize, String)> = Vec::new();
-    let mut bad_seen: std::collections::HashSet<(usize, usize, usize)> = Default::default();
-    let encoded: Vec<bool> = (0..model.vars.len())
-        .map(|v| {
-            model.objects.iter().any(|o| match &o.placement {
-                Placement::Encoded { vars, .. } => vars.contains(&v),
-                Placement::CellVar { .. } => false,
-            })
-        })
-        .collect();
+}
 
-    let mut values: Vec<Value> = vec![0; model.vars.len()];
-    let mut next: Vec<Value> = vec![0; model.vars.len()];
-    let mut holds: Vec<usize> = Vec::new();
-    // At most ENUMERATION_LIMIT, checked above.
-    let len = space.len() as u64;
-    for state in 0..len {
-        space.decode(state, &mut values);
-        if !cm.is_valid_values(values.as_slice()) {
-            continue;
-        }
-        let mut terminal = false;
-        for (g, goal) in model.goals.iter().enumerate() {
-            if goal.cond.eval(model, values.as_slice()) {
-                goal_hit[g] = true;
-                terminal = true;
+/// What the enumeration of the valid states found.
+struct Findings {
+    /// Per sum problem: a state where its clause applies.
+    sum_examples: Vec<Option<String>>,
+    /// Per goal: whether some state satisfies it.
+    goal_hit: Vec<bool>,
+    start_found: bool,
+    /// Per rule action: the first overlap found.
+    overlaps: Vec<Option<(usize, usize, String)>>,
+    /// (action, clause, effect, object, state): an outcome that leaves an
+    /// encoded object on no cell, once per outcome.
+    bad_next: Vec<(usize, usize, usize, usize, String)>,
+    /// The (action, clause, effect) of `bad_next`.
+    bad_seen: HashSet<(usize, usize, usize)>,
+}
+
+impl Findings {
+    /// Tests every valid state of the product (at most
+    /// [`ENUMERATION_LIMIT`], checked by the caller).
+    fn scan(cm: &Compiled, sums: &[SumProblem]) -> Findings {
+        let (model, space) = (&cm.model, &cm.space);
+        let mut found = Findings {
+            sum_examples: vec![None; sums.len()],
+            goal_hit: vec![false; model.goals.len()],
+            start_found: false,
+            overlaps: vec![None; model.actions.len()],
+            bad_next: Vec::new(),
+            bad_seen: HashSet::new(),
+        };
+        let encoded: Vec<bool> = (0..model.vars.len())
+            .map(|v| {
+                model.objects.iter().any(|o| match &o.placement {
+                    Placement::Encoded { vars, .. } => vars.contains(&v),
+                    Placement::CellVar { .. } => false,
+                })
+            })
+            .collect();
+        let mut values: Vec<Value> = vec![0; model.vars.len()];
+        let mut scratch = Scratch {
+            next: vec![0; model.vars.len()],
+            holds: Vec::new(),
+        };
+        // At most ENUMERATION_LIMIT, checked by the caller.
+        let len = space.len() as u64;
+        for state in 0..len {
+            space.decode(state, &mut values);
+            if !cm.is_valid_values(values.as_slice()) {
+                continue;
+            }
+            let mut terminal = false;
+            for (g, goal) in model.goals.iter().enumerate() {
+                if goal.cond.eval(model, values.as_slice()) {
+                    found.goal_hit[g] = true;
+                    terminal = true;
+                }
+            }
+            if terminal {
+                continue;
+            }
+            if !found.start_found && model.start.cond.eval(model, values.as_slice()) {
+                found.start_found = true;
+            }
+            for (s, sum) in sums.iter().enumerate() {
+                if found.sum_examples[s].is_none() && sum.guard.eval(model, values.as_slice()) {
+                    found.sum_examples[s] = Some(show(model, &values));
+                }
+            }
+            for a in 0..model.actions.len() {
+                found.action(cm, a, &values, &encoded, &mut scratch);
             }
         }
-        if terminal {
-            continue;
-        }
-        if !start_found && model.start.cond.eval(model, values.as_slice()) {
-            start_found = true;
-        }
-        for (s, sum) in sums.iter().enumerate() {
-            if sum_examples[s].is_none() && sum.guard.eval(model, values.as_slice()) {
-                sum_examples[s] = Some(show(model, &values));
+        found
+    }
+
+    /// Tests rule action `a` in a non-terminal state: two guards that hold,
+    /// and outcomes that leave an encoded object on no cell.
+    fn action(
+        &mut self,
+        cm: &Compiled,
+        a: usize,
+        values: &[Value],
+        encoded: &[bool],
+        scratch: &mut Scratch,
+    ) {
+        let model = &cm.model;
+        let ActionKind::Rule { clauses } = &model.actions[a].kind else {
+            return;
+        };
+        let Scratch { next, holds } = scratch;
+        holds.clear();
+        for (c, clause) in clauses.iter().enumerate() {
+            if clause.guard.eval(model, values) {
+                holds.push(c);
             }
         }
-        for (a, action) in model.actions.iter().enumerate() {
-            let ActionKind::Rule { clauses } = &action.kind else {
+        if let [first, second, ..] = holds[..] {
+            if self.overlaps[a].is_none() {
+                self.overlaps[a] = Some((first, second, show(model, values)));
+            }
+        }
+        for &c in holds.iter() {
+            for (e, effect) in clauses[c].effects.iter().enumerate() {
+                if !effect.assign.iter().any(|&(v, _)| encoded[v]) {
+                    continue;
+                }
+                if self.bad_seen.contains(&(a, c, e)) {
+                    continue;
+                }
+                next.copy_from_slice(values);
+                for &(v, x) in &effect.assign {
+                    next[v] = x;
+                }
+                if let Some(o) = (0..model.objects.len()).find(|&o| {
+                    matches!(model.objects[o].placement, Placement::Encoded { .. })
+                        && cm.cell_of(o, next.as_slice()).is_none()
+                }) {
+                    self.bad_seen.insert((a, c, e));
+                    self.bad_next.push((a, c, e, o, show(model, values)));
+                }
+            }
+        }
+    }
+
+    /// The errors of what was found, in order: sums, overlaps, bad next
+    /// states, unsatisfiable goals, an empty start.
+    fn report(self, model: &Model, pending: &Pending, errors: &mut Vec<Error>) {
+        for (s, sum) in pending.sums.iter().enumerate() {
+            let example = self.sum_examples[s]
+                .clone()
+                .unwrap_or_else(|| "none: the clause never applies".to_string());
+            errors.push(sum.error(example));
+        }
+        for (a, overlap) in self.overlaps.into_iter().enumerate() {
+            let (Some((first, second, state)), ActionKind::Rule { clauses }) =
+                (overlap, &model.actions[a].kind)
+            else {
                 continue;
             };
-            holds.clear();
-            for (c, clause) in clauses.iter().enumerate() {
-                if clause.guard.eval(model, values.as_slice()) {
-                    holds.push(c);
-                }
-            }
-            if let [first, second, ..] = holds[..] {
-                if overlaps[a].is_none() {
-                    overlaps[a] = Some((first, second, show(model, &values)));
-                }
-            }
-            for &c in &holds {
-                for (e, effect) in clauses[c].effects.iter().enumerate() {
-                    if !effect.assign.iter().any(|&(v, _)| encoded[v]) {
-                        continue;
-                    }
-                    if bad_seen.contains(&(a, c, e)) {
-                        continue;
-                    }
-                    next.copy_from_slice(&values);
-                    for &(v, x) in &effect.assign {
-                        next[v] = x;
-                    }
-                    if let Some(o) = (0..model.objects.len()).find(|&o| {
-                        matches!(model.objects[o].placement, Placement::Encoded { .. })
-                            && cm.cell_of(o, next.as_slice()).is_none()
-                    }) {
-                        bad_seen.insert((a, c, e));
-                        bad_next.push((a, c, e, o, show(model, &values)));
-                    }
-                }
+            let name = &model.actions[a].name;
+            let guard = |c: usize| {
+                pending
+                    .guard_spans
+                    .get(name)
+                    .and_then(|spans| spans.get(c))
+                    .copied()
+                    .unwrap_or(clauses[c].span)
+            };
+            errors.push(Error::OverlappingGuards {
+                action: name.clone(),
+                state,
+                span: guard(first),
+                other: guard(second),
+            });
+        }
+        for (a, c, e, o, state) in self.bad_next {
+            if let ActionKind::Rule { clauses } = &model.actions[a].kind {
+                errors.push(Error::InvalidNextState {
+                    action: model.actions[a].name.clone(),
+                    object: model.objects[o].name.clone(),
+                    state,
+                    span: clauses[c].effects[e].span,
+                });
             }
         }
-    }
-
-    for (s, sum) in sums.iter().enumerate() {
-        let example = sum_examples[s]
-            .clone()
-            .unwrap_or_else(|| "none: the clause never applies".to_string());
-        errors.push(sum.error(example));
-    }
-    for (a, overlap) in overlaps.into_iter().enumerate() {
-        let (Some((first, second, state)), ActionKind::Rule { clauses }) =
-            (overlap, &model.actions[a].kind)
-        else {
-            continue;
-        };
-        let name = &model.actions[a].name;
-        let guard = |c: usize| {
-            guard_spans
-                .get(name)
-                .and_then(|spans| spans.get(c))
-                .copied()
-                .unwrap_or(clauses[c].span)
-        };
-        errors.push(Error::OverlappingGuards {
-            action: name.clone(),
-            state,
-            span: guard(first),
-            other: guard(second),
-        });
-    }
-    for (a, c, e, o, state) in bad_next {
-        if let ActionKind::Rule { clauses } = &model.actions[a].kind {
-            errors.push(Error::InvalidNextState {
-                action: model.actions[a].name.clone(),
-                object: model.objects[o].name.clone(),
-                state,
-                span: clauses[c].effects[e].span,
+        for (g, goal) in model.goals.iter().enumerate() {
+            if !self.goal_hit[g] {
+                errors.push(Error::UnsatisfiableGoal { span: goal.span });
+            }
+        }
+        if !self.start_found {
+            errors.push(Error::NoStartState {
+                span: model.start.span,
             });
         }
     }
-    for (g, goal) in model.goals.iter().enumerate() {
-        if !goal_hit[g] {
-            errors.push(Error::UnsatisfiableGoal { span: goal.span });
-        }
-    }
-    if !start_found {
-        errors.push(Error::NoStartState {
-            span: model.start.span,
-        });
-    }
-    errors
+}
+
+/// Buffers the enumeration reuses from state to state.
+struct Scratch {
+    /// The state after an outcome.
+    next: Vec<Value>,
+    /// The clauses whose guard holds.
+    holds: Vec<usize>,
 }
 
 /// What testing the outcomes of every clause against the encodings costs in
