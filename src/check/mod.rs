@@ -1,6 +1,6 @@
 //! Name resolution, static checks and lowering of the AST into a [`crate::model::Model`].
 //!
-//! [`lower`] runs two passes over the statements, each recording every
+//! [`lower()`] runs two passes over the statements, each recording every
 //! problem it finds and going on:
 //!
 //! 1. **Resolution** (`scope/`) reads the declarations, in this order:
