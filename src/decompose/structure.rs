@@ -41,7 +41,7 @@ use smallvec::SmallVec;
 use super::evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 use super::{Discovery, Projection};
 use crate::error::Error;
-use crate::model::{ActionKind, CmpOp, Compiled, Cond, Effect, Placement, Step, Value};
+use crate::model::{ActionKind, Compiled, Cond, Effect, Placement, Step, Value};
 use crate::numeric::same_dist;
 
 /// A projected next-value distribution, sorted by symbol.
@@ -365,14 +365,7 @@ impl<'a> Rules<'a> {
         match c {
             Cond::Cmp { var, op, value } => {
                 let value = *value;
-                Some(over(*var, &|v| match op {
-                    CmpOp::Eq => v == value,
-                    CmpOp::Ne => v != value,
-                    CmpOp::Lt => v < value,
-                    CmpOp::Le => v <= value,
-                    CmpOp::Gt => v > value,
-                    CmpOp::Ge => v >= value,
-                }))
+                Some(over(*var, &|v| op.holds(v, value)))
             }
             Cond::In { var, values } => Some(over(*var, &|v| values.contains(&v))),
             Cond::At { object, cell } => match &model.objects[*object].placement {

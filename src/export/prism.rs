@@ -330,23 +330,9 @@ impl<'a> Writer<'a> {
             Cond::True => Part::Const(true),
             Cond::Cmp { var, op, value } => {
                 if let Some(x) = known(*var) {
-                    return Part::Const(match op {
-                        CmpOp::Eq => x == *value,
-                        CmpOp::Ne => x != *value,
-                        CmpOp::Lt => x < *value,
-                        CmpOp::Le => x <= *value,
-                        CmpOp::Gt => x > *value,
-                        CmpOp::Ge => x >= *value,
-                    });
+                    return Part::Const(op.holds(x, *value));
                 }
-                let op = match op {
-                    CmpOp::Eq => "=",
-                    CmpOp::Ne => "!=",
-                    CmpOp::Lt => "<",
-                    CmpOp::Le => "<=",
-                    CmpOp::Gt => ">",
-                    CmpOp::Ge => ">=",
-                };
+                let op = op.text();
                 Part::Expr(format!(
                     "{}{op}{}",
                     self.names.vars[*var],
