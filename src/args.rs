@@ -385,8 +385,6 @@ pub enum Family {
     Rooms,
     /// Breakfast with n objects to put away (n = 3 is breakfast).
     Tidy,
-    /// A small random domain; n is the seed.
-    Random,
 }
 
 /// `porl generate`.
@@ -394,8 +392,8 @@ pub enum Family {
 pub struct GenerateArgs {
     #[arg(value_enum)]
     pub family: Family,
-    /// The family member: the number of rooms (`rooms`), of objects
-    /// (`tidy`), or the seed (`random`).
+    /// The family member: the number of rooms (`rooms`) or of objects
+    /// (`tidy`).
     pub n: u64,
     /// Write here (whole or not at all) instead of standard output.
     #[arg(short, long)]

@@ -1,6 +1,7 @@
 //! The layering of `docs/architecture.md`, checked on the source: the
-//! library's top-level modules form no cycle, and the library uses none of
-//! the command line's dependencies.
+//! library's top-level modules form no cycle, the library uses none of
+//! the command line's dependencies, and nothing shipped uses the test
+//! tooling.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -168,6 +169,39 @@ fn the_library_uses_no_command_line_dependency() {
                 k + 1
             );
         }
+    }
+}
+
+/// The test tooling (`porl-testkit`, `testkit/`) ships in nothing: the root
+/// package names it among its dev-dependencies only, the Python package not
+/// at all, and no file of the library or the binary uses it.
+#[test]
+fn nothing_shipped_depends_on_the_testkit() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The `[section]` of each line of a manifest that names the testkit.
+    let sections = |manifest: &str| -> Vec<String> {
+        let text = std::fs::read_to_string(root.join(manifest)).expect("manifest reads");
+        let mut section = String::new();
+        let mut out = Vec::new();
+        for line in text.lines() {
+            let code = line.split('#').next().unwrap_or("").trim();
+            if code.starts_with('[') {
+                section = code.to_string();
+            } else if code.contains("porl-testkit") {
+                out.push(section.clone());
+            }
+        }
+        out
+    };
+    assert_eq!(sections("Cargo.toml"), ["[dev-dependencies]"]);
+    assert_eq!(sections("python/Cargo.toml"), Vec::<String>::new());
+    for f in rust_files(&src()) {
+        let text = std::fs::read_to_string(&f).unwrap();
+        assert!(
+            !text.contains("porl_testkit"),
+            "{} uses the test tooling",
+            f.display()
+        );
     }
 }
 

@@ -364,7 +364,7 @@ fn every_export_merges_outcomes_and_names_next_states() {
         domains.push((name.to_string(), common::load(name)));
     }
     for seed in 0..200 {
-        let src = porl::generate::random_domain(seed);
+        let src = porl_testkit::random_domain(seed);
         let cm = porl::compile(&format!("random_{seed}.dom"), &src, &[])
             .unwrap_or_else(|e| panic!("seed {seed} compiles: {e:?}"));
         domains.push((format!("random {seed}"), cm));

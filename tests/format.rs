@@ -172,7 +172,7 @@ fn formatting_keeps_the_problems_of_every_invalid_fixture() {
 #[test]
 fn formatting_keeps_the_model_of_200_random_domains() {
     for seed in 0..200 {
-        let src = porl::generate::random_domain(seed);
+        let src = porl_testkit::random_domain(seed);
         let name = format!("random_{seed}.dom");
         let out = formatted(&name, &src);
         assert_same_model(&name, &src, &out);
@@ -256,7 +256,7 @@ fn small_domains() -> Vec<(String, String)> {
     for seed in 0..20 {
         all.push((
             format!("random_{seed}.dom"),
-            porl::generate::random_domain(seed),
+            porl_testkit::random_domain(seed),
         ));
     }
     all

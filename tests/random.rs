@@ -1,5 +1,5 @@
 //! Discovery from the rules equals exact discovery on seeded random
-//! domains (`porl::generate::random_domain`), which together use every
+//! domains (`porl_testkit::random_domain`), which together use every
 //! construct of the language: the evidence pair by pair, the hierarchy JSON,
 //! and the §9 region models.
 
@@ -15,7 +15,7 @@ use common::compare;
 /// The first seed in `seeds` where the two paths differ, with what differs.
 fn first_difference(seeds: impl Iterator<Item = u64>) -> Option<String> {
     for seed in seeds {
-        let src = porl::generate::random_domain(seed);
+        let src = porl_testkit::random_domain(seed);
         let cm = porl::compile(&format!("random_{seed}.dom"), &src, &[])
             .unwrap_or_else(|e| panic!("seed {seed} compiles: {e:?}\n{src}"));
         if let Some(d) = differs(&cm) {

@@ -1,5 +1,5 @@
 //! Grammar-aware: the input drives a generator of small `.dom` files
-//! (`porl_fuzz::domain`), mostly valid, and each one that compiles goes
+//! (`porl_testkit::fuzz::domain`), mostly valid, and each one that compiles goes
 //! through every stage: export, exact and sampled decomposition, the
 //! renderers, HEXQ, flat and hierarchical solves, episodes of random actions
 //! and of the hierarchical policy, and both learning methods. Any panic is a
@@ -18,11 +18,11 @@ fuzz_target!(|data: &[u8]| {
     let Ok(seed) = u.arbitrary::<u64>() else {
         return;
     };
-    let Ok(src) = porl_fuzz::domain(&mut u) else {
+    let Ok(src) = porl_testkit::fuzz::domain(&mut u) else {
         return;
     };
     // Drawn last, from what the domain left over: none in short inputs.
-    let Ok(set) = porl_fuzz::overrides(&mut u) else {
+    let Ok(set) = porl_testkit::fuzz::overrides(&mut u) else {
         return;
     };
     let show = std::env::var_os("PORL_FUZZ_SHOW").is_some();

@@ -17,7 +17,6 @@ pub fn run(a: GenerateArgs) -> Result<()> {
             porl::generate::rooms_domain(n)?
         }
         Family::Tidy => porl::generate::tidy_domain(a.n)?,
-        Family::Random => porl::generate::random_domain(a.n),
     };
     super::emit(a.output.as_deref(), &text)
 }

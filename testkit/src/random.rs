@@ -78,6 +78,10 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use porl::model::CmpOp;
+
+use crate::text::{compare, coords, member, Cmp, DIRECTIONS};
+
 /// How large the random domains may be, and how rare their outcomes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RandomOptions {
@@ -266,60 +270,12 @@ enum T {
     Obj(usize),
 }
 
-/// A comparison as written.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Op {
-    Eq,
-    EqEq,
-    Ne,
-    Lt,
-    Le,
-    Gt,
-    Ge,
-}
-
-impl Op {
-    fn text(self) -> &'static str {
-        match self {
-            Op::Eq => "=",
-            Op::EqEq => "==",
-            Op::Ne => "!=",
-            Op::Lt => "<",
-            Op::Le => "<=",
-            Op::Gt => ">",
-            Op::Ge => ">=",
-        }
-    }
-
-    fn holds<N: Ord>(self, a: N, b: N) -> bool {
-        match self {
-            Op::Eq | Op::EqEq => a == b,
-            Op::Ne => a != b,
-            Op::Lt => a < b,
-            Op::Le => a <= b,
-            Op::Gt => a > b,
-            Op::Ge => a >= b,
-        }
-    }
-
-    fn negated(self) -> Op {
-        match self {
-            Op::Eq | Op::EqEq => Op::Ne,
-            Op::Ne => Op::Eq,
-            Op::Lt => Op::Ge,
-            Op::Le => Op::Gt,
-            Op::Gt => Op::Le,
-            Op::Ge => Op::Lt,
-        }
-    }
-}
-
 /// A condition, on value indices.
 #[derive(Clone, Debug)]
 enum C {
     True,
     False,
-    Cmp(usize, Op, u32),
+    Cmp(usize, Cmp, u32),
     In(usize, Vec<u32>),
     /// An encoded object on (`true`) or off a cell.
     At(usize, u32, bool),
@@ -327,7 +283,7 @@ enum C {
     AtIn(usize, Vec<u32>),
     /// Two operands compared: `=` and `!=` by value name, the others by
     /// integer (range variables only).
-    Rel(T, Op, T),
+    Rel(T, Cmp, T),
     And(Vec<C>),
     Or(Vec<C>),
     Not(Box<C>),
@@ -409,14 +365,6 @@ const SETS: &[&str] = &["holes", "pits", "traps", "puddles", "mud"];
 const RULES: &[&str] = &[
     "push", "pull", "flip", "press", "toggle", "kick", "grab", "drop", "tap", "ring", "nudge",
 ];
-/// The words of each direction, canonical first, in the order
-/// north, east, south, west.
-const DIRS: [[&str; 2]; 4] = [
-    ["north", "up"],
-    ["east", "right"],
-    ["south", "down"],
-    ["west", "left"],
-];
 
 impl Gen {
     fn chance(&mut self, p: f64) -> bool {
@@ -440,7 +388,7 @@ impl Gen {
     fn first_value(&mut self) -> String {
         let grids: Vec<String> = self.grids.iter().map(|g| g.name.clone()).collect();
         self.fresh_where(VALUES, |n| {
-            crate::diagnostics::suggest(n, grids.iter()).is_none()
+            porl::diagnostics::suggest(n, grids.iter()).is_none()
         })
     }
 
@@ -941,7 +889,7 @@ impl Gen {
         let grids: Vec<String> = self.grids.iter().map(|g| g.name.clone()).collect();
         match values
             .iter()
-            .position(|n| crate::diagnostics::suggest(n, grids.iter()).is_none())
+            .position(|n| porl::diagnostics::suggest(n, grids.iter()).is_none())
         {
             Some(k) => values.swap(0, k),
             None => values[0] = self.first_value(),
@@ -1092,13 +1040,13 @@ impl Gen {
     }
 
     /// `a OP b` in the state `st`, as the checker lowers it.
-    fn relates(&self, a: T, op: Op, b: T, st: &[u32]) -> bool {
-        if matches!(op, Op::Eq | Op::EqEq | Op::Ne) {
+    fn relates(&self, a: T, op: Cmp, b: T, st: &[u32]) -> bool {
+        if !op.is_order() {
             let same = match (self.label_at(a, st), self.label_at(b, st)) {
                 (Some(x), Some(y)) => x == y,
                 _ => false,
             };
-            return same == (op != Op::Ne);
+            return same == (op.op == CmpOp::Eq);
         }
         let int = |t: T| match t {
             T::Var(v) => match self.vars[v].kind {
@@ -1115,9 +1063,7 @@ impl Gen {
     fn relation(&mut self) -> Option<C> {
         if !self.ord_pairs.is_empty() && (self.eq_pairs.is_empty() || self.chance(0.35)) {
             let &(a, b) = self.ord_pairs.choose(&mut self.rng).expect("nonempty");
-            let op = *[Op::Lt, Op::Le, Op::Gt, Op::Ge]
-                .choose(&mut self.rng)
-                .expect("nonempty");
+            let op = *Cmp::ORDERS.choose(&mut self.rng).expect("nonempty");
             return Some(C::Rel(T::Var(a), op, T::Var(b)));
         }
         // Pairs matched by name rather than integer, mostly.
@@ -1134,9 +1080,9 @@ impl Gen {
         };
         let &(a, b) = pool.choose(&mut self.rng)?;
         let op = match self.rng.gen_range(0..10) {
-            0..=5 => Op::Eq,
-            6..=8 => Op::Ne,
-            _ => Op::EqEq,
+            0..=5 => Cmp::EQ,
+            6..=8 => Cmp::NE,
+            _ => Cmp::EQ_EQ,
         };
         Some(C::Rel(a, op, b))
     }
@@ -1200,12 +1146,18 @@ impl Gen {
         let x = self.rng.gen_range(0..n);
         let range = self.is_range(v);
         match self.rng.gen_range(0..10) {
-            0..=3 => C::Cmp(v, if self.chance(0.1) { Op::EqEq } else { Op::Eq }, x),
-            4 => C::Cmp(v, Op::Ne, x),
+            0..=3 => C::Cmp(
+                v,
+                if self.chance(0.1) {
+                    Cmp::EQ_EQ
+                } else {
+                    Cmp::EQ
+                },
+                x,
+            ),
+            4 => C::Cmp(v, Cmp::NE, x),
             5..=7 if range => {
-                let op = *[Op::Lt, Op::Le, Op::Gt, Op::Ge]
-                    .choose(&mut self.rng)
-                    .expect("nonempty");
+                let op = *Cmp::ORDERS.choose(&mut self.rng).expect("nonempty");
                 C::Cmp(v, op, x)
             }
             _ if n >= 3 => {
@@ -1215,7 +1167,7 @@ impl Gen {
                 xs.sort_unstable();
                 C::In(v, xs)
             }
-            _ => C::Cmp(v, Op::Eq, x),
+            _ => C::Cmp(v, Cmp::EQ, x),
         }
     }
 
@@ -1281,31 +1233,31 @@ impl Gen {
         let (first, last) = (set[0], set[set.len() - 1]);
         let contiguous = last - first + 1 == set.len() as u32;
         if set.len() == 1 {
-            return C::Cmp(v, Op::Eq, first);
+            return C::Cmp(v, Cmp::EQ, first);
         }
         if set.len() as u32 == n - 1 && self.chance(0.5) {
             let missing = (0..n).find(|x| !set.contains(x)).expect("one is missing");
-            return C::Cmp(v, Op::Ne, missing);
+            return C::Cmp(v, Cmp::NE, missing);
         }
         if range && contiguous {
             if first == 0 {
                 return if self.chance(0.5) {
-                    C::Cmp(v, Op::Lt, last + 1)
+                    C::Cmp(v, Cmp::LT, last + 1)
                 } else {
-                    C::Cmp(v, Op::Le, last)
+                    C::Cmp(v, Cmp::LE, last)
                 };
             }
             if last == n - 1 {
                 return if self.chance(0.5) {
-                    C::Cmp(v, Op::Gt, first - 1)
+                    C::Cmp(v, Cmp::GT, first - 1)
                 } else {
-                    C::Cmp(v, Op::Ge, first)
+                    C::Cmp(v, Cmp::GE, first)
                 };
             }
-            return C::And(vec![C::Cmp(v, Op::Ge, first), C::Cmp(v, Op::Le, last)]);
+            return C::And(vec![C::Cmp(v, Cmp::GE, first), C::Cmp(v, Cmp::LE, last)]);
         }
         match self.rng.gen_range(0..3) {
-            0 => C::Or(set.iter().map(|&x| C::Cmp(v, Op::Eq, x)).collect()),
+            0 => C::Or(set.iter().map(|&x| C::Cmp(v, Cmp::EQ, x)).collect()),
             1 => {
                 let rest: Vec<u32> = (0..n).filter(|x| !set.contains(x)).collect();
                 C::Not(Box::new(C::In(v, rest)))
@@ -1321,12 +1273,12 @@ impl Gen {
         let n = self.var_size(v);
         match self.rng.gen_range(0..5) {
             0 => C::False,
-            1 => C::And(vec![C::Cmp(v, Op::Eq, x), C::Cmp(v, Op::Ne, x)]),
+            1 => C::And(vec![C::Cmp(v, Cmp::EQ, x), C::Cmp(v, Cmp::NE, x)]),
             2 if self.is_range(v) => {
                 if self.chance(0.5) {
-                    C::Cmp(v, Op::Lt, 0)
+                    C::Cmp(v, Cmp::LT, 0)
                 } else {
-                    C::Cmp(v, Op::Gt, n - 1)
+                    C::Cmp(v, Cmp::GT, n - 1)
                 }
             }
             3 => self.spare_code().unwrap_or(C::Not(Box::new(C::True))),
@@ -1353,7 +1305,7 @@ impl Gen {
                         enc.fields
                             .iter()
                             .zip(&tuple)
-                            .map(|(&(v, _), &t)| C::Cmp(v, Op::Eq, t))
+                            .map(|(&(v, _), &t)| C::Cmp(v, Cmp::EQ, t))
                             .collect(),
                     )
                 })
@@ -1485,20 +1437,20 @@ impl Gen {
             if clauses == 3 {
                 // `=` needs an integer in common (`porl::incomparable`).
                 let eq = if self.eq_pairs.contains(&(x, y)) {
-                    C::Rel(x, Op::Eq, y)
+                    C::Rel(x, Cmp::EQ, y)
                 } else {
-                    C::And(vec![C::Rel(x, Op::Le, y), C::Rel(x, Op::Ge, y)])
+                    C::And(vec![C::Rel(x, Cmp::LE, y), C::Rel(x, Cmp::GE, y)])
                 };
-                vec![C::Rel(x, Op::Lt, y), eq, C::Rel(x, Op::Gt, y)]
+                vec![C::Rel(x, Cmp::LT, y), eq, C::Rel(x, Cmp::GT, y)]
             } else if self.chance(0.5) {
-                vec![C::Rel(x, Op::Lt, y), C::Rel(x, Op::Ge, y)]
+                vec![C::Rel(x, Cmp::LT, y), C::Rel(x, Cmp::GE, y)]
             } else {
-                vec![C::Rel(x, Op::Le, y), C::Rel(x, Op::Gt, y)]
+                vec![C::Rel(x, Cmp::LE, y), C::Rel(x, Cmp::GT, y)]
             }
         } else {
             let &(a, b) = self.eq_pairs.choose(&mut self.rng)?;
-            let ne = C::Rel(a, Op::Ne, b);
-            let mut parts = vec![C::Rel(a, Op::Eq, b)];
+            let ne = C::Rel(a, Cmp::NE, b);
+            let mut parts = vec![C::Rel(a, Cmp::EQ, b)];
             if clauses == 3 {
                 let extra = self.atom();
                 parts.push(C::And(vec![ne.clone(), extra.clone()]));
@@ -1536,7 +1488,7 @@ impl Gen {
         let ys: BTreeSet<u32> = set.iter().map(|p| p.0).collect();
         for a in ys {
             let zs: Vec<u32> = set.iter().filter(|p| p.0 == a).map(|p| p.1).collect();
-            let head = C::Cmp(y, Op::Eq, a);
+            let head = C::Cmp(y, Cmp::EQ, a);
             if zs.len() as u32 == nz {
                 parts.push(head);
             } else {
@@ -1592,7 +1544,7 @@ impl Gen {
             .map(|m| m.name.clone());
         match mark {
             Some(name) if self.rng.gen_bool(0.8) => name,
-            _ => format!("({x}, {y})"),
+            _ => coords(x, y),
         }
     }
 
@@ -1602,7 +1554,7 @@ impl Gen {
             C::False => "false".into(),
             C::Cmp(v, op, x) => {
                 let value = self.value(*v, *x);
-                format!("{} {} {value}", self.vars[*v].name, op.text())
+                compare(&self.vars[*v].name, *op, &value)
             }
             C::In(v, xs) => {
                 let name = self.vars[*v].name.clone();
@@ -1613,26 +1565,19 @@ impl Gen {
                     return self.in_text(&name, grid, &on, extras);
                 }
                 let values: Vec<String> = xs.iter().map(|&x| self.value(*v, x)).collect();
-                format!("{name} in {{{}}}", values.join(", "))
+                member(&name, &values)
             }
             C::At(e, cell, on) => {
                 let g = self.encs[*e].grid;
                 let text = self.cell_text(g, *cell);
-                let op = if *on { "=" } else { "!=" };
-                format!("{} {op} {text}", self.encs[*e].name)
+                let op = if *on { Cmp::EQ } else { Cmp::NE };
+                compare(&self.encs[*e].name, op, &text)
             }
             C::AtIn(e, cells) => {
                 let name = self.encs[*e].name.clone();
                 self.in_text(&name, self.encs[*e].grid, cells, Vec::new())
             }
-            C::Rel(a, op, b) => {
-                format!(
-                    "{} {} {}",
-                    self.term_name(*a),
-                    op.text(),
-                    self.term_name(*b)
-                )
-            }
+            C::Rel(a, op, b) => compare(self.term_name(*a), *op, self.term_name(*b)),
             C::And(cs) => cs
                 .iter()
                 .map(|c| match c {
@@ -1675,7 +1620,7 @@ impl Gen {
         if sets == 1 && parts.len() == 1 && self.chance(0.6) {
             return format!("{name} in {}", parts[0]);
         }
-        format!("{name} in {{{}}}", parts.join(", "))
+        member(name, &parts)
     }
 
     /// A number written as a literal or with a const.
@@ -1814,9 +1759,9 @@ impl Gen {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "# A random domain (generated by `porl generate random {seed}`).\n\
+            "# A random domain (generated by `porl-random {seed}`).\n\
              # {} states in the product of the domains.",
-            crate::group(u128::from(self.product))
+            porl::group(u128::from(self.product))
         );
         let _ = writeln!(s, "domain random_{seed}\n");
         for c in &self.consts {
@@ -1852,7 +1797,7 @@ impl Gen {
                 };
                 let at = match m.letter {
                     Some(l) => l.to_string(),
-                    None => format!("({}, {})", m.cell % g.w, m.cell / g.w),
+                    None => coords(m.cell % g.w, m.cell / g.w),
                 };
                 let _ = writeln!(s, "cell {} = {grid}{at}", m.name);
             }
@@ -1924,7 +1869,7 @@ impl Gen {
             dirs.shuffle(&mut self.rng);
             let mut words = Vec::new();
             for d in dirs {
-                let mut choice: Vec<&str> = DIRS[d].to_vec();
+                let mut choice: Vec<&str> = DIRECTIONS[d].to_vec();
                 choice.shuffle(&mut self.rng);
                 // One object's actions are named by the words: keep them unique.
                 let word = choice
@@ -2007,10 +1952,7 @@ impl Gen {
         if !named.is_empty() && self.chance(0.5) {
             return named.choose(&mut self.rng).expect("nonempty").clone();
         }
-        let mut items: Vec<String> = plain
-            .into_iter()
-            .map(|c| format!("({}, {})", c % w, c / w))
-            .collect();
+        let mut items: Vec<String> = plain.into_iter().map(|c| coords(c % w, c / w)).collect();
         items.append(&mut named);
         items.shuffle(&mut self.rng);
         items.truncate(self.rng.gen_range(1..=3));
@@ -2478,13 +2420,13 @@ impl Gen {
                     } else {
                         for k in 0..self.encs[e].fields.len() {
                             let v = self.encs[e].fields[k].0;
-                            parts.push(C::Cmp(v, Op::Eq, self.s0[v]));
+                            parts.push(C::Cmp(v, Cmp::EQ, self.s0[v]));
                         }
                     }
                 }
                 for v in 0..self.vars.len() {
                     if self.vars[v].enc.is_none() {
-                        parts.push(C::Cmp(v, Op::Eq, self.s0[v]));
+                        parts.push(C::Cmp(v, Cmp::EQ, self.s0[v]));
                     }
                 }
                 let c = if parts.len() == 1 {
