@@ -5,12 +5,14 @@
 //! mappings (docs/interop.md, "Gymnasium").
 //!
 //! The Python with gymnasium is `$PORL_PYTHON`, which `.ci/run` sets after
-//! installing gymnasium beside stormpy. Without it these tests say so and
-//! pass without checking; with it set, a Python that cannot run the
-//! harness fails them.
+//! installing gymnasium beside stormpy. Without it these tests are skipped
+//! and say so, or fail under CI (`CI` set, as `.ci/run` sets it); with it
+//! set, a Python that cannot run the harness fails them.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+mod common;
 
 const LIMIT: u64 = 20_000_000;
 
@@ -45,14 +47,16 @@ const PAIRS: &[(&str, &str, &[&str])] = &[
     ("domains/cliffwalking.dom", "CliffWalking-v1", &[]),
 ];
 
-/// The Python that runs gymnasium, or `None` (with a message) when unset.
-fn python() -> Option<PathBuf> {
+/// The Python that runs gymnasium, or `None` when `PORL_PYTHON` is unset:
+/// then `test` is skipped, or fails under CI (`common::skip`).
+fn python(test: &str) -> Option<PathBuf> {
     match std::env::var_os("PORL_PYTHON") {
         Some(p) if !p.is_empty() => Some(PathBuf::from(p)),
         _ => {
-            eprintln!(
-                "Gymnasium conformance SKIPPED: PORL_PYTHON is not set (.ci/run sets it to a \
-                 Python with gymnasium; see docs/interop.md)"
+            common::skip::required(
+                test,
+                "PORL_PYTHON is not set (.ci/run sets it to a Python with gymnasium; see \
+                 docs/interop.md)",
             );
             None
         }
@@ -95,7 +99,9 @@ fn text(o: &Output) -> String {
 
 #[test]
 fn porl_states_what_gymnasium_does() {
-    let Some(py) = python() else { return };
+    let Some(py) = python("porl_states_what_gymnasium_does") else {
+        return;
+    };
     let dir = tempfile::tempdir().expect("temp dir");
     let mut checked = Vec::new();
     for &(path, env, kwargs) in PAIRS {
@@ -121,7 +127,9 @@ fn porl_states_what_gymnasium_does() {
 /// on from it.
 #[test]
 fn the_harness_reports_every_mismatch() {
-    let Some(py) = python() else { return };
+    let Some(py) = python("the_harness_reports_every_mismatch") else {
+        return;
+    };
     let dir = tempfile::tempdir().expect("temp dir");
     let lake = export("tests/fixtures/gym/frozenlake4x4.dom");
     let out = harness(

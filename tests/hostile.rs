@@ -6,6 +6,8 @@
 //! and runs `check`, `compile`, `stats`, `solve`, `simulate`, `export` and
 //! `learn` on it.
 
+mod common;
+
 /// Class 1 and 7: output files and closed pipes.
 #[path = "hostile/files.rs"]
 mod files;

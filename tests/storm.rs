@@ -6,9 +6,9 @@
 //! 1e-6 relative.
 //!
 //! The Python with stormpy is `$PORL_PYTHON`, which `.ci/run` sets after
-//! installing stormpy in a virtual environment. Without it these tests say
-//! so and pass without checking; with it set, a Python that cannot run
-//! stormpy fails them.
+//! installing stormpy in a virtual environment. Without it these tests are
+//! skipped and say so, or fail under CI (`CI` set, as `.ci/run` sets it);
+//! with it set, a Python that cannot run stormpy fails them.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -24,14 +24,16 @@ const LIMIT: u64 = 20_000_000;
 const CI_STATES: u64 = 100_000;
 const REL: f64 = 1e-6;
 
-/// The Python that runs stormpy, or `None` (with a message) when unset.
-fn python() -> Option<PathBuf> {
+/// The Python that runs stormpy, or `None` when `PORL_PYTHON` is unset:
+/// then `test` is skipped, or fails under CI (`common::skip`).
+fn python(test: &str) -> Option<PathBuf> {
     match std::env::var_os("PORL_PYTHON") {
         Some(p) if !p.is_empty() => Some(PathBuf::from(p)),
         _ => {
-            eprintln!(
-                "storm cross-check SKIPPED: PORL_PYTHON is not set (.ci/run sets it to a \
-                 Python with stormpy; see docs/interop.md)"
+            common::skip::required(
+                test,
+                "PORL_PYTHON is not set (.ci/run sets it to a Python with stormpy; see \
+                 docs/interop.md)",
             );
             None
         }
@@ -180,7 +182,9 @@ fn fixture(path: &Path) -> Compiled {
 
 #[test]
 fn storm_agrees_on_every_small_domain() {
-    let Some(py) = python() else { return };
+    let Some(py) = python("storm_agrees_on_every_small_domain") else {
+        return;
+    };
     let dir = tempfile::tempdir().expect("temp dir");
     let mut checked = Vec::new();
     for name in common::bundled() {
@@ -215,7 +219,9 @@ fn storm_agrees_on_every_small_domain() {
 #[test]
 #[ignore = "breakfast in Storm takes about a minute and 4.6 GB"]
 fn storm_agrees_on_breakfast() {
-    let Some(py) = python() else { return };
+    let Some(py) = python("storm_agrees_on_breakfast") else {
+        return;
+    };
     let dir = tempfile::tempdir().expect("temp dir");
     let cm = common::load("breakfast");
     eprintln!("{}", cross_check(&py, "breakfast", &cm, dir.path()));
@@ -225,7 +231,9 @@ fn storm_agrees_on_breakfast() {
 /// JSON export: every state, start entry and outcome.
 #[test]
 fn numpy_reads_the_npz_export_as_the_json() {
-    let Some(py) = python() else { return };
+    let Some(py) = python("numpy_reads_the_npz_export_as_the_json") else {
+        return;
+    };
     let dir = tempfile::tempdir().expect("temp dir");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/npz_check.py");
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/valid");

@@ -1,9 +1,11 @@
-//! Shared test helpers: loading bundled domains and binding snapshots to the
-//! top-level `snapshots/` folder.
+//! Shared test helpers: loading bundled domains, binding snapshots to the
+//! top-level `snapshots/` folder, and skipping (or, under CI, failing) a
+//! test whose needs the machine lacks ([`skip`]).
 
 #![allow(dead_code)]
 
 pub mod compare;
+pub mod skip;
 
 use std::path::{Path, PathBuf};
 

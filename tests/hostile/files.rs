@@ -129,8 +129,9 @@ fn a_fifo_is_written_through_not_replaced() {
 /// old code replaced the real one, as root).
 #[test]
 fn a_character_device_is_written_through_not_replaced() {
+    let test = "a_character_device_is_written_through_not_replaced";
     if !euid_is_root() {
-        eprintln!("skipped: making a device node (mknod) needs root");
+        crate::common::skip::required(test, "making a device node (mknod) needs root");
         return;
     }
     let dir = tempfile::tempdir().expect("temp dir");
@@ -141,7 +142,7 @@ fn a_character_device_is_written_through_not_replaced() {
         .status()
         .expect("mknod runs");
     if !made.success() {
-        eprintln!("skipped: mknod failed (a container without CAP_MKNOD?)");
+        crate::common::skip::required(test, "mknod failed (a container without CAP_MKNOD?)");
         return;
     }
     let out = generate_to(&null);
@@ -307,8 +308,9 @@ fn a_read_only_file_is_an_error_and_left_untouched() {
 /// not (root's, 0644): the rename would succeed, so porl must check.
 #[test]
 fn another_users_file_is_read_only_to_a_non_root_user() {
+    let test = "another_users_file_is_read_only_to_a_non_root_user";
     if !euid_is_root() {
-        eprintln!("skipped: switching to user nobody (setpriv) needs root");
+        crate::common::skip::required(test, "switching to user nobody (setpriv) needs root");
         return;
     }
     let as_nobody = || {
@@ -321,8 +323,11 @@ fn another_users_file_is_read_only_to_a_non_root_user() {
     match as_nobody().arg("--version").output() {
         Ok(o) if o.status.success() => {}
         _ => {
-            eprintln!(
-                "skipped: user nobody cannot run porl here (no setpriv, or the binary is private)"
+            // Whether user nobody may reach the build folder depends on
+            // where the clone lies, which no test can choose.
+            crate::common::skip::skipped(
+                test,
+                "user nobody cannot run porl here (no setpriv, or the binary is private)",
             );
             return;
         }
@@ -489,10 +494,14 @@ impl Drop for Reaped {
 }
 
 /// Start a long export of breakfast (multi-GB of JSON) into `target`, wait
-/// until its temporary file exists, send `sig`.
-fn interrupted_export(sig: &str, signo: u32, status: i32) {
+/// until its temporary file exists, send `sig`; for the test `test`.
+fn interrupted_export(test: &str, sig: &str, signo: u32, status: i32) {
     if ignores(signo) {
-        eprintln!("skipped: this test process ignores SIG{sig}, and porl inherits that");
+        // Set by whatever started `cargo test`, which no test can choose.
+        crate::common::skip::skipped(
+            test,
+            &format!("this test process ignores SIG{sig}, and porl inherits that"),
+        );
         return;
     }
     let dir = tempfile::tempdir().expect("temp dir");
@@ -551,12 +560,22 @@ fn interrupted_export(sig: &str, signo: u32, status: i32) {
 
 #[test]
 fn sigterm_during_an_export_removes_the_temporary_file() {
-    interrupted_export("TERM", 15, 143);
+    interrupted_export(
+        "sigterm_during_an_export_removes_the_temporary_file",
+        "TERM",
+        15,
+        143,
+    );
 }
 
 #[test]
 fn sigint_during_an_export_removes_the_temporary_file() {
-    interrupted_export("INT", 2, 130);
+    interrupted_export(
+        "sigint_during_an_export_removes_the_temporary_file",
+        "INT",
+        2,
+        130,
+    );
 }
 
 /// Run porl with its standard output a pipe whose reader is gone, or that
