@@ -3,7 +3,6 @@
 //! grammar-aware generator of small `.dom` files that drives the `pipeline`
 //! target is `porl_testkit::fuzz` (feature `arbitrary`).
 
-use std::fmt::Write as _;
 use std::sync::Once;
 
 use porl::decompose::{decompose, Choice, SampleOptions};
