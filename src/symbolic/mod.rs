@@ -23,7 +23,7 @@ use std::collections::HashMap;
 use biodivine_lib_bdd::{Bdd, BddPartialValuation, BddVariable, BddVariableSet};
 use smallvec::SmallVec;
 
-use crate::model::{CmpOp, Compiled, Cond, Placement, Value};
+use crate::model::{Compiled, Cond, Placement, Value};
 
 /// A projected next-value distribution, sorted by symbol.
 pub(crate) type Dist = SmallVec<[(Value, f64); 4]>;
@@ -358,14 +358,7 @@ impl<'a> Rules<'a> {
         match c {
             Cond::Cmp { var, op, value } => {
                 let value = *value;
-                Some(over(*var, &|v| match op {
-                    CmpOp::Eq => v == value,
-                    CmpOp::Ne => v != value,
-                    CmpOp::Lt => v < value,
-                    CmpOp::Le => v <= value,
-                    CmpOp::Gt => v > value,
-                    CmpOp::Ge => v >= value,
-                }))
+                Some(over(*var, &|v| op.holds(v, value)))
             }
             Cond::In { var, values } => Some(over(*var, &|v| values.contains(&v))),
             Cond::At { object, cell } => match &model.objects[*object].placement {
