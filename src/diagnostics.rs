@@ -833,7 +833,7 @@ impl Report {
 }
 
 /// The candidate closest to `name`, if it is close enough to be a typo.
-/// Names longer than [`MAX_SUGGESTED`] characters get no suggestion, and
+/// Names longer than `MAX_SUGGESTED` (32) characters get no suggestion, and
 /// candidates whose length differs by more than the allowed distance are
 /// skipped, so that many unknown names against many candidates stay cheap.
 pub fn suggest<'c>(name: &str, candidates: impl Iterator<Item = &'c String>) -> Option<String> {

@@ -358,16 +358,24 @@ pub struct SimulateReport {
     pub secs: f64,
 }
 
-/// Random-policy episodes of `cm` for `steps` primitive steps, seeded with
-/// `seed`, each cut after `cap` steps (by default the domain's `limit N
-/// steps`). Fails with `porl::no_start_found` when no start can be drawn.
+/// What `porl simulate` runs: random-policy episodes for `steps` primitive
+/// steps, seeded with `seed`, each cut after `cap` steps (by default the
+/// domain's `limit N steps`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SimulateOptions {
+    pub steps: u64,
+    pub cap: Option<u64>,
+    pub seed: u64,
+}
+
+/// Random-policy episodes of `cm` as `opts` says. Fails with
+/// `porl::no_start_found` when no start can be drawn.
 pub fn simulate(
     cm: &Compiled,
-    steps: u64,
-    cap: Option<u64>,
-    seed: u64,
+    opts: &SimulateOptions,
     ctx: &Context,
 ) -> Result<SimulateReport, crate::diagnostics::Error> {
+    let SimulateOptions { steps, cap, seed } = *opts;
     // Say what the random start draws found before any episode runs.
     cm.sample_start(&mut crate::model::rng(0))
         .ok_or_else(|| cm.no_start_found())?;

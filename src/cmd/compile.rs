@@ -2,7 +2,6 @@
 
 use miette::Result;
 use porl::baseline::hexq::hexq;
-use porl::render::{render_dot, render_json, render_text};
 
 use crate::args::{CompileArgs, HierarchyFormat};
 
@@ -18,10 +17,11 @@ pub fn run(a: CompileArgs) -> Result<()> {
     } else {
         None
     };
-    let text = match a.format {
-        HierarchyFormat::Text => render_text(&cm, &h, hq.as_ref()),
-        HierarchyFormat::Dot => render_dot(&cm, &h),
-        HierarchyFormat::Json => render_json(&cm, &h, hq.as_ref()),
+    let format = match a.format {
+        HierarchyFormat::Text => porl::HierarchyFormat::Text,
+        HierarchyFormat::Dot => porl::HierarchyFormat::Dot,
+        HierarchyFormat::Json => porl::HierarchyFormat::Json,
     };
+    let text = porl::render(&cm, &h, hq.as_ref(), format);
     super::emit(a.output.as_deref(), &text)
 }

@@ -3,7 +3,7 @@
 //! cell when `--policy` gives one.
 
 use miette::Result;
-use porl::render::{context_state, draw_svg, PolicyOverlay};
+use porl::render::{context_state, PolicyOverlay};
 use porl::HierarchicalPolicy;
 
 use crate::args::DrawArgs;
@@ -36,6 +36,6 @@ pub fn run(a: DrawArgs) -> Result<()> {
     let overlay = policy
         .as_ref()
         .map(|policy| PolicyOverlay { policy, context });
-    let svg = draw_svg(&cm, &h, overlay.as_ref())?;
+    let svg = porl::draw(&cm, &h, overlay.as_ref())?;
     super::emit(a.output.as_deref(), &svg)
 }

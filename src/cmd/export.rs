@@ -2,7 +2,7 @@
 //! bar, its size said first), or the rules as PRISM.
 
 use miette::Result;
-use porl::export::{estimate_size, write_drn, write_flat_json, write_npz, write_prism, Format};
+use porl::export::Format;
 
 use crate::args::{ExportArgs, ExportFormat};
 
@@ -11,43 +11,33 @@ pub fn run(a: ExportArgs) -> Result<()> {
     let cm = super::load(&a.domain.file, &a.domain.set)?;
     let bar = super::Bar::default();
     let ctx = super::context(&a.domain, &bar);
-    let to_io = |e: porl::Error| match e {
-        porl::Error::Write { source, .. } => source,
-        other => std::io::Error::other(other.to_string()),
-    };
     let (format, name) = match a.format {
         ExportFormat::Json => (Format::Json, "json"),
         ExportFormat::Drn => (Format::Drn, "drn"),
         ExportFormat::Npz => (Format::Npz, "npz"),
-        ExportFormat::Prism => {
-            // From the rules: no enumeration, no state limit.
-            let fill = |w: &mut dyn std::io::Write| write_prism(&cm, &mut { w }).map_err(to_io);
-            return match &a.output {
-                Some(p) => Ok(super::write_atomic(p, fill)?),
-                None => Ok(super::output::stream_stdout(fill)?),
-            };
-        }
+        ExportFormat::Prism => (Format::Prism, "prism"),
     };
-    // Refused before anything is written, with the limit named.
-    cm.check_limit(&ctx)?;
-    // The size before the writing, beside the progress bar: on a terminal
-    // only, so that scripts and pipes see standard error stay quiet.
-    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let states = cm.valid_states(&ctx)?.len();
-        let estimate = estimate_size(&cm, format, &ctx)?;
-        super::output::eprint(&format!(
-            "{name}: {states} states x {} actions, about {}\n",
-            cm.num_actions(),
-            porl::error::bytes(u128::from(estimate))
-        ));
+    if format.is_explicit() {
+        // Refused before anything is written, with the limit named.
+        cm.check_limit(&ctx)?;
+        // The size before the writing, beside the progress bar: on a
+        // terminal only, so that scripts and pipes see standard error stay
+        // quiet.
+        if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            let states = cm.valid_states(&ctx)?.len();
+            let estimate = porl::export::estimate_size(&cm, format, &ctx)?;
+            super::output::eprint(&format!(
+                "{name}: {states} states x {} actions, about {}\n",
+                cm.num_actions(),
+                porl::error::bytes(u128::from(estimate))
+            ));
+        }
     }
     let fill = |w: &mut dyn std::io::Write| {
-        match format {
-            Format::Json => write_flat_json(&cm, &mut { w }, &ctx),
-            Format::Drn => write_drn(&cm, &mut { w }, &ctx),
-            Format::Npz => write_npz(&cm, &mut { w }, &ctx),
-        }
-        .map_err(to_io)
+        porl::export(&cm, format, &mut { w }, &ctx).map_err(|e| match e {
+            porl::Error::Write { source, .. } => source,
+            other => std::io::Error::other(other.to_string()),
+        })
     };
     let r = match &a.output {
         Some(p) => super::write_atomic(p, fill),

@@ -11,7 +11,12 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     }
     let cm = super::load(&a.domain.file, &a.domain.set)?;
     let ctx = super::limits(a.domain.max_states, a.domain.max_memory);
-    let r = porl::simulate(&cm, a.steps, a.episode_cap, a.seed, &ctx)?;
+    let opts = porl::episode::SimulateOptions {
+        steps: a.steps,
+        cap: a.episode_cap,
+        seed: a.seed,
+    };
+    let r = porl::simulate(&cm, &opts, &ctx)?;
     let mut out = String::new();
     let mut line = |k: &str, v: String| out.push_str(&format!("{k:<20}{v}\n"));
     line("domain", cm.model.name.clone());

@@ -163,12 +163,40 @@ fn json_transitions(
     Ok(())
 }
 
-/// The explicit export formats, whose size grows with the states.
+/// The export formats: the explicit ones, whose size grows with the
+/// states (the JSON contract, its npz arrays, Storm's DRN), and PRISM,
+/// written from the rules.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
     Json,
     Drn,
     Npz,
+    Prism,
+}
+
+impl Format {
+    /// Whether the export lists every state (and so is bounded by the
+    /// context's state limit).
+    pub fn is_explicit(self) -> bool {
+        self != Format::Prism
+    }
+}
+
+/// The export stage: `cm` in `format`, written to `w`. The explicit
+/// formats enumerate the valid states within the context's limits and
+/// tell its progress of the states written; PRISM reads only the rules.
+pub fn write<W: Write>(
+    cm: &Compiled,
+    format: Format,
+    w: &mut W,
+    ctx: &Context,
+) -> Result<(), Error> {
+    match format {
+        Format::Json => write_flat_json(cm, w, ctx),
+        Format::Drn => write_drn(cm, w, ctx),
+        Format::Npz => write_npz(cm, w, ctx),
+        Format::Prism => write_prism(cm, w),
+    }
 }
 
 /// About how many bytes the export of `cm` in `format` takes: the
@@ -176,6 +204,9 @@ pub enum Format {
 /// to all of them. Enumerates the valid states (within the context's
 /// limits) but reads the outcomes of the sample only.
 pub fn estimate_size(cm: &Compiled, format: Format, ctx: &Context) -> Result<u64, Error> {
+    if format == Format::Prism {
+        return Ok(prism_text(cm).len() as u64);
+    }
     let ex = Explicit::new(cm, ctx).map_err(|e| e.into_error("the estimate"))?;
     let n = ex.states.len();
     if n == 0 {
@@ -199,6 +230,7 @@ pub fn estimate_size(cm: &Compiled, format: Format, ctx: &Context) -> Result<u64
                 text.extend_from_slice(b",\n    [1234, 0.001],\n    ");
             }
             Format::Drn => drn::state_text(cm, &ex, k, s, false, &mut buf, &mut drn),
+            Format::Prism => unreachable!("PRISM is sized above, from the rules"),
             Format::Npz => {
                 // Per state: its values (`u8`), an offset per action, and
                 // per outcome a `u32` next state and a `u8` kind.
@@ -215,7 +247,7 @@ pub fn estimate_size(cm: &Compiled, format: Format, ctx: &Context) -> Result<u64
     let per_state = (text.len() + drn.len()) as f64 / sampled as f64;
     let fixed = match format {
         Format::Npz => npz::overhead(cm),
-        Format::Json | Format::Drn => 1024,
+        Format::Json | Format::Drn | Format::Prism => 1024,
     };
     Ok((per_state * n as f64) as u64 + fixed)
 }

@@ -19,5 +19,5 @@ pub use tidy::tidy_domain;
 /// `text` in the canonical layout of `porl fmt`. The generators' text always
 /// parses; should the formatter refuse it, the text stays as written.
 fn canonical(name: &str, text: String) -> String {
-    crate::format::format(name, &text).unwrap_or(text)
+    crate::syntax::format::format(name, &text).unwrap_or(text)
 }

@@ -249,7 +249,7 @@ fn write_header(s: &mut String, k: u64, items: &[Item], fixtures: &[Fixture]) {
          # The kitchen, {SIDE} x {SIDE}, x east and y north. The fixtures:\n\
          #",
         plural = if k == 1 { "" } else { "s" },
-        states = crate::group(u128::from(states)),
+        states = crate::diagnostics::group(u128::from(states)),
     );
     for f in fixtures {
         let _ = writeln!(

@@ -81,6 +81,29 @@ fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
 
+/// How the hierarchy is written: text, Graphviz DOT or JSON.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HierarchyFormat {
+    Text,
+    Dot,
+    Json,
+}
+
+/// The render stage: the hierarchy `h` of `cm` (with HEXQ's levels beside
+/// it, when given, in text and JSON) as `format` writes it.
+pub fn render(
+    cm: &Compiled,
+    h: &Hierarchy,
+    hexq: Option<&Hexq>,
+    format: HierarchyFormat,
+) -> String {
+    match format {
+        HierarchyFormat::Text => render_text(cm, h, hexq),
+        HierarchyFormat::Dot => render_dot(cm, h),
+        HierarchyFormat::Json => render_json(cm, h, hexq),
+    }
+}
+
 /// The hierarchy as text for a person, with HEXQ's accounting beside it
 /// when given.
 pub fn render_text(cm: &Compiled, h: &Hierarchy, hexq: Option<&Hexq>) -> String {

@@ -29,6 +29,11 @@ use crate::diagnostics::Error;
 use crate::model::{self, Action, Goal, Start};
 use crate::syntax::ast::{self, CmpOp};
 
+/// The most cases one clause (or one cell of a move with `into` rules) may
+/// lower to: shared by the operands (`terms.rs`) and the clauses split by
+/// case (`rules.rs`).
+pub const MAX_CASES: u64 = 1 << 16;
+
 /// What lowering produces besides the scope's variables, grids and
 /// objects.
 pub(super) struct Lowered {

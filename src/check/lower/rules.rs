@@ -16,16 +16,12 @@
 use miette::SourceSpan;
 
 use super::terms::Term;
-use super::Lowerer;
+use super::{Lowerer, MAX_CASES};
 use crate::check::scope::Scope;
 use crate::check::{group, quote_list};
 use crate::diagnostics::Error;
 use crate::model::{Clause, Cond, Effect, Placement, Value, VariableKind};
 use crate::syntax::ast;
-
-/// The most cases one clause (or one cell of a move with `into` rules) may
-/// lower to.
-pub const MAX_CASES: u64 = 1 << 16;
 
 /// The most clauses all lowered constructs together may produce.
 pub const MAX_LOWERED: u64 = 1 << 21;

@@ -7,8 +7,7 @@ use std::collections::HashMap;
 
 use miette::SourceSpan;
 
-use super::rules::MAX_CASES;
-use super::{value_name, Lowerer};
+use super::{value_name, Lowerer, MAX_CASES};
 use crate::check::group;
 use crate::check::scope::Scope;
 use crate::diagnostics::Error;
