@@ -1,7 +1,8 @@
 //! Episodes one step at a time, as Gymnasium asks for them: a single
 //! environment ([`Stepper`]) and a batch stepped together ([`Batch`]).
 //!
-//! Both run porl's episode semantics (`porl::episode::run_from`): a start
+//! Both step with the library's `porl::episode::Stepper` (the episode
+//! loop's rules, `porl::episode::run_from`): a start
 //! drawn by `Compiled::sample_start`, steps by `Compiled::step`, all from
 //! one seeded generator per environment, and an episode cut (truncated,
 //! not terminated) after `max_episode_steps` steps, the domain's

@@ -33,15 +33,25 @@ pub fn run(a: ExportArgs) -> Result<()> {
             ));
         }
     }
+    // A failure of the writer is the output's; any other (a limit, the
+    // memory budget) is kept and reported as itself.
+    let failure = std::cell::RefCell::new(None);
     let fill = |w: &mut dyn std::io::Write| {
         porl::export(&cm, format, &mut { w }, &ctx).map_err(|e| match e {
             porl::Error::Write { source, .. } => source,
-            other => std::io::Error::other(other.to_string()),
+            other => {
+                let why = std::io::Error::other(other.to_string());
+                *failure.borrow_mut() = Some(other);
+                why
+            }
         })
     };
     let r = match &a.output {
         Some(p) => super::write_atomic(p, fill),
         None => super::output::stream_stdout(fill),
     };
+    if let Some(e) = failure.into_inner() {
+        return Err(e.into());
+    }
     Ok(r?)
 }

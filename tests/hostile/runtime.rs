@@ -152,3 +152,45 @@ fn too_large_to_enumerate_is_decomposed_from_the_rules() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("1010000 states"), "{stderr}");
 }
+
+/// The default memory budget follows the machine: under a 2 GiB
+/// address-space limit (`prlimit --as`), an export whose arrays the old
+/// fixed 8 GiB default allowed is refused before it allocates them, with
+/// the budget named, instead of aborting on a failed allocation.
+#[test]
+fn the_default_budget_follows_the_address_space_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        &dir,
+        "big.dom",
+        "domain big\nvar x : 0..9999\nvar y : 0..999\n\
+         action a -> x := 0\naction b -> x := 1\naction c -> y := 0\n\
+         action d -> y := 1\naction e -> stay\ngoal when x = 5 & y = 5\n",
+    );
+    let out_file = dir.path().join("big.npz");
+    let started = Instant::now();
+    let out = std::process::Command::new("prlimit")
+        .arg(format!("--as={}", 2u64 << 30))
+        .arg(env!("CARGO_BIN_EXE_porl"))
+        .args(["export", "--format", "npz", "-o"])
+        .arg(&out_file)
+        .arg(&file)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("prlimit (util-linux) runs");
+    assert_refused(
+        &out,
+        "export under a 2 GiB address space",
+        "porl::memory_budget",
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // Three quarters of 2 GiB, whatever the machine has beyond it.
+    let words: String = stderr
+        .replace('│', " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert!(words.contains("memory budget of 1.5 GiB"), "{stderr}");
+    assert!(!out_file.exists(), "no partial file is left");
+    assert!(started.elapsed() < Duration::from_secs(20));
+}
