@@ -47,6 +47,7 @@ fn bench(c: &mut Criterion) {
         explore_steps: 0,
         root_alpha: 0.1,
         strict_subtasks: false,
+        max_records: u64::MAX,
     };
     group.bench_function(BenchmarkId::new("flat_q_learning", STEPS), |b| {
         b.iter(|| {

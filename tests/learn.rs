@@ -30,6 +30,7 @@ fn opts(steps: u64, epsilon: f64, explore: u64) -> LearnOptions {
         explore_steps: explore,
         root_alpha: 0.1,
         strict_subtasks: false,
+        max_records: u64::MAX,
     }
 }
 

@@ -267,3 +267,51 @@ fn handwritten_breakfast_matches_the_compiled_sampler() {
         };
     }
 }
+
+/// The clauses of a rule indexed by one variable give exactly the outcomes
+/// and the samples of a scan over them: on domains whose comparisons and
+/// copies lower to many clauses, and on 300 random domains.
+#[test]
+fn the_clause_index_changes_no_outcome() {
+    let mut domains: Vec<(String, String)> = (0..300u64)
+        .map(|seed| (format!("random_{seed}"), porl_testkit::random_domain(seed)))
+        .collect();
+    domains.push((
+        "compare".to_string(),
+        "domain compare\nvar x : 0..63\nvar y : 0..63\n\
+         action up when x < y -> x := x + 1 else -> y := y + 1\n\
+         action copy -> x := y\naction swap -> 0.5 : x := y, y := x | 0.5 : stay\n\
+         goal when x = 63 & y = 63\n"
+            .to_string(),
+    ));
+    let mut indexed = 0;
+    for (name, src) in &domains {
+        let Ok(cm) = porl::compile(name, src, &[]) else {
+            continue;
+        };
+        if cm.space.len() > 50_000 {
+            continue;
+        }
+        indexed += cm.indexed_rules();
+        let scan = cm.clone().without_clause_index();
+        for s in cm.valid_states(&Context::default()).expect("small") {
+            for a in 0..cm.num_actions() {
+                assert_eq!(
+                    cm.outcomes(s, a),
+                    scan.outcomes(s, a),
+                    "{name}: state {s}, action {a}"
+                );
+                let (mut g, mut h) = (porl::model::rng(s), porl::model::rng(s));
+                assert_eq!(
+                    cm.step(s, a, &mut g),
+                    scan.step(s, a, &mut h),
+                    "{name}: {s}, {a}"
+                );
+            }
+        }
+    }
+    assert!(
+        indexed >= 3,
+        "only {indexed} indexed rules: the test reads no index"
+    );
+}

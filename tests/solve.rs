@@ -296,6 +296,22 @@ fn policy_file_names_the_root_choice() {
     let (code, msg) = refuse(&regreedy);
     assert_eq!(code, "porl::policy_mismatch", "{msg}");
     assert!(msg.contains("greedy"), "{msg}");
+    // A file that does not cover the hierarchy's subtasks is refused: with
+    // none, with one missing, and with one twice.
+    let mut none = file.clone();
+    none.subtasks.clear();
+    let (code, msg) = refuse(&none);
+    assert_eq!(code, "porl::policy_mismatch", "{msg}");
+    assert!(msg.contains("no policy for subtask"), "{msg}");
+    let mut short = file.clone();
+    short.subtasks.pop();
+    assert_eq!(refuse(&short).0, "porl::policy_mismatch");
+    let mut twice = file.clone();
+    let first = twice.subtasks[0].clone();
+    twice.subtasks.push(first);
+    let (code, msg) = refuse(&twice);
+    assert_eq!(code, "porl::policy_mismatch", "{msg}");
+    assert!(msg.contains("given twice"), "{msg}");
 }
 
 #[test]

@@ -169,6 +169,7 @@ pub fn pipeline(cm: &Compiled, seed: u64) {
         explore_steps: 1_000,
         root_alpha: 0.1,
         strict_subtasks: seed % 2 == 1,
+        max_records: 1 << 20,
     };
     let flat = |init| Method::Flat { alpha: 0.1, init };
     let sweep = Method::Sweep { backups: 3 };

@@ -64,6 +64,7 @@ pub fn run(a: LearnArgs) -> Result<()> {
             explore_steps: a.explore_steps,
             root_alpha: a.root_alpha,
             strict_subtasks: a.strict_subtasks,
+            max_records: u64::MAX,
         },
     };
     let bar = super::Bar::default();

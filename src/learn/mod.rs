@@ -134,6 +134,10 @@ pub struct LearnOptions {
     /// po-hrl: forbid subtask actions whose samples ever terminated (the
     /// spec's strict rule, see [`pohrl`]).
     pub strict_subtasks: bool,
+    /// The most episodes one run may record: its share of the memory
+    /// budget ([`session`](self::session) sets it; `u64::MAX` for none). A
+    /// run that ends more is refused with `porl::memory_budget`.
+    pub max_records: u64,
 }
 
 /// One finished (or capped) episode of one run.
@@ -201,16 +205,60 @@ pub(crate) fn flat_episodes(
     ctx: &Context,
 ) -> Result<Vec<Episode>, Error> {
     let mut g = crate::model::rng(seed);
-    let mut episodes = Vec::new();
+    let mut records = Records::new(run, opts.max_records);
     crate::episode::run(
         cm,
         controller,
         &mut g,
         crate::episode::Limits::steps(opts.steps, opts.episode_cap),
-        |e| episodes.push(record(run, e)),
+        |e| records.push(e),
         ctx,
     )?;
-    Ok(episodes)
+    records.finish()
+}
+
+/// The episodes of one run, at most its share of the memory budget: past
+/// it they are counted, not kept, and the run is refused at its end.
+pub(crate) struct Records {
+    run: u32,
+    cap: u64,
+    episodes: Vec<Episode>,
+    ended: u64,
+}
+
+impl Records {
+    pub(crate) fn new(run: u32, cap: u64) -> Records {
+        Records {
+            run,
+            cap,
+            episodes: Vec::new(),
+            ended: 0,
+        }
+    }
+
+    /// One more finished episode.
+    pub(crate) fn push(&mut self, e: EpisodeEnd) {
+        self.ended += 1;
+        if self.ended <= self.cap {
+            self.episodes.push(record(self.run, e));
+        }
+    }
+
+    /// The episodes, or the budget they would have needed.
+    pub(crate) fn finish(self) -> Result<Vec<Episode>, Error> {
+        if self.ended > self.cap {
+            let size = std::mem::size_of::<Episode>() as u128;
+            return Err(Error::MemoryBudget {
+                what: format!(
+                    "the {} episode records of run {} (its share of the memory budget)",
+                    self.ended, self.run
+                ),
+                needed: u128::from(self.ended) * size,
+                budget: self.cap.saturating_mul(size as u64),
+            });
+        }
+        Ok(self.episodes)
+    }
 }
 
 /// The episode of run `run` that the episode loop reported.

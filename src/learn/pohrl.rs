@@ -51,7 +51,7 @@
 
 use rand::Rng as _;
 
-use super::{record, LearnOptions, RunResult};
+use super::{LearnOptions, RunResult};
 use crate::context::Context;
 use crate::decompose::{
     build, discover_sampled, ChangedSet, Evidence, Hierarchy, SampleOptions, VarModels, LEFT,
@@ -323,7 +323,7 @@ pub fn run(
     };
     let (mut agent, mut notes) = prepare(cm, seed, &explore_opts, ctx)?;
     let mut g = rng(derive_seed(seed, SeedUse::Learning, 0));
-    let mut episodes = Vec::new();
+    let mut records = super::Records::new(run, opts.max_records);
     let mut learner = Learner {
         agent: &mut agent,
         runner: Runner::new(),
@@ -336,14 +336,8 @@ pub fn run(
         offset: explore,
         ..Limits::steps(opts.steps - explore, opts.episode_cap)
     };
-    episode::run(
-        cm,
-        &mut learner,
-        &mut g,
-        limits,
-        |e| episodes.push(record(run, e)),
-        ctx,
-    )?;
+    episode::run(cm, &mut learner, &mut g, limits, |e| records.push(e), ctx)?;
+    let episodes = records.finish()?;
     let start = cm.sample_start(&mut rng(seed)).ok_or(Error::NoStartState)?;
     if let Some(v) = agent.value(cm, start) {
         notes.push(format!("po-hrl learnt value at a start state: {v:.3}"));

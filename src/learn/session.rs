@@ -140,6 +140,24 @@ fn parallel_runs(cm: &Compiled, methods: &[(Method, u64)], ctx: &Context) -> usi
     cores.min(fit.min(usize::MAX as u128) as usize).max(1)
 }
 
+/// The episodes one run may keep: an equal share, for every run of the
+/// session, of the memory budget left when the largest tables of the runs
+/// that go at once are set aside. The same for every run, so that the
+/// outcome does not depend on the schedule.
+fn record_share(cm: &Compiled, session: &Session, threads: usize, ctx: &Context) -> u64 {
+    let tables = session
+        .methods
+        .iter()
+        .filter_map(|(m, _)| m.memory(cm))
+        .max()
+        .unwrap_or(0)
+        .saturating_mul(threads as u128);
+    let left = u128::from(ctx.max_memory()).saturating_sub(tables);
+    let runs = u128::from(session.runs) * session.methods.len().max(1) as u128;
+    let each = left / runs.max(1) / std::mem::size_of::<Episode>() as u128;
+    u64::try_from(each).unwrap_or(u64::MAX)
+}
+
 /// The outcome of one (method, run) job: its episodes, notes and seconds.
 type Job = (Vec<Episode>, Vec<String>, f64);
 
@@ -157,6 +175,14 @@ pub fn session(
         .iter()
         .map(|&(_, steps)| steps.saturating_mul(u64::from(session.runs)))
         .sum();
+    let jobs = u128::from(session.runs) * session.methods.len() as u128;
+    let per_job = (std::mem::size_of::<(usize, u32)>() + std::mem::size_of::<Job>()) as u128;
+    ctx.reserve("the session's table of runs", jobs * per_job)?;
+    let threads = parallel_runs(cm, &session.methods, ctx);
+    let options = LearnOptions {
+        max_records: record_share(cm, session, threads, ctx),
+        ..session.options
+    };
     ctx.progress().phase("learning", total);
     // Each run only counts its steps into the session's one phase.
     let steps = Steps(ctx.progress());
@@ -164,14 +190,12 @@ pub fn session(
     let jobs: Vec<(usize, u32)> = (0..session.methods.len())
         .flat_map(|k| (0..session.runs).map(move |r| (k, r)))
         .collect();
-    let work = || -> Vec<Result<Job, Error>> {
+    // The first run that fails stops the others from starting.
+    let work = || -> Result<Vec<Job>, Error> {
         jobs.par_iter()
             .map(|&(k, r)| {
                 let (method, steps) = session.methods[k];
-                let opts = LearnOptions {
-                    steps,
-                    ..session.options
-                };
+                let opts = LearnOptions { steps, ..options };
                 let t0 = Instant::now();
                 let out = run(cm, method, r, session.seed, &opts, &run_ctx)?;
                 Ok((out.episodes, out.notes, t0.elapsed().as_secs_f64()))
@@ -181,11 +205,10 @@ pub fn session(
     // Every (method, run) is seeded on its own, so the runs give the same
     // episodes in any order. Without a pool of its own (the system refused
     // the threads) they share rayon's global one.
-    let threads = parallel_runs(cm, &session.methods, ctx);
     let outs = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
         Ok(pool) => pool.install(work),
         Err(_) => work(),
-    };
+    }?;
     let mut methods: Vec<MethodReport> = session
         .methods
         .iter()
@@ -200,8 +223,7 @@ pub fn session(
             reach: None,
         })
         .collect();
-    for (&(k, r), out) in jobs.iter().zip(outs) {
-        let (episodes, notes, secs) = out?;
+    for (&(k, r), (episodes, notes, secs)) in jobs.iter().zip(outs) {
         let m = &mut methods[k];
         m.episodes.extend(episodes);
         m.notes.extend(notes.into_iter().map(|n| (r, n)));

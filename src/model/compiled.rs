@@ -22,6 +22,7 @@ use crate::context::Context;
 use crate::diagnostics::Report;
 use crate::error::Error;
 
+use super::index::ClauseIndex;
 use super::space::{Packed, Space, State, Values};
 use super::types::{ActionKind, Dir, Effect, Grid, Model, Placement, Step, Value};
 
@@ -158,6 +159,9 @@ pub struct Compiled {
     pub space: Space,
     locators: Vec<Locator>,
     moves: Vec<Option<MoveTable>>,
+    /// Per rule action with many clauses: its clauses by the value of the
+    /// variable its guards read most (`model/index.rs`).
+    clause_index: Vec<Option<ClauseIndex>>,
     /// One bit per product state: does it satisfy a goal? Built when the
     /// product is at most [`TERMINAL_BITS_LIMIT`] states.
     terminal_bits: Option<Vec<u64>>,
@@ -239,11 +243,20 @@ impl Compiled {
                 ActionKind::Rule { .. } => None,
             })
             .collect();
+        let clause_index = model
+            .actions
+            .iter()
+            .map(|a| match &a.kind {
+                ActionKind::Rule { clauses } => ClauseIndex::new(&model, clauses),
+                ActionKind::Move { .. } => None,
+            })
+            .collect();
         let mut cm = Compiled {
             model,
             space,
             locators,
             moves,
+            clause_index,
             terminal_bits: None,
             pinned: None,
             warnings: None,
@@ -483,10 +496,16 @@ impl Compiled {
         let ActionKind::Rule { clauses } = &self.model.actions[action].kind else {
             return None;
         };
-        clauses
-            .iter()
-            .find(|c| c.guard.eval(&self.model, values))
-            .map(|c| c.effects.as_slice())
+        let holds = |c: &&crate::model::Clause| c.guard.eval(&self.model, values);
+        match &self.clause_index[action] {
+            Some(index) => index
+                .candidates(values)
+                .iter()
+                .map(|&k| &clauses[k as usize])
+                .find(holds),
+            None => clauses.iter().find(holds),
+        }
+        .map(|c| c.effects.as_slice())
     }
 
     /// The outcome of one effect of a rule, with probability `p`, handed
@@ -731,6 +750,20 @@ impl Compiled {
             state,
         };
         self.model.start.cond.eval(&self.model, &view)
+    }
+
+    /// The same model with its rules scanned clause by clause instead of
+    /// through their index: the tests' reference for the index.
+    #[doc(hidden)]
+    pub fn without_clause_index(mut self) -> Compiled {
+        self.clause_index.iter_mut().for_each(|x| *x = None);
+        self
+    }
+
+    /// How many rule actions have their clauses indexed.
+    #[doc(hidden)]
+    pub fn indexed_rules(&self) -> usize {
+        self.clause_index.iter().filter(|x| x.is_some()).count()
     }
 
     /// The error of a start that [`Compiled::sample_start`] could not

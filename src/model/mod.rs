@@ -1,6 +1,7 @@
 //! The compiled model: state space, exact outcomes and the seeded sampler.
 
 mod compiled;
+mod index;
 mod space;
 mod types;
 

@@ -353,6 +353,44 @@ impl HierarchicalPolicy {
                 policy: t.policy,
             });
         }
+        covers_the_hierarchy(h, &subtasks).map_err(bad)?;
         Ok(HierarchicalPolicy::new(h, subtasks, root_q))
     }
+}
+
+/// Every subtask `(A, i, v)` that a multi-tasking action of `h` uses has
+/// exactly one policy in `subtasks`, and no other is there: a file that
+/// drops or repeats one would leave actions without a way to run.
+fn covers_the_hierarchy(h: &Hierarchy, subtasks: &[SubtaskPolicy]) -> Result<(), String> {
+    let mut needed = std::collections::BTreeSet::new();
+    for (a, st) in h.abstract_states.iter().enumerate() {
+        for m in &st.actions {
+            for (i, &v) in m.targets.iter().enumerate() {
+                needed.insert((a, i, v));
+            }
+        }
+    }
+    let mut given = std::collections::BTreeSet::new();
+    for t in subtasks {
+        let key = (t.abstract_state, t.var, t.target);
+        if !t.values.contains(&t.target) {
+            return Err(format!("subtask {key:?} has a target outside its region"));
+        }
+        if !given.insert(key) {
+            return Err(format!("subtask {key:?} is given twice"));
+        }
+    }
+    if let Some(missing) = needed.difference(&given).next() {
+        return Err(format!(
+            "it has no policy for subtask {missing:?} (abstract state, variable, target), which the hierarchy uses; {} of {} are given",
+            needed.intersection(&given).count(),
+            needed.len()
+        ));
+    }
+    if let Some(extra) = given.difference(&needed).next() {
+        return Err(format!(
+            "subtask {extra:?} is used by no multi-tasking action of the hierarchy"
+        ));
+    }
+    Ok(())
 }
