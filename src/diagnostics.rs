@@ -503,6 +503,19 @@ pub enum Error {
         span: SourceSpan,
     },
 
+    /// An integer at or past ±2^53, where `f64` arithmetic stops being
+    /// exact: refused rather than rounded.
+    #[error("an integer at or beyond 2^53 = 9,007,199,254,740,992 in magnitude, where porl no longer computes exactly (about {value:e})")]
+    #[diagnostic(
+        code(porl::integer_too_large),
+        help("integer arithmetic (sizes, bounds, coordinates, encodings, assignments) is exact below 2^53; write a smaller number")
+    )]
+    IntegerTooLarge {
+        value: f64,
+        #[label("this integer is too large to be exact")]
+        span: SourceSpan,
+    },
+
     /// A division by zero in an expression.
     #[error("division by zero")]
     #[diagnostic(

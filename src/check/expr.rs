@@ -77,16 +77,7 @@ impl Env {
     }
 
     fn eval(&self, e: &Expr, int: bool, cell: Option<(i64, i64)>) -> Result<f64, Errs> {
-        let need_int = |v: f64| {
-            if int && (v.fract() != 0.0 || !v.is_finite()) {
-                Err(vec![Error::NotInteger {
-                    value: v,
-                    span: e.span,
-                }])
-            } else {
-                Ok(v)
-            }
-        };
+        let need_int = |v: f64| exact_int(v, int, e.span);
         match &e.kind {
             ExprKind::Num(v) => need_int(*v),
             ExprKind::Name(id) => match self.consts.get(&id.name) {
@@ -132,7 +123,8 @@ impl Env {
                 let mut acc = self.eval(first, int, cell);
                 for (op, b) in rest {
                     acc = match (acc, self.eval(b, int, cell)) {
-                        (Ok(x), Ok(y)) => apply(*op, x, y, int, b.span),
+                        (Ok(x), Ok(y)) => apply(*op, x, y, int, b.span)
+                            .and_then(|v| exact_int(v, int, e.span)),
                         (x, y) => {
                             let mut errs = x.err().unwrap_or_default();
                             errs.extend(y.err().unwrap_or_default());
@@ -184,6 +176,22 @@ impl Env {
             BoolExpr::Not(inner) => !self.test(inner, int, cell)?,
         })
     }
+}
+
+/// `v` where an integer is needed (`int`): whole, and below 2^53 in
+/// magnitude, where every integer and every sum, difference and product
+/// that stays there is exact in an `f64`. Elsewhere `v` as it is.
+fn exact_int(v: f64, int: bool, span: SourceSpan) -> Result<f64, Errs> {
+    if !int {
+        return Ok(v);
+    }
+    if v.fract() != 0.0 || !v.is_finite() {
+        return Err(vec![Error::NotInteger { value: v, span }]);
+    }
+    if v.abs() >= MAX_EXACT {
+        return Err(vec![Error::IntegerTooLarge { value: v, span }]);
+    }
+    Ok(v)
 }
 
 /// `x op y`; `y_span` is where a zero divisor is written.
