@@ -123,8 +123,9 @@ impl Env {
                 let mut acc = self.eval(first, int, cell);
                 for (op, b) in rest {
                     acc = match (acc, self.eval(b, int, cell)) {
-                        (Ok(x), Ok(y)) => apply(*op, x, y, int, b.span)
-                            .and_then(|v| exact_int(v, int, e.span)),
+                        (Ok(x), Ok(y)) => {
+                            apply(*op, x, y, int, b.span).and_then(|v| exact_int(v, int, e.span))
+                        }
                         (x, y) => {
                             let mut errs = x.err().unwrap_or_default();
                             errs.extend(y.err().unwrap_or_default());
