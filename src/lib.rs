@@ -61,6 +61,10 @@ pub use solve::report::solve_report as solve;
 pub use syntax::{ast, parse};
 
 // What they take and return.
+/// The front end's two passes and the state checks by enumeration: the
+/// tests' reference for the checks from the rules ([`symbolic::check_states`]).
+#[doc(hidden)]
+pub use check::{check_states_by_enumeration, lower, Pending};
 #[doc(hidden)]
 pub use check::{group, ENUMERATION_LIMIT};
 pub use context::{Context, DEFAULT_STATE_LIMIT};
@@ -122,7 +126,7 @@ pub fn compile(name: &str, src: &str, overrides: &[(String, f64)]) -> Result<Com
     let file = syntax::parse(src).map_err(report)?;
     let (model, pending) = check::lower(&file, overrides).map_err(report)?;
     let mut cm = Compiled::new(model);
-    let problems = check::check_states(&cm, &pending);
+    let problems = symbolic::check_states(&cm, &pending);
     if problems.iter().any(|e| !e.is_warning()) {
         return Err(report(problems));
     }

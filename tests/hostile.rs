@@ -8,6 +8,11 @@
 
 mod common;
 
+/// Round three: one budget for what lowering builds, the abstract states
+/// counted before they are built, `#` in maps, all under a 4 GiB address
+/// space.
+#[path = "hostile/budgets.rs"]
+mod budgets;
 /// Class 1 and 7: output files and closed pipes.
 #[path = "hostile/files.rs"]
 mod files;
@@ -342,9 +347,9 @@ fn memory_is_bounded_before_it_is_allocated() {
         t0.elapsed()
     );
 
-    // 10^6 states, but goals of 1,200 conditions that each state would test
-    // (a 23 KB file): the state checks are skipped with a warning, not run
-    // for half a minute.
+    // 10^6 states, and goals of 1,200 conditions that an enumeration would
+    // test in each state (a 23 KB file): the state checks are answered from
+    // the rules, in bounded time, and find nothing to warn about.
     let mut heavy = String::from("domain d\nvar a : 0..999\nvar b : 0..999\naction r -> a := 0\n");
     for g in 0..4 {
         let alts: Vec<String> = (0..300)
@@ -357,7 +362,7 @@ fn memory_is_bounded_before_it_is_allocated() {
     let out = run(&["check"], &file, &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{}", tail(&stderr));
-    assert!(stderr.contains("porl::checks_skipped"), "{stderr}");
+    assert!(!stderr.contains("porl::"), "{stderr}");
     assert!(
         t0.elapsed() < Duration::from_secs(5),
         "check took {:?}",
@@ -419,10 +424,8 @@ fn sizes_are_reported_truthfully() {
         "{stdout}"
     );
     assert!(stdout.contains("not enumerated"), "{stdout}");
-    assert!(
-        stderr.contains("porl::checks_skipped") && stderr.contains("1,099,511,627,776"),
-        "{stderr}"
-    );
+    // The state checks run from the rules: nothing is skipped.
+    assert!(!stderr.contains("porl::checks_skipped"), "{stderr}");
     assert!(!stderr.contains("start condition"), "{stderr}");
 
     // A start of 2^18 of the 2^40 states: random draws find none, and the

@@ -236,8 +236,9 @@ def test_a_syntax_error_names_its_line(tmp_path):
 
 
 def test_warnings_are_python_warnings():
-    with pytest.warns(porl.PorlWarning, match="porl::checks_skipped"):
-        porl.make(DOMAINS / "tidy_5.dom")
+    fixture = FIXTURES / "warning" / "unsatisfiable_goal.dom"
+    with pytest.warns(porl.PorlWarning, match="porl::unsatisfiable_goal"):
+        porl.make(fixture)
 
 
 def test_the_entry_point_registers_the_same_ids_inside_a_plugin_namespace():

@@ -24,10 +24,12 @@
 //! the whole domain (every reward finite, something to do) last.
 //!
 //! When the declarations are sound, the model is compiled once (by
-//! `porl::compile`) and [`check_states`] runs the checks that need the
-//! states (overlapping guards, goals no state satisfies, an empty start,
-//! outcomes that break an encoding) over the valid states of the product,
-//! if it has at most [`ENUMERATION_LIMIT`] states.
+//! `porl::compile`) and the checks that need the states (overlapping
+//! guards, goals no state satisfies, an empty start, outcomes that break an
+//! encoding) are answered from the rules' decision diagrams
+//! (`crate::symbolic::check_states`). [`check_states_by_enumeration`] runs
+//! them over the valid states of the product instead, if it has at most
+//! [`ENUMERATION_LIMIT`] states: the tests' reference.
 
 mod expr;
 mod lower;
@@ -40,9 +42,11 @@ use crate::syntax::ast;
 
 use lower::Lowered;
 use scope::Scope;
-pub use states::{check_states, Pending};
+pub use states::{check_states_by_enumeration, Pending};
+pub(crate) use states::{show, Findings};
 
-/// The enumeration checks are skipped above this many product states.
+/// The enumeration of the reference state checks
+/// ([`check_states_by_enumeration`]) stops above this many product states.
 pub const ENUMERATION_LIMIT: u128 = 2_000_000;
 
 /// The largest number of values one variable may have.
@@ -72,7 +76,7 @@ pub const MAX_CELLS: u64 = 2_000_000;
 
 /// Lowers a parsed file into a model, replacing `const` values by `overrides`
 /// (`--set NAME=VALUE`). Returns every problem found, or the model and what
-/// [`check_states`] needs once it is compiled.
+/// the state checks need once it is compiled.
 pub fn lower(
     file: &ast::File,
     overrides: &[(String, f64)],

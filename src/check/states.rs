@@ -1,7 +1,8 @@
-//! The checks that look at states: they run on the compiled model over every
-//! valid state of the product, when it has at most
-//! [`super::ENUMERATION_LIMIT`] states; above that they are skipped with the
-//! warning `porl::checks_skipped`.
+//! The checks that look at states, by enumeration: the reference for the
+//! same checks answered from the rules (`crate::symbolic::check_states`).
+//! They run on the compiled model over every valid state of the product,
+//! when it has at most [`super::ENUMERATION_LIMIT`] states; above that they
+//! are skipped with the warning `porl::checks_skipped`.
 //!
 //! Overlapping guards and outcomes that break an encoding only matter where
 //! an action can be taken, so terminal (goal) states are not checked for
@@ -19,11 +20,11 @@ use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value, EVALUATI
 /// model does not keep.
 pub struct Pending {
     /// Clauses whose outcome probabilities do not sum to 1.
-    pub(super) sums: Vec<SumProblem>,
+    pub(crate) sums: Vec<SumProblem>,
     /// Per rule action: the span of each clause's guard.
-    pub(super) guard_spans: HashMap<String, Vec<SourceSpan>>,
+    pub(crate) guard_spans: HashMap<String, Vec<SourceSpan>>,
     /// The domain's name, where a warning about the whole file points.
-    pub(super) domain_span: SourceSpan,
+    pub(crate) domain_span: SourceSpan,
 }
 
 /// Clause outcomes whose probabilities do not sum to 1, found while lowering.
@@ -52,9 +53,13 @@ pub fn report_sums(sums: &[SumProblem], errors: &mut Vec<Error>) {
     }
 }
 
-/// Runs the state checks on the compiled model; returns their errors and
-/// warnings.
-pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
+/// Runs the state checks on the compiled model by enumerating its states;
+/// returns their errors and warnings. `porl::compile` answers the same
+/// checks from the rules' decision diagrams on every domain
+/// (`crate::symbolic::check_states`); this is the tests' reference, and
+/// above [`ENUMERATION_LIMIT`] states it skips them with
+/// `porl::checks_skipped`.
+pub fn check_states_by_enumeration(cm: &Compiled, pending: &Pending) -> Vec<Error> {
     let mut errors = Vec::new();
     if let Some(reason) = skip_reason(cm, &pending.sums) {
         report_sums(&pending.sums, &mut errors);
@@ -116,20 +121,23 @@ fn skip_reason(cm: &Compiled, sums: &[SumProblem]) -> Option<String> {
     }
 }
 
-/// What the enumeration of the valid states found.
-struct Findings {
+/// What the state checks found, each with the first state (in the order of
+/// the state index) that shows it: by enumeration here, or from the rules
+/// (`crate::symbolic::check_states`).
+pub(crate) struct Findings {
     /// Per sum problem: a state where its clause applies.
-    sum_examples: Vec<Option<String>>,
+    pub(crate) sum_examples: Vec<Option<String>>,
     /// Per goal: whether some state satisfies it.
-    goal_hit: Vec<bool>,
-    start_found: bool,
+    pub(crate) goal_hit: Vec<bool>,
+    pub(crate) start_found: bool,
     /// Per rule action: the first overlap found.
-    overlaps: Vec<Option<(usize, usize, String)>>,
+    pub(crate) overlaps: Vec<Option<(usize, usize, String)>>,
     /// (action, clause, effect, object, state): an outcome that leaves an
-    /// encoded object on no cell, once per outcome.
-    bad_next: Vec<(usize, usize, usize, usize, String)>,
+    /// encoded object on no cell, once per outcome, in the order of the
+    /// states that show them, then of the outcomes.
+    pub(crate) bad_next: Vec<(usize, usize, usize, usize, String)>,
     /// The (action, clause, effect) of `bad_next`.
-    bad_seen: HashSet<(usize, usize, usize)>,
+    pub(crate) bad_seen: HashSet<(usize, usize, usize)>,
 }
 
 impl Findings {
@@ -241,7 +249,7 @@ impl Findings {
 
     /// The errors of what was found, in order: sums, overlaps, bad next
     /// states, unsatisfiable goals, an empty start.
-    fn report(self, model: &Model, pending: &Pending, errors: &mut Vec<Error>) {
+    pub(crate) fn report(self, model: &Model, pending: &Pending, errors: &mut Vec<Error>) {
         for (s, sum) in pending.sums.iter().enumerate() {
             let example = self.sum_examples[s]
                 .clone()
@@ -316,7 +324,7 @@ fn effects_work(model: &Model) -> u128 {
 }
 
 /// A state for messages: `{x=3, y=4}`.
-fn show(model: &Model, values: &[Value]) -> String {
+pub(crate) fn show(model: &Model, values: &[Value]) -> String {
     let parts: Vec<String> = model
         .vars
         .iter()

@@ -321,7 +321,13 @@ pub fn project(ev: &Evidence, present: &[bool], i: usize) -> Projection {
 }
 
 /// The tuples of regions that hold a valid state, in lexicographic order.
-fn abstract_tuples(cm: &Compiled, projections: &[Projection]) -> Vec<Vec<usize>> {
+/// The product of the groups' region combinations is checked against the
+/// context's memory budget before any tuple is built.
+fn abstract_tuples(
+    cm: &Compiled,
+    projections: &[Projection],
+    ctx: &Context,
+) -> Result<Vec<Vec<usize>>, Error> {
     // Group the variables: one group per encoded object, one per other var.
     let n = cm.num_vars();
     let mut grouped = vec![false; n];
@@ -347,6 +353,14 @@ fn abstract_tuples(cm: &Compiled, projections: &[Projection]) -> Vec<Vec<usize>>
             groups.push((vec![i], combos));
         }
     }
+    let count = groups.iter().fold(1u128, |acc, (_, combos)| {
+        acc.saturating_mul(combos.len() as u128)
+    });
+    let per_tuple = (std::mem::size_of::<Vec<usize>>() + n * std::mem::size_of::<usize>()) as u128;
+    ctx.reserve(
+        "the abstract states (tuples of regions)",
+        count.saturating_mul(per_tuple),
+    )?;
     let mut tuples: Vec<Vec<usize>> = vec![vec![usize::MAX; n]];
     for (vars, combos) in &groups {
         let mut next = Vec::with_capacity(tuples.len() * combos.len());
@@ -372,7 +386,7 @@ fn abstract_tuples(cm: &Compiled, projections: &[Projection]) -> Vec<Vec<usize>>
         let mut cache = std::collections::HashMap::new();
         tuples.retain(|t| rules.tuple_acts(&region_of, t, &mut cache));
     }
-    tuples
+    Ok(tuples)
 }
 
 /// The multi-tasking actions of one abstract state (spec §6).
@@ -384,17 +398,16 @@ fn multi_tasking_actions(
     let n = projections.len();
     let keyed: Vec<BTreeMap<(usize, ChangedSet), Vec<Value>>> = (0..n)
         .map(|i| {
-            let mut m: BTreeMap<(usize, ChangedSet), Vec<Value>> = BTreeMap::new();
+            let mut m: BTreeMap<(usize, ChangedSet), BTreeSet<Value>> = BTreeMap::new();
             for e in &projections[i].regions[regions[i]].exits {
-                let vs = m.entry((e.action, e.changed)).or_default();
-                if !vs.contains(&e.value) {
-                    vs.push(e.value);
-                }
+                m.entry((e.action, e.changed)).or_default().insert(e.value);
             }
-            m
+            m.into_iter()
+                .map(|(k, vs)| (k, vs.into_iter().collect::<Vec<Value>>()))
+                .collect::<BTreeMap<_, _>>()
         })
         .collect();
-    let mut found: BTreeMap<(usize, Vec<Value>), Vec<ChangedSet>> = BTreeMap::new();
+    let mut found: BTreeMap<(usize, Vec<Value>), BTreeSet<ChangedSet>> = BTreeMap::new();
     for (key, first) in &keyed[0] {
         let lists: Option<Vec<&Vec<Value>>> = std::iter::once(Some(first))
             .chain(keyed[1..].iter().map(|m| m.get(key)))
@@ -406,10 +419,7 @@ fn multi_tasking_actions(
             // The joint state must be valid and act (spec §6).
             let joint = cm.space.encode(&targets);
             if cm.is_valid(joint) && !cm.is_terminal(joint) {
-                let sets = found.entry((key.0, targets)).or_default();
-                if !sets.contains(&key.1) {
-                    sets.push(key.1);
-                }
+                found.entry((key.0, targets)).or_default().insert(key.1);
             }
             for i in (0..n).rev() {
                 idx[i] += 1;
@@ -423,13 +433,10 @@ fn multi_tasking_actions(
     }
     let mut mtas: Vec<MultiTaskAction> = found
         .into_iter()
-        .map(|((action, targets), mut changed)| {
-            changed.sort();
-            MultiTaskAction {
-                targets,
-                action,
-                changed,
-            }
+        .map(|((action, targets), changed)| MultiTaskAction {
+            targets,
+            action,
+            changed: changed.into_iter().collect(),
         })
         .collect();
     mtas.sort_by(|a, b| (&a.targets, a.action).cmp(&(&b.targets, b.action)));
@@ -437,12 +444,12 @@ fn multi_tasking_actions(
 }
 
 /// Build the hierarchy from evidence.
-pub fn build(cm: &Compiled, ev: &Evidence) -> Hierarchy {
+pub fn build(cm: &Compiled, ev: &Evidence, ctx: &Context) -> Result<Hierarchy, Error> {
     let present = &ev.present;
     let projections: Vec<Projection> = (0..cm.num_vars())
         .map(|i| project(ev, &present[i], i))
         .collect();
-    let abstract_states: Vec<AbstractState> = abstract_tuples(cm, &projections)
+    let abstract_states: Vec<AbstractState> = abstract_tuples(cm, &projections, ctx)?
         .into_iter()
         .map(|regions| {
             let actions = multi_tasking_actions(cm, &projections, &regions);
@@ -492,14 +499,14 @@ pub fn build(cm: &Compiled, ev: &Evidence) -> Hierarchy {
         total_percent: pct(root + sub),
     };
     let index = AbstractIndex::new(&projections, &abstract_states);
-    Hierarchy {
+    Ok(Hierarchy {
         discovery: ev.how,
         projections,
         abstract_states,
         subtasks,
         stats,
         index,
-    }
+    })
 }
 
 /// Which discovery path to take.
@@ -556,5 +563,5 @@ pub fn decompose(cm: &Compiled, choice: Choice, ctx: &Context) -> Result<Hierarc
         Choice::Auto | Choice::Structure => discover_structure(cm, ctx)?,
         Choice::Sample(opts) => discover_sampled(cm, &opts, ctx)?.0,
     };
-    Ok(build(cm, &ev))
+    build(cm, &ev, ctx)
 }

@@ -196,7 +196,7 @@ impl Agent {
         strict: bool,
         ctx: &Context,
     ) -> Result<Agent, Error> {
-        let hierarchy = build(cm, ev);
+        let hierarchy = build(cm, ev, ctx)?;
         let subtasks = subtask_policies(cm, ev, models, &hierarchy, strict, ctx)?;
         let q = hierarchy
             .abstract_states

@@ -302,6 +302,25 @@ pub enum Cond {
     Not(Box<Cond>),
 }
 
+impl Cond {
+    /// The size of the condition: its nodes, and the values its `In` lists
+    /// hold. Lowering counts it against one budget for the whole domain.
+    pub fn weight(&self) -> u64 {
+        let mut total = 0u64;
+        let mut stack = vec![self];
+        while let Some(c) = stack.pop() {
+            total = total.saturating_add(1);
+            match c {
+                Cond::True | Cond::Cmp { .. } | Cond::At { .. } => {}
+                Cond::In { values, .. } => total = total.saturating_add(values.len() as u64),
+                Cond::And(parts) | Cond::Or(parts) => stack.extend(parts),
+                Cond::Not(inner) => stack.push(inner),
+            }
+        }
+        total
+    }
+}
+
 /// One stochastic outcome of a rule: a simultaneous assignment.
 #[derive(Clone, Debug)]
 pub struct Effect {

@@ -18,12 +18,15 @@
 //! knows neither regions nor subtasks (a tuple of regions reaches it as the
 //! per-variable region of each value).
 
+mod checks;
+
 use std::collections::HashMap;
 
 use biodivine_lib_bdd::{Bdd, BddPartialValuation, BddVariable, BddVariableSet};
 use smallvec::SmallVec;
 
-use crate::model::{Compiled, Cond, Placement, Value};
+use crate::model::{CmpOp, Compiled, Cond, Placement, Value};
+pub use checks::check_states;
 
 /// A projected next-value distribution, sorted by symbol.
 pub(crate) type Dist = SmallVec<[(Value, f64); 4]>;
@@ -393,10 +396,146 @@ impl<'a> Rules<'a> {
         }
     }
 
-    /// A condition as a BDD.
+    /// A condition as a BDD. A leaf over a plain variable is built from
+    /// its bits directly, in time that grows with the bits and not with the
+    /// variable's values: lowered rules test one value per case.
     pub(crate) fn cond(&self, c: &Cond) -> Bdd {
-        let mut sink = vec![Vec::new(); self.factors.len()];
-        self.cond_atoms(c, &mut sink)
+        match c {
+            Cond::True => self.set.mk_true(),
+            Cond::And(cs) => cs
+                .iter()
+                .fold(self.set.mk_true(), |acc, c| acc.and(&self.cond(c))),
+            Cond::Or(cs) => cs
+                .iter()
+                .fold(self.set.mk_false(), |acc, c| acc.or(&self.cond(c))),
+            Cond::Not(c) => self.cond(c).not(),
+            leaf => self.plain_leaf(leaf).unwrap_or_else(|| {
+                let (f, inset) = self.atom(leaf).expect("every other condition is a leaf");
+                self.set_bdd(f, &inset)
+            }),
+        }
+    }
+
+    /// A leaf over a plain variable's factor, from its bits: `None` for a
+    /// leaf over an encoded object's variables.
+    fn plain_leaf(&self, c: &Cond) -> Option<Bdd> {
+        let model = &self.cm.model;
+        let var = match c {
+            Cond::Cmp { var, .. } | Cond::In { var, .. } => *var,
+            Cond::At { object, .. } => match &model.objects[*object].placement {
+                Placement::CellVar { var } => *var,
+                Placement::Encoded { .. } => {
+                    let Cond::At { cell, .. } = c else {
+                        return None;
+                    };
+                    return Some(self.is(self.object_factor(*object), *cell));
+                }
+            },
+            _ => return None,
+        };
+        let (f, _) = self.place[var];
+        if self.factors[f].codes.is_some() {
+            return None;
+        }
+        let top = self.factors[f].size.checked_sub(1)?;
+        let range = |lo: u32, hi: u32| self.interval(f, lo, hi);
+        // The values below `v`.
+        let below = |v: u32| match v.checked_sub(1) {
+            Some(hi) => range(0, hi),
+            None => self.set.mk_false(),
+        };
+        Some(match c {
+            Cond::Cmp { op, value, .. } => {
+                let v = *value;
+                match op {
+                    CmpOp::Eq => range(v, v),
+                    CmpOp::Ne => below(v).or(&range(v.saturating_add(1), top)),
+                    CmpOp::Lt => below(v),
+                    CmpOp::Le => range(0, v),
+                    CmpOp::Gt => range(v.saturating_add(1), top),
+                    CmpOp::Ge => range(v, top),
+                }
+            }
+            Cond::In { values, .. } => values
+                .iter()
+                .fold(self.set.mk_false(), |acc, &v| acc.or(&range(v, v))),
+            Cond::At { cell, .. } => range(*cell, *cell),
+            _ => return None,
+        })
+    }
+
+    /// The values `lo..=hi` of factor `f` that lie below its size (empty
+    /// when `lo > hi`): a disjunction of at most two cubes per bit, the
+    /// aligned blocks the range splits into.
+    fn interval(&self, f: usize, lo: u32, hi: u32) -> Bdd {
+        let fac = &self.factors[f];
+        let hi = hi.min(fac.size.saturating_sub(1));
+        if lo > hi || fac.size == 0 {
+            return self.set.mk_false();
+        }
+        let w = fac.bits.len() as u32;
+        let (mut at, end) = (u64::from(lo), u64::from(hi));
+        let mut cubes = Vec::new();
+        while at <= end {
+            // The largest aligned block that starts at `at` and ends by `end`.
+            let mut k = if at == 0 {
+                w
+            } else {
+                at.trailing_zeros().min(w)
+            };
+            while at + (1u64 << k) - 1 > end {
+                k -= 1;
+            }
+            let fixed: Vec<(BddVariable, bool)> = fac.bits[..(w - k) as usize]
+                .iter()
+                .enumerate()
+                .map(|(j, &b)| (b, at >> (w - 1 - j as u32) & 1 == 1))
+                .collect();
+            cubes.push(BddPartialValuation::from_values(&fixed));
+            at += 1u64 << k;
+        }
+        self.set.mk_dnf(&cubes)
+    }
+
+    /// The first state of `b` in the order of the state index (the first
+    /// variable most significant), as values; `None` when `b` is empty. `b`
+    /// must lie within the valid states.
+    pub(crate) fn first_state(&self, b: &Bdd) -> Option<Vec<Value>> {
+        if b.is_false() {
+            return None;
+        }
+        let mut b = b.clone();
+        let mut values = vec![0; self.cm.num_vars()];
+        for (i, value) in values.iter_mut().enumerate() {
+            let (f, k) = self.place[i];
+            let fac = &self.factors[f];
+            match &fac.codes {
+                None => {
+                    let w = fac.bits.len();
+                    let mut x = 0u32;
+                    for (j, &bit) in fac.bits.iter().enumerate() {
+                        let zero = b.restrict(&[(bit, false)]);
+                        if zero.is_false() {
+                            b = b.restrict(&[(bit, true)]);
+                            x |= 1 << (w - 1 - j);
+                        } else {
+                            b = zero;
+                        }
+                    }
+                    *value = x;
+                }
+                Some(codes) => {
+                    let cells = self.factor_values(&b, f);
+                    let least = cells.iter().map(|&c| codes[c as usize][k]).min()?;
+                    let inset: Vec<bool> = (0..fac.size as usize)
+                        .map(|c| codes[c][k] == least)
+                        .collect();
+                    b = b.and(&self.set_bdd(f, &inset));
+                    *value = least;
+                }
+            }
+        }
+        Some(values)
     }
 
     /// The factor that holds object `o`'s cell.

@@ -54,10 +54,14 @@ impl Lowerer<'_> {
                 (Some(g), _) => self.cond(g),
                 (None, Some(span)) => {
                     if k + 1 != a.clauses.len() {
+                        // Only the last clause may be `else`: a misplaced one
+                        // is reported and not lowered, so that its guard (the
+                        // negation of every clause before it) is never built.
                         self.errors.push(Error::MisplacedElse { span });
                         ok = false;
+                        continue;
                     }
-                    Some(Cond::Not(Box::new(Cond::Or(prior.clone()))))
+                    Some(Cond::Not(Box::new(Cond::Or(std::mem::take(&mut prior)))))
                 }
                 (None, None) => Some(Cond::True),
             };

@@ -63,6 +63,10 @@ struct Lowerer<'a> {
     lowered: u64,
     /// Whether passing [`rules::MAX_LOWERED`] was reported.
     lowered_reported: bool,
+    /// The weight of the lowered clauses' guards so far.
+    guard_weight: u64,
+    /// Whether passing [`rules::MAX_GUARD_WEIGHT`] was reported.
+    guard_weight_reported: bool,
 }
 
 /// Lowers the statements of `file` that use the names of `scope`: the step
@@ -86,6 +90,8 @@ pub(super) fn statements(file: &ast::File, scope: &Scope, errors: &mut Vec<Error
         action_spans: HashMap::new(),
         lowered: 0,
         lowered_reported: false,
+        guard_weight: 0,
+        guard_weight_reported: false,
     };
     l.step_reward();
     l.actions();

@@ -5,6 +5,8 @@
 //! reach, one clause whose outcomes are the plain moves, the blocked ones
 //! and the rules' outcomes.
 
+use std::collections::HashMap;
+
 use miette::SourceSpan;
 
 use super::rules::{PreAssign, PreEffect};
@@ -17,8 +19,9 @@ use crate::syntax::ast;
 
 /// A move's `into` rule, resolved for one object.
 pub(super) struct EntryRule {
-    /// Per cell of the object's grid: does the rule apply to a move into it?
-    pub cells: Vec<bool>,
+    /// The cells of the object's grid a move into which the rule applies
+    /// to, sorted, each once.
+    pub cells: Vec<u32>,
     /// Tested on the state before the move.
     pub guard: Cond,
     /// `None` for `blocked`.
@@ -34,7 +37,16 @@ struct IntoMove<'r> {
     /// The step reward.
     step: f64,
     rules: &'r [EntryRule],
+    /// Per cell some rule names: those rules, in order.
+    by_cell: HashMap<u32, Vec<usize>>,
     span: SourceSpan,
+}
+
+impl IntoMove<'_> {
+    /// The rules that apply to a move into cell `t`, in order.
+    fn rules_into(&self, t: u32) -> &[usize] {
+        self.by_cell.get(&t).map_or(&[], Vec::as_slice)
+    }
 }
 
 /// From one cell: where each choice leads, and the rules they reach.
@@ -233,21 +245,23 @@ impl Lowerer<'_> {
 
     /// The `into` rules of a move statement, for one object.
     fn entry_rules(&mut self, object: usize, rules: &[ast::IntoRule]) -> Option<Vec<EntryRule>> {
-        let g = self.scope.objects[object].grid;
-        let cells = self.scope.grids[g].cells() as usize;
         let mut out = Vec::new();
         let mut ok = true;
         for r in rules {
-            let mut inset = vec![false; cells];
+            let mut inset = Vec::new();
             for v in &r.cells {
                 match self.cells_of(object, v) {
-                    Some(cs) => {
-                        for c in cs {
-                            inset[c as usize] = true;
-                        }
-                    }
+                    Some(cs) => inset.extend(cs),
                     None => ok = false,
                 }
+            }
+            inset.sort_unstable();
+            inset.dedup();
+            // The cells the rules name, counted against the domain's budget
+            // of lowered conditions: the index of the cells by rule grows
+            // with them.
+            if !self.count_guards(inset.len() as u64, r.span) {
+                return None;
             }
             let guard = match &r.guard {
                 Some(g) => self.cond(g),
@@ -282,14 +296,27 @@ impl Lowerer<'_> {
         rules: &[EntryRule],
         span: SourceSpan,
     ) -> Option<Vec<Clause>> {
+        let mut by_cell: HashMap<u32, Vec<usize>> = HashMap::new();
+        for (r, rule) in rules.iter().enumerate() {
+            for &c in &rule.cells {
+                by_cell.entry(c).or_default().push(r);
+            }
+        }
         let mv = IntoMove {
             object,
             choices: slip.choices(dir),
             step: self.step(),
             rules,
+            by_cell,
             span,
         };
         let cells = self.scope.grids[self.scope.objects[object].grid].cells();
+        // At least one clause per cell: refuse before building any when
+        // they cannot fit the domain's total.
+        if self.lowered.saturating_add(u64::from(cells)) > super::rules::MAX_LOWERED {
+            self.count_lowered(u64::from(cells), span);
+            return None;
+        }
         let mut clauses = Vec::new();
         let mut ok = true;
         for c in 0..cells {
@@ -339,14 +366,15 @@ impl Lowerer<'_> {
             relevant: Vec::new(),
             split: Vec::new(),
         };
-        from.relevant = (0..mv.rules.len())
-            .filter(|&r| {
-                from.targets.iter().any(|&(_, t)| {
-                    from.landing(t)
-                        .is_some_and(|t| mv.rules[r].cells[t as usize])
-                })
-            })
+        let mut relevant: Vec<usize> = from
+            .targets
+            .iter()
+            .filter_map(|&(_, t)| from.landing(t))
+            .flat_map(|t| mv.rules_into(t).iter().copied())
             .collect();
+        relevant.sort_unstable();
+        relevant.dedup();
+        from.relevant = relevant;
         // Only rules whose guard is not always true split the cell.
         from.split = from
             .relevant
@@ -382,11 +410,7 @@ impl Lowerer<'_> {
                 continue;
             }
             let t = from.landing(to).unwrap_or(from.cell);
-            let rule = from
-                .relevant
-                .iter()
-                .copied()
-                .find(|&r| rules[r].cells[t as usize] && on(r));
+            let rule = mv.rules_into(t).iter().copied().find(|&r| on(r));
             let moved = self.scope.place(mv.object, t);
             match rule.map(|r| &rules[r].body) {
                 None if to == Step::Blocked => add(&mut effects, stay(p, step, span)),

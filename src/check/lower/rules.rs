@@ -13,10 +13,13 @@
 //! of one clause are disjoint, so the lowered clauses of an action never
 //! overlap where the written ones do not.
 
+use std::collections::HashMap;
+
 use miette::SourceSpan;
 
 use super::terms::Term;
 use super::{Lowerer, MAX_CASES};
+use crate::check::expr::Env;
 use crate::check::scope::Scope;
 use crate::check::{group, quote_list};
 use crate::diagnostics::Error;
@@ -25,6 +28,14 @@ use crate::syntax::ast;
 
 /// The most clauses all lowered constructs together may produce.
 pub const MAX_LOWERED: u64 = 1 << 21;
+
+/// The largest total weight ([`Cond::weight`]) of the guards all lowered
+/// clauses together may have: 2^24 nodes, about 600 MiB at the limit.
+/// Lowering counts each guard before it builds it, so a domain whose guards
+/// would grow past it (a guard copied into every case of a clause that
+/// cannot resolve it, many comparisons between variables) is refused
+/// before its memory is taken.
+pub const MAX_GUARD_WEIGHT: u64 = 1 << 24;
 
 /// An assignment of an outcome before lowering.
 #[derive(Clone, Debug)]
@@ -59,15 +70,80 @@ pub(super) struct PreEffect {
 /// operands they read (the dimensions of the cases).
 struct Split<'c> {
     guard: &'c Cond,
+    /// The weight of `guard`, counted once per case that copies it.
+    guard_weight: u64,
     effects: &'c [PreEffect],
     dims: &'c [Term],
     span: SourceSpan,
 }
 
+/// What the cases of one clause share, built once per clause: the cost of a
+/// case is then the size of its own outcomes, not of the domains or the
+/// consts it reads.
+struct CaseTables {
+    /// Per copy `target := source`: the target's value with the label of
+    /// each source value.
+    copies: HashMap<(Term, Term), Vec<Option<u32>>>,
+    /// The consts, where the variables a computed assignment reads are
+    /// defined case by case.
+    env: Option<Env>,
+}
+
+impl CaseTables {
+    fn new(s: &Scope, effects: &[PreEffect]) -> CaseTables {
+        let mut copies = HashMap::new();
+        let mut computes = false;
+        for a in effects.iter().flat_map(|e| &e.assigns) {
+            match *a {
+                PreAssign::Copy { target, source, .. } => {
+                    copies.entry((target, source)).or_insert_with(|| {
+                        let to = s.term_labels(target);
+                        let index: HashMap<&str, u32> = to
+                            .iter()
+                            .enumerate()
+                            .map(|(i, l)| (l.as_str(), i as u32))
+                            .collect();
+                        s.term_labels(source)
+                            .iter()
+                            .map(|l| index.get(l.as_str()).copied())
+                            .collect()
+                    });
+                }
+                PreAssign::Compute { .. } => computes = true,
+                PreAssign::Const(_) => {}
+            }
+        }
+        CaseTables {
+            copies,
+            env: computes.then(|| s.env.clone()),
+        }
+    }
+}
+
 impl Lowerer<'_> {
+    /// Counts guards of total weight `w` about to be built; false (with the
+    /// error, once, naming the statement at `span`) past
+    /// [`MAX_GUARD_WEIGHT`].
+    pub(super) fn count_guards(&mut self, w: u64, span: SourceSpan) -> bool {
+        self.guard_weight = self.guard_weight.saturating_add(w);
+        if self.guard_weight > MAX_GUARD_WEIGHT {
+            if !self.guard_weight_reported {
+                self.guard_weight_reported = true;
+                self.errors.push(Error::TooManyCases {
+                    what: "the conditions of the domain's lowered rules (nodes)".to_string(),
+                    count: group(u128::from(self.guard_weight)),
+                    limit: group(u128::from(MAX_GUARD_WEIGHT)),
+                    span,
+                });
+            }
+            return false;
+        }
+        true
+    }
+
     /// Counts `n` more lowered clauses; false (with the error, once) past
     /// [`MAX_LOWERED`].
-    fn count_lowered(&mut self, n: u64, span: SourceSpan) -> bool {
+    pub(super) fn count_lowered(&mut self, n: u64, span: SourceSpan) -> bool {
         self.lowered = self.lowered.saturating_add(n);
         if self.lowered > MAX_LOWERED {
             if !self.lowered_reported {
@@ -93,8 +169,9 @@ impl Lowerer<'_> {
         span: SourceSpan,
     ) -> Option<Vec<Clause>> {
         let dims = read_terms(&effects);
+        let guard_weight = guard.weight();
         if dims.is_empty() {
-            if !self.count_lowered(1, span) {
+            if !self.count_lowered(1, span) || !self.count_guards(guard_weight, span) {
                 return None;
             }
             return Some(vec![constant_clause(guard, effects, span)]);
@@ -117,16 +194,20 @@ impl Lowerer<'_> {
         }
         let split = Split {
             guard: &guard,
+            guard_weight,
             effects: &effects,
             dims: &dims,
             span,
         };
+        let mut tables = CaseTables::new(s, &effects);
         let mut clauses = Vec::new();
         let mut combo = vec![0u32; dims.len()];
         let mut reported = false;
         loop {
-            if let Some(c) = self.case(&split, &combo, &mut reported) {
-                clauses.push(c);
+            match self.case(&split, &mut tables, &combo, &mut reported) {
+                Case::Clause(c) => clauses.push(c),
+                Case::None => {}
+                Case::OverBudget => return None,
             }
             if !next_combination(&mut combo, &sizes) {
                 break;
@@ -142,9 +223,15 @@ impl Lowerer<'_> {
     }
 
     /// The clause of one case, the operands taking the values `combo`:
-    /// `None` when no state has the case, when the guard rules it out, or
+    /// none when no state has the case, when the guard rules it out, or
     /// when an assignment fails (reported once per written clause).
-    fn case(&mut self, split: &Split<'_>, combo: &[u32], reported: &mut bool) -> Option<Clause> {
+    fn case(
+        &mut self,
+        split: &Split<'_>,
+        tables: &mut CaseTables,
+        combo: &[u32],
+        reported: &mut bool,
+    ) -> Case {
         let s = self.scope;
         let known: Vec<(Term, u32)> = split
             .dims
@@ -160,14 +247,14 @@ impl Lowerer<'_> {
             Some(false)
         };
         if holds == Some(false) {
-            return None;
+            return Case::None;
         }
         let mut lowered = Vec::with_capacity(split.effects.len());
         let mut ok = true;
         for e in split.effects {
             let mut assign = Vec::new();
             for a in &e.assigns {
-                match s.resolve(a, &known) {
+                match s.resolve(a, &known, tables) {
                     Ok(pairs) => assign.extend(pairs),
                     Err(err) => {
                         if !*reported {
@@ -187,13 +274,22 @@ impl Lowerer<'_> {
             });
         }
         if !ok {
-            return None;
+            return Case::None;
+        }
+        // The case's own tests, and the guard where the case leaves it open.
+        let copied = if holds == Some(true) {
+            0
+        } else {
+            split.guard_weight
+        };
+        if !self.count_guards(known.len() as u64 + 1 + copied, split.span) {
+            return Case::OverBudget;
         }
         let mut parts: Vec<Cond> = known.iter().map(|&(t, k)| s.term_is(t, k)).collect();
         if holds != Some(true) {
             parts.insert(0, split.guard.clone());
         }
-        Some(Clause {
+        Case::Clause(Clause {
             guard: Cond::And(parts),
             effects: lowered,
             span: split.span,
@@ -207,6 +303,7 @@ impl Scope {
         &self,
         a: &PreAssign,
         known: &[(Term, u32)],
+        tables: &mut CaseTables,
     ) -> Result<Vec<(usize, Value)>, Vec<Error>> {
         let value_of = |t: Term| known.iter().find(|k| k.0 == t).map(|k| k.1);
         match a {
@@ -217,16 +314,15 @@ impl Scope {
                 span,
             } => {
                 let k = value_of(*source).unwrap_or(0);
-                let label = &self.term_labels(*source)[k as usize];
-                let to = self
-                    .term_labels(*target)
-                    .iter()
-                    .position(|l| l == label)
-                    .map(|i| i as u32);
+                let to = tables
+                    .copies
+                    .get(&(*target, *source))
+                    .and_then(|m| m[k as usize]);
                 match (to, *target) {
                     (Some(i), Term::Var(v)) => Ok(vec![(v, i)]),
                     (Some(i), Term::Object(o)) => Ok(self.place(o, i)),
                     (None, _) => {
+                        let label = &self.term_labels(*source)[k as usize];
                         let (tn, sn) = (self.term_name(*target), self.term_name(*source));
                         let domain = match *target {
                             Term::Var(v) => self.describe_domain(v),
@@ -247,7 +343,7 @@ impl Scope {
                 }
             }
             PreAssign::Compute { var, expr, reads } => {
-                let mut env = self.env.clone();
+                let env = tables.env.get_or_insert_with(|| self.env.clone());
                 for &r in reads {
                     let VariableKind::Range { lo } = self.vars[r].kind else {
                         continue;
@@ -345,6 +441,16 @@ impl Scope {
             Cond::Not(inner) => self.eval3(inner, known).map(|b| !b),
         }
     }
+}
+
+/// What one case of a clause lowers to.
+enum Case {
+    Clause(Clause),
+    /// No state has the case, the guard rules it out, or an assignment
+    /// failed (reported).
+    None,
+    /// The guards would pass [`MAX_GUARD_WEIGHT`] (reported).
+    OverBudget,
 }
 
 /// The operands the outcomes read, in the order first read.

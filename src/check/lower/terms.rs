@@ -17,7 +17,7 @@ use crate::syntax::ast;
 /// An operand that takes one of a finite list of labelled values: a
 /// variable (a cell variable included), or an object encoded by range
 /// variables (its values are the cells of its grid).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(super) enum Term {
     Var(usize),
     Object(usize),
@@ -195,6 +195,9 @@ impl Lowerer<'_> {
                 });
                 return None;
             };
+            if !self.count_guards(1 + 3 * n_b as u64, span) {
+                return None;
+            }
             let alts = (0..n_b)
                 .map(|j| {
                     Cond::And(vec![
@@ -208,6 +211,11 @@ impl Lowerer<'_> {
                 })
                 .collect();
             return Some(Cond::Or(alts));
+        }
+        // At most one alternative per value of the smaller side.
+        let alternatives = s.term_size(a).min(s.term_size(b));
+        if !self.count_guards(1 + 3 * alternatives, span) {
+            return None;
         }
         let bl = s.term_labels(b);
         let index: HashMap<&str, u32> = bl

@@ -88,13 +88,14 @@ pub fn read_map(
     })
 }
 
-/// The lines of a map's text with their byte offsets, without surrounding
-/// blank lines.
+/// The lines of a map's text with their byte offsets, each cut at its `#`
+/// (a comment, as everywhere in a file), without surrounding blank lines.
 fn map_lines(text: &str) -> Vec<(usize, &str)> {
     let mut lines: Vec<(usize, &str)> = Vec::new();
     let mut offset = 0;
     for raw in text.split_inclusive('\n') {
         let line = raw.trim_end_matches(['\n', '\r']);
+        let line = line.find('#').map_or(line, |hash| &line[..hash]);
         lines.push((offset, line));
         offset += raw.len();
     }
