@@ -52,17 +52,15 @@ fn findings(rules: &Rules<'_>, pending: &Pending) -> Findings {
         let ActionKind::Rule { clauses } = &action.kind else {
             continue;
         };
-        let guards: Vec<Bdd> = clauses
-            .iter()
-            .map(|c| rules.cond(&c.guard).and(nt))
-            .collect();
-        overlaps[a] = first_overlap(rules, clauses, &guards);
+        overlaps[a] = first_overlap(rules, clauses);
         for (c, clause) in clauses.iter().enumerate() {
-            if guards[c].is_false() {
-                continue;
-            }
+            let mut within: Option<Bdd> = None;
             for (e, effect) in clause.effects.iter().enumerate() {
-                if let Some((values, o)) = encodings.broken(&guards[c], &effect.assign) {
+                if !encodings.touches(&effect.assign) {
+                    continue;
+                }
+                let g = within.get_or_insert_with(|| rules.cond(&clause.guard).and(nt));
+                if let Some((values, o)) = encodings.broken(g, &effect.assign) {
                     broken.push((values, a, c, e, o));
                 }
             }
@@ -85,25 +83,38 @@ fn findings(rules: &Rules<'_>, pending: &Pending) -> Findings {
     }
 }
 
-/// The first state where two guards of one action hold, with the first
-/// two clauses that hold there. `guards` are the clauses' guards within
-/// the non-terminal states.
-fn first_overlap(
-    rules: &Rules<'_>,
-    clauses: &[Clause],
-    guards: &[Bdd],
-) -> Option<(usize, usize, String)> {
+/// The first non-terminal state where two guards of one action hold, with
+/// the first two clauses that hold there. The lowered clauses of one
+/// written clause (its cases, one run of clauses with the same span) are
+/// disjoint by construction, so an action of one written clause has no
+/// overlap, and otherwise each run is joined first, as a balanced tree of
+/// disjunctions, and the runs are swept in order.
+fn first_overlap(rules: &Rules<'_>, clauses: &[Clause]) -> Option<(usize, usize, String)> {
     let model = &rules.compiled().model;
+    let mut runs = Vec::new();
+    let mut start = 0;
+    while start < clauses.len() {
+        let span = clauses[start].span;
+        let end = start
+            + clauses[start..]
+                .iter()
+                .take_while(|c| c.span == span)
+                .count();
+        runs.push(start..end);
+        start = end;
+    }
+    if runs.len() < 2 {
+        return None;
+    }
     let mut earlier = rules.mk_false();
     let mut overlap = rules.mk_false();
-    for g in guards {
-        if g.is_false() {
-            continue;
-        }
-        overlap = overlap.or(&earlier.and(g));
-        earlier = earlier.or(g);
+    for run in runs {
+        let guards: Vec<Bdd> = clauses[run].iter().map(|c| rules.cond(&c.guard)).collect();
+        let g = union(rules, &guards);
+        overlap = overlap.or(&earlier.and(&g));
+        earlier = earlier.or(&g);
     }
-    let values = rules.first_state(&overlap)?;
+    let values = rules.first_state(&overlap.and(rules.nt()))?;
     let mut holds = clauses
         .iter()
         .enumerate()
@@ -111,6 +122,19 @@ fn first_overlap(
         .map(|(k, _)| k);
     let (a, b) = (holds.next()?, holds.next()?);
     Some((a, b, show(model, &values)))
+}
+
+/// The disjunction of `bdds`, joined pairwise so that each step joins
+/// diagrams of about the same size.
+fn union(rules: &Rules<'_>, bdds: &[Bdd]) -> Bdd {
+    match bdds {
+        [] => rules.mk_false(),
+        [one] => one.clone(),
+        _ => {
+            let (left, right) = bdds.split_at(bdds.len() / 2);
+            union(rules, left).or(&union(rules, right))
+        }
+    }
 }
 
 /// The encoded objects' codes, and per partial assignment the cells it
@@ -144,6 +168,13 @@ impl<'r, 'a> Encodings<'r, 'a> {
             objects,
             broken_cells: HashMap::new(),
         }
+    }
+
+    /// Whether `assign` sets a variable of an encoded object.
+    fn touches(&self, assign: &[(usize, Value)]) -> bool {
+        self.objects
+            .iter()
+            .any(|(vars, _)| assign.iter().any(|(v, _)| vars.contains(v)))
     }
 
     /// The first state within `guard` where `assign` leaves some encoded

@@ -402,12 +402,18 @@ impl<'a> Rules<'a> {
     pub(crate) fn cond(&self, c: &Cond) -> Bdd {
         match c {
             Cond::True => self.set.mk_true(),
-            Cond::And(cs) => cs
-                .iter()
-                .fold(self.set.mk_true(), |acc, c| acc.and(&self.cond(c))),
-            Cond::Or(cs) => cs
-                .iter()
-                .fold(self.set.mk_false(), |acc, c| acc.or(&self.cond(c))),
+            Cond::And(cs) => match cs.split_first() {
+                Some((first, rest)) => rest
+                    .iter()
+                    .fold(self.cond(first), |acc, c| acc.and(&self.cond(c))),
+                None => self.set.mk_true(),
+            },
+            Cond::Or(cs) => match cs.split_first() {
+                Some((first, rest)) => rest
+                    .iter()
+                    .fold(self.cond(first), |acc, c| acc.or(&self.cond(c))),
+                None => self.set.mk_false(),
+            },
             Cond::Not(c) => self.cond(c).not(),
             leaf => self.plain_leaf(leaf).unwrap_or_else(|| {
                 let (f, inset) = self.atom(leaf).expect("every other condition is a leaf");
@@ -448,6 +454,7 @@ impl<'a> Rules<'a> {
             Cond::Cmp { op, value, .. } => {
                 let v = *value;
                 match op {
+                    CmpOp::Eq if v < self.factors[f].size => self.is(f, v),
                     CmpOp::Eq => range(v, v),
                     CmpOp::Ne => below(v).or(&range(v.saturating_add(1), top)),
                     CmpOp::Lt => below(v),
