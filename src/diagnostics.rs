@@ -223,7 +223,7 @@ pub enum Error {
     #[error("map of grid `{grid}` has {found}, but {expected} for a {width} x {height} grid")]
     #[diagnostic(
         code(porl::map_size),
-        help("a W x H map has 2H+1 lines of 2W+1 characters: border lines such as `+-+-+` alternate with cell lines such as `|. .|`")
+        help("a W x H map has 2H+1 lines of 2W+1 characters: border lines such as `+-+-+` alternate with cell lines such as `|. .|`; a compact map, without walls, has H lines of W characters, one per cell, such as `SFFF`")
     )]
     MapSize {
         grid: String,
@@ -239,7 +239,7 @@ pub enum Error {
     #[error("malformed map of grid `{grid}`: {message}")]
     #[diagnostic(
         code(porl::malformed_map),
-        help("cells are `.` or a letter; between cells `|` or ` `; in border lines `-` or ` ` over a cell and `+` or ` ` at corners")
+        help("cells are `.` or a letter; in a walled map, between cells `|` or ` `, in border lines `-` or ` ` over a cell and `+` or ` ` at corners; a compact map has one character per cell and no walls")
     )]
     MalformedMap {
         grid: String,
@@ -274,17 +274,17 @@ pub enum Error {
         span: SourceSpan,
     },
 
-    /// A name that is both a value of the variable and another variable.
-    #[error("`{name}` is both a value of `{var}` and a {other}")]
-    #[diagnostic(
-        code(porl::ambiguous_name),
-        help("rename the value or the {other}, so that `{name}` means one thing")
-    )]
-    AmbiguousName {
+    /// A name that is a value of the compared or assigned variable and also
+    /// a variable or an object: it means the value, as it did before
+    /// comparisons between variables.
+    #[error("`{name}` is a value of `{var}` here, not the {other} `{name}`")]
+    #[diagnostic(code(porl::value_shadows_name), severity(Warning), help("{help}"))]
+    ValueShadowsName {
         name: String,
         var: String,
         other: String,
-        #[label("which one?")]
+        help: String,
+        #[label("the value `{name}` of `{var}`")]
         span: SourceSpan,
     },
 
@@ -352,17 +352,21 @@ pub enum Error {
         span: SourceSpan,
     },
 
-    /// An `into` rule on a grid with doors in its outer wall.
-    #[error("`into` rules need a grid without doors, and `{grid}` has {doors}")]
+    /// An `into` rule or `unless blocked` on a grid with doors in its outer wall.
+    #[error("{what} need a grid without doors, and `{grid}` has {doors}")]
     #[diagnostic(
         code(porl::into_door),
-        help("a move with `into` rules becomes guarded clauses, which cannot leave the state space; close the doors, or end the episode with a goal on a cell instead")
+        help("a move with `into` rules or `unless blocked` becomes guarded clauses, which cannot leave the state space; close the doors, or end the episode with a goal on a cell instead")
     )]
     IntoDoor {
+        /// "`into` rules" or "`unless blocked` slips".
+        what: String,
         grid: String,
         doors: String,
-        #[label("a rule of a move on `{grid}`")]
+        /// "a rule of a move" or "a slip".
+        #[label("{label} on `{grid}`")]
         span: SourceSpan,
+        label: String,
     },
 
     /// A `limit` that is not a positive whole number of steps.

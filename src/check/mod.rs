@@ -82,14 +82,15 @@ pub fn lower(
     let lowered = lower::statements(file, &scope, &mut errors);
     scope.sizes.report(&mut errors);
     lowered.rewards_finite(&mut errors);
-    if errors.is_empty() {
+    let failed = |errors: &[Error]| errors.iter().any(|e| !e.is_warning());
+    if !failed(&errors) {
         not_empty(file, &scope, &lowered, &mut errors);
     }
-    if !errors.is_empty() {
+    if failed(&errors) {
         states::report_sums(&lowered.sums, &mut errors);
         return Err(errors);
     }
-    Ok(model(file, scope, lowered))
+    Ok(model(file, scope, lowered, errors))
 }
 
 /// A domain needs a state and something to do in it; checked once the
@@ -111,8 +112,18 @@ fn not_empty(file: &ast::File, scope: &Scope, lowered: &Lowered, errors: &mut Ve
 }
 
 /// The model of a sound file, and what the state checks need.
-fn model(file: &ast::File, scope: Scope, lowered: Lowered) -> (Model, Pending) {
+/// `warnings` are those lowering found, shown with the state checks'.
+fn model(
+    file: &ast::File,
+    scope: Scope,
+    lowered: Lowered,
+    mut warnings: Vec<Error>,
+) -> (Model, Pending) {
+    // A rule lowered once per object of a move warns once.
+    let mut seen = std::collections::HashSet::new();
+    warnings.retain(|w| seen.insert(format!("{w:?}")));
     let pending = Pending {
+        warnings,
         sums: lowered.sums,
         guard_spans: lowered.guard_spans,
         domain_span: file.domain.span,

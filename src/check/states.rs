@@ -18,6 +18,8 @@ use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value, EVALUATI
 /// What lowering leaves for the state checks: the facts they need that the
 /// model does not keep.
 pub struct Pending {
+    /// The warnings resolution and lowering found (`porl::value_shadows_name`).
+    pub(super) warnings: Vec<Error>,
     /// Clauses whose outcome probabilities do not sum to 1.
     pub(super) sums: Vec<SumProblem>,
     /// Per rule action: the span of each clause's guard.
@@ -55,7 +57,7 @@ pub fn report_sums(sums: &[SumProblem], errors: &mut Vec<Error>) {
 /// Runs the state checks on the compiled model; returns their errors and
 /// warnings.
 pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
-    let mut errors = Vec::new();
+    let mut errors = pending.warnings.clone();
     if let Some(reason) = skip_reason(cm, &pending.sums) {
         report_sums(&pending.sums, &mut errors);
         errors.push(Error::ChecksSkipped {

@@ -119,11 +119,11 @@ fn mentioned(model: &Model, c: &Cond, seen: &mut [bool]) {
     match c {
         Cond::True => {}
         Cond::Cmp { var, .. } | Cond::In { var, .. } => seen[*var] = true,
-        Cond::At { object, .. } => {
-            if let Placement::CellVar { var } = model.objects[*object].placement {
-                seen[var] = true;
-            }
-        }
+        Cond::At { object, .. } => match &model.objects[*object].placement {
+            Placement::CellVar { var } => seen[*var] = true,
+            // An encoded object on a cell pins each of its variables.
+            Placement::Encoded { vars, .. } => vars.iter().for_each(|&v| seen[v] = true),
+        },
         Cond::And(cs) | Cond::Or(cs) => cs.iter().for_each(|c| mentioned(model, c, seen)),
         Cond::Not(c) => mentioned(model, c, seen),
     }
@@ -230,10 +230,23 @@ fn values_where(model: &Model, c: &Cond, var: usize, radix: Value) -> Where {
                 .map(|&x| (x, x + 1))
                 .collect(),
         )),
-        Cond::At { object, cell } => match model.objects[*object].placement {
-            Placement::CellVar { var: v } if v == var && *cell < radix => {
+        Cond::At { object, cell } => match &model.objects[*object].placement {
+            Placement::CellVar { var: v } if *v == var && *cell < radix => {
                 exact(Set::interval(*cell, *cell + 1))
             }
+            // The cell's code of `var`: exact when it is the object's only
+            // variable, an over-approximation otherwise (other cells share
+            // that value of `var`).
+            Placement::Encoded { vars, codes } => match vars.iter().position(|&v| v == var) {
+                Some(k) => {
+                    let x = codes[*cell as usize][k].min(radix);
+                    Where {
+                        set: Set::interval(x, (x + 1).min(radix)),
+                        exact: vars.len() == 1,
+                    }
+                }
+                None => anywhere(),
+            },
             _ => anywhere(),
         },
         Cond::And(cs) => {

@@ -131,6 +131,9 @@ pub struct MoveDecl {
     pub objects: Vec<Ident>,
     pub dirs: Vec<DirWord>,
     pub slip: Option<SlipDecl>,
+    /// `unless blocked` after the slip: where the intended move is blocked,
+    /// the object stays and does not slip either.
+    pub unless_blocked: Option<SourceSpan>,
     /// What a move into certain cells does instead, first rule first.
     pub into: Vec<IntoRule>,
     pub span: SourceSpan,
@@ -139,7 +142,7 @@ pub struct MoveDecl {
 /// `into CELLS [when COND] -> blocked | OUTCOME | …`.
 #[derive(Clone, Debug)]
 pub struct IntoRule {
-    /// A landmark or cell set by name, or the values of `{…}`.
+    /// A landmark, a cell set or the grid by name, or the values of `{…}`.
     pub cells: Vec<ValueExpr>,
     pub guard: Option<Cond>,
     pub body: IntoBody,
@@ -268,6 +271,12 @@ pub enum Cond {
         values: Vec<ValueExpr>,
         span: SourceSpan,
     },
+    /// `OBJECT blocked DIR`: a move of the object in `dir` is blocked.
+    Blocked {
+        object: Ident,
+        dir: DirWord,
+        span: SourceSpan,
+    },
     And(Vec<Cond>, SourceSpan),
     Or(Vec<Cond>, SourceSpan),
     Not(Box<Cond>, SourceSpan),
@@ -280,7 +289,7 @@ impl Cond {
             Cond::True(s) | Cond::False(s) | Cond::And(_, s) | Cond::Or(_, s) | Cond::Not(_, s) => {
                 *s
             }
-            Cond::Cmp { span, .. } | Cond::In { span, .. } => *span,
+            Cond::Cmp { span, .. } | Cond::In { span, .. } | Cond::Blocked { span, .. } => *span,
         }
     }
 }

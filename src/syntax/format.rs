@@ -7,10 +7,11 @@
 //!
 //! - One statement per line, in the order written. Blank lines between
 //!   statements (and before comments) are kept, a run of them as one.
-//! - A map is re-indented to two spaces inside its braces; its rows are
-//!   otherwise kept as written (trailing spaces dropped). A map that does not
-//!   start with a `+` of the top border, or holds a tab or a character that
-//!   is not printable ASCII, is kept exactly as written.
+//! - A map is re-indented to two spaces inside its braces, in the form it
+//!   is written in (walled or compact); its rows are otherwise kept as
+//!   written (trailing spaces dropped). A walled map that does not start
+//!   with a `+` of the top border, or a map that holds a tab or a character
+//!   that is not printable ASCII, is kept exactly as written.
 //! - `action NAME`, then each clause on its own line, indented by two. A
 //!   clause wider than [`MAX_WIDTH`] columns with several outcomes puts each
 //!   outcome on its own line, aligned after `->`, with `|` in front. An
@@ -235,12 +236,14 @@ fn number_end(b: &[u8], mut i: usize) -> usize {
 
 /// A map's rows as the map reader sees them, or `None` when the map is kept
 /// exactly as written. The reader drops blank lines around the map, takes
-/// the column of the first `+` of the first line as the indentation when
-/// only spaces precede it, and ignores trailing spaces; the rows returned are
-/// the lines from that column on. Anything the reader would refuse or read
-/// differently once re-indented (a tab, a character that is not printable
-/// ASCII, a line that starts left of the indentation, a first line without
-/// `+`) keeps the map verbatim.
+/// as the indentation the column of the first `+` of the first line when
+/// only spaces precede it (a walled map), or the first line's leading
+/// spaces (a compact map, whose first line holds `.` or a letter), and
+/// ignores trailing spaces; the rows returned are the lines from that
+/// column on. Anything the reader would refuse or read differently once
+/// re-indented (a tab, a character that is not printable ASCII, a line that
+/// starts left of the indentation, a walled map's first line without `+`)
+/// keeps the map verbatim.
 fn map_rows(text: &str) -> Option<Vec<&str>> {
     let mut lines: Vec<&str> = text
         .split_inclusive('\n')
@@ -253,7 +256,14 @@ fn map_rows(text: &str) -> Option<Vec<&str>> {
         lines.pop();
     }
     let first = lines.first()?;
-    let indent = first.find('+')?;
+    // A compact map's first line is a row of cells (`.` or letters); a
+    // walled map's is its top border, indented to its first `+`.
+    let compact = first.bytes().any(|b| b == b'.' || b.is_ascii_alphabetic());
+    let indent = if compact {
+        first.len() - first.trim_start_matches(' ').len()
+    } else {
+        first.find('+')?
+    };
     if !first[..indent].bytes().all(|b| b == b' ') {
         return None;
     }
@@ -859,7 +869,7 @@ impl Printer<'_> {
 
     fn mark_cond(&mut self, c: &Cond) {
         match c {
-            Cond::True(_) | Cond::False(_) => {}
+            Cond::True(_) | Cond::False(_) | Cond::Blocked { .. } => {}
             Cond::Cmp { value, .. } => self.mark_value(value),
             Cond::In { values, .. } => {
                 for v in values {

@@ -364,7 +364,8 @@ fn rule_name(rule: &Rule) -> String {
         Rule::if_expr => "`if`".into(),
         Rule::bexpr | Rule::band | Rule::bnot | Rule::compare => "a comparison".into(),
         Rule::cond | Rule::cond_and | Rule::cond_not => "a condition".into(),
-        Rule::in_test | Rule::cmp_test => "a condition".into(),
+        Rule::in_test | Rule::cmp_test | Rule::blocked_test => "a condition".into(),
+        Rule::unless_blocked => "`unless blocked`".into(),
         Rule::value => "a value".into(),
         Rule::coord => "a cell `(x, y)`".into(),
         Rule::dir_word => "a direction (`north`, `up`, …)".into(),
@@ -528,6 +529,7 @@ fn is_punctuation(rule: Rule) -> bool {
             | Rule::kw_else
             | Rule::kw_limit
             | Rule::kw_steps
+            | Rule::kw_unless
             | Rule::EOI
     )
 }
@@ -682,12 +684,20 @@ fn move_decl(ch: Children<'_>, span: SourceSpan) -> Res<MoveDecl> {
     let mut objects = Vec::new();
     let mut dirs = Vec::new();
     let mut slip = None;
+    let mut unless_blocked = None;
     let mut into = Vec::new();
     for c in ch.rest() {
         match c.as_rule() {
             Rule::ident => objects.push(ident(c)),
             Rule::dir_word => dirs.push(dir_word(&c)),
-            Rule::slip => slip = Some(slip_decl(c)?),
+            Rule::slip => {
+                unless_blocked = c
+                    .clone()
+                    .into_inner()
+                    .find(|p| p.as_rule() == Rule::unless_blocked)
+                    .map(|p| span_of(&p));
+                slip = Some(slip_decl(c)?);
+            }
             Rule::into_rule => into.push(into_rule(c)?),
             _ => return Err(internal(span_of(&c))),
         }
@@ -696,6 +706,7 @@ fn move_decl(ch: Children<'_>, span: SourceSpan) -> Res<MoveDecl> {
         objects,
         dirs,
         slip,
+        unless_blocked,
         into,
         span,
     })
@@ -760,7 +771,8 @@ fn slip_decl(p: Pair<'_, Rule>) -> Res<SlipDecl> {
         Rule::kw_sideways => SlipDecl::Sideways(top_expr(ch.next()?)?),
         _ => {
             let mut parts = Vec::new();
-            for r in std::iter::once(kind).chain(ch.rest()) {
+            let rest = ch.rest().filter(|r| r.as_rule() != Rule::unless_blocked);
+            for r in std::iter::once(kind).chain(rest) {
                 let rspan = span_of(&r);
                 let mut rc = Children::of(&r);
                 let word = rc.next()?;
@@ -996,6 +1008,13 @@ fn cond(p: Pair<'_, Rule>, depth: usize) -> Res<Cond> {
                 });
             }
             Ok(Cond::In { var, values, span })
+        }
+        Rule::blocked_test => {
+            let mut ch = Children::of(&p);
+            let object = ident(ch.next()?);
+            ch.next()?; // `blocked`
+            let dir = dir_word(&ch.next()?);
+            Ok(Cond::Blocked { object, dir, span })
         }
         Rule::cmp_test => {
             let mut ch = Children::of(&p);

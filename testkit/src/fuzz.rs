@@ -497,11 +497,15 @@ impl Gen<'_, '_> {
             if dirs.is_empty() || self.rare(40)? {
                 dirs.push("north");
             }
-            let slip = match self.u.int_in_range(0..=3)? {
+            let slip = match self.u.int_in_range(0..=5)? {
                 0 => String::new(),
                 1 => " slip none".to_string(),
                 2 => format!(" slip stay {}", self.prob()?),
-                _ => format!(" slip others {}", self.prob()?),
+                3 => format!(" slip others {}", self.prob()?),
+                4 => format!(" slip sideways {}", self.prob()?),
+                // Where the intended move is blocked, no slip either (a
+                // grid with doors refuses it: porl::into_door).
+                _ => format!(" slip sideways {} unless blocked", self.prob()?),
             };
             self.line(&format!(
                 "move {} : {}{slip}",
@@ -580,6 +584,14 @@ impl Gen<'_, '_> {
     fn atom(&mut self) -> Result<String> {
         if self.vars.is_empty() || self.chance(1, 16)? {
             return Ok(if self.chance(1, 2)? { "true" } else { "false" }.to_string());
+        }
+        // A direction blocked at an encoded object's cell.
+        if !self.objects.is_empty() && self.chance(1, 12)? {
+            let o = self.u.choose(&self.objects)?.clone();
+            let d = *self
+                .u
+                .choose(&["north", "east", "south", "west", "up", "left"])?;
+            return Ok(format!("{} blocked {d}", o.name));
         }
         // An encoded object compared with a cell.
         if !self.objects.is_empty() && self.chance(1, 6)? {

@@ -210,7 +210,10 @@ impl Lowerer<'_> {
         name: &ast::Ident,
         value: &ast::ValueExpr,
     ) -> Option<PreAssign> {
-        if let Some(source) = self.right_operand(Some(target), &name.name, value).ok()? {
+        if let Some(source) = self
+            .right_operand(Some(target), &name.name, value, true)
+            .ok()?
+        {
             return Some(PreAssign::Copy {
                 target,
                 source,

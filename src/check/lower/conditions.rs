@@ -4,9 +4,10 @@
 
 use miette::SourceSpan;
 
-use super::{lower_op, op_text, source_text, value_name, Lowerer};
+use super::{lower_dir, lower_op, op_text, source_text, value_name, Lowerer};
+use crate::check::scope::NameKind;
 use crate::diagnostics::Error;
-use crate::model::{Cond, Placement, Value, VariableKind};
+use crate::model::{Cond, Placement, Step, Value, VariableKind};
 use crate::syntax::ast::{self, CmpOp};
 
 impl Lowerer<'_> {
@@ -32,7 +33,42 @@ impl Lowerer<'_> {
                 span,
             } => self.compare(var, *op, value, *span),
             ast::Cond::In { var, values, .. } => self.member(var, values),
+            ast::Cond::Blocked { object, dir, .. } => self.blocked(object, dir),
         }
+    }
+
+    /// `OBJECT blocked DIR`: the object stands on a cell from which a move
+    /// in `dir` is blocked by a wall or the edge (a door is not blocked).
+    /// Off the grid (a cell variable's extra values) nothing is blocked.
+    fn blocked(&mut self, name: &ast::Ident, dir: &ast::DirWord) -> Option<Cond> {
+        let s = self.scope;
+        let Some(&o) = s.object_index.get(&name.name) else {
+            let known = matches!(s.names.get(&name.name), Some((NameKind::Object, _)));
+            if !known {
+                let names: Vec<String> = s.object_index.keys().cloned().collect();
+                self.errors.push(s.unknown(
+                    "object",
+                    name,
+                    names.iter(),
+                    "`blocked` asks about an object: `OBJECT blocked DIR`",
+                ));
+            }
+            return None;
+        };
+        let d = lower_dir(dir.dir).index();
+        let grid = &s.grids[s.objects[o].grid];
+        let cells: Vec<u32> = (0..grid.cells())
+            .filter(|&c| grid.steps[c as usize][d] == Step::Blocked)
+            .collect();
+        Some(match s.objects[o].placement {
+            Placement::CellVar { var } => Cond::In { var, values: cells },
+            Placement::Encoded { .. } => Cond::Or(
+                cells
+                    .into_iter()
+                    .map(|cell| Cond::At { object: o, cell })
+                    .collect(),
+            ),
+        })
     }
 
     /// `NAME OP VALUE`: between two operands, an encoded object and a cell,
@@ -46,7 +82,7 @@ impl Lowerer<'_> {
     ) -> Option<Cond> {
         let s = self.scope;
         let left = s.term_of(&var.name);
-        if let Some(b) = self.right_operand(left, &var.name, value).ok()? {
+        if let Some(b) = self.right_operand(left, &var.name, value, false).ok()? {
             let a = left?;
             return self.compare_terms(a, lower_op(op), b, span);
         }
@@ -83,7 +119,7 @@ impl Lowerer<'_> {
                 let mut alts = Vec::new();
                 let mut ok = true;
                 for v in values {
-                    match self.cells_of(o, v) {
+                    match self.cells_of(o, v, false) {
                         Some(cells) => {
                             alts.extend(cells.into_iter().map(|cell| Cond::At { object: o, cell }))
                         }
@@ -118,8 +154,13 @@ impl Lowerer<'_> {
     }
 
     /// The cells of `object`'s grid a value names: a cell, a landmark or a
-    /// set.
-    pub(super) fn cells_of(&mut self, object: usize, v: &ast::ValueExpr) -> Option<Vec<u32>> {
+    /// set, or, where `grid_cells` (an `into` rule), the grid: every cell.
+    pub(super) fn cells_of(
+        &mut self,
+        object: usize,
+        v: &ast::ValueExpr,
+        grid_cells: bool,
+    ) -> Option<Vec<u32>> {
         let s = self.scope;
         let g = s.objects[object].grid;
         if let Some(n) = value_name(v) {
@@ -127,6 +168,9 @@ impl Lowerer<'_> {
                 if *sg == g {
                     return Some(cells.clone());
                 }
+            }
+            if grid_cells && s.grids[g].name == n.name {
+                return Some((0..s.grids[g].cells()).collect());
             }
         }
         let ident = ast::Ident {

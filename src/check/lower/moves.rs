@@ -29,8 +29,11 @@ pub(super) struct EntryRule {
 /// A move of one object in one direction with `into` rules, being lowered.
 struct IntoMove<'r> {
     object: usize,
+    dir: Dir,
     /// Where the slip sends the object, with what probability.
     choices: Vec<(f64, Option<Dir>)>,
+    /// `unless blocked`: the span of the words, if the move has them.
+    unless_blocked: Option<SourceSpan>,
     /// The step reward.
     step: f64,
     rules: &'r [EntryRule],
@@ -83,12 +86,22 @@ impl Lowerer<'_> {
                     format!("{}_{}", obj_name.name, d.word)
                 };
                 let dir = lower_dir(d.dir);
-                if rules.is_empty() {
+                if rules.is_empty() && m.unless_blocked.is_none() {
                     self.add_action(&name, d.span, ActionKind::Move { object, dir, slip });
                     continue;
                 }
-                // A move with `into` rules is lowered to guarded clauses.
-                if let Some(clauses) = self.move_clauses(object, dir, slip, &rules, m.span) {
+                // A move with `into` rules or `unless blocked` is lowered to
+                // guarded clauses.
+                let mv = IntoMove {
+                    object,
+                    dir,
+                    choices: slip.choices(dir),
+                    unless_blocked: m.unless_blocked,
+                    step: self.step(),
+                    rules: &rules,
+                    span: m.span,
+                };
+                if let Some(clauses) = self.move_clauses(&mv) {
                     self.out
                         .guard_spans
                         .entry(name.clone())
@@ -240,7 +253,7 @@ impl Lowerer<'_> {
         for r in rules {
             let mut inset = vec![false; cells];
             for v in &r.cells {
-                match self.cells_of(object, v) {
+                match self.cells_of(object, v, true) {
                     Some(cs) => {
                         for c in cs {
                             inset[c as usize] = true;
@@ -270,30 +283,17 @@ impl Lowerer<'_> {
         ok.then_some(out)
     }
 
-    /// The clauses of a move of `object` in `dir` with `into` rules: per
+    /// The clauses of a move with `into` rules or `unless blocked`: per
     /// cell the object can stand on, and per truth value of the guards of
     /// the rules its slips can reach, one clause whose outcomes are the
     /// plain moves, the blocked ones and the rules' outcomes.
-    fn move_clauses(
-        &mut self,
-        object: usize,
-        dir: Dir,
-        slip: Slip,
-        rules: &[EntryRule],
-        span: SourceSpan,
-    ) -> Option<Vec<Clause>> {
-        let mv = IntoMove {
-            object,
-            choices: slip.choices(dir),
-            step: self.step(),
-            rules,
-            span,
-        };
+    fn move_clauses(&mut self, mv: &IntoMove<'_>) -> Option<Vec<Clause>> {
+        let (object, rules, span) = (mv.object, mv.rules, mv.span);
         let cells = self.scope.grids[self.scope.objects[object].grid].cells();
         let mut clauses = Vec::new();
         let mut ok = true;
         for c in 0..cells {
-            let from = self.leaving(&mv, c);
+            let from = self.leaving(mv, c);
             if from.split.len() > 16 {
                 self.errors.push(Error::TooManyCases {
                     what: "the `into` rules a move can reach from one cell".to_string(),
@@ -304,7 +304,7 @@ impl Lowerer<'_> {
                 return None;
             }
             for signs in 0u32..(1u32 << from.split.len()) {
-                let effects = self.entry_effects(&mv, &from, signs, &mut ok);
+                let effects = self.entry_effects(mv, &from, signs, &mut ok);
                 if !ok {
                     continue;
                 }
@@ -329,13 +329,18 @@ impl Lowerer<'_> {
     fn leaving(&self, mv: &IntoMove<'_>, c: u32) -> FromCell {
         let g = self.scope.objects[mv.object].grid;
         let steps = self.scope.grids[g].steps[c as usize];
+        // `unless blocked`: a blocked intended move stays, without slipping.
+        let held = mv.unless_blocked.is_some() && steps[mv.dir.index()] == Step::Blocked;
         let mut from = FromCell {
             cell: c,
-            targets: mv
-                .choices
-                .iter()
-                .map(|&(p, d)| (p, d.map_or(Step::Blocked, |d| steps[d.index()])))
-                .collect(),
+            targets: if held {
+                vec![(1.0, Step::Blocked)]
+            } else {
+                mv.choices
+                    .iter()
+                    .map(|&(p, d)| (p, d.map_or(Step::Blocked, |d| steps[d.index()])))
+                    .collect()
+            },
             relevant: Vec::new(),
             split: Vec::new(),
         };
@@ -422,7 +427,8 @@ impl Lowerer<'_> {
         effects
     }
 
-    /// A move with `into` rules whose slip can leave the grid by a door.
+    /// A move with `into` rules or `unless blocked` whose slip can leave
+    /// the grid by a door.
     fn report_door(&mut self, mv: &IntoMove<'_>) {
         let grid = &self.scope.grids[self.scope.objects[mv.object].grid];
         let doors = grid
@@ -431,10 +437,17 @@ impl Lowerer<'_> {
             .flatten()
             .filter(|s| **s == Step::Door)
             .count();
+        let (what, label, span) = match (mv.rules.first(), mv.unless_blocked) {
+            (Some(r), _) => ("`into` rules", "a rule of a move", r.span),
+            (None, Some(s)) => ("`unless blocked` slips", "a slip", s),
+            (None, None) => ("`into` rules", "a move", mv.span),
+        };
         self.errors.push(Error::IntoDoor {
+            what: what.to_string(),
             grid: grid.name.clone(),
             doors: format!("{doors} door{}", if doors == 1 { "" } else { "s" }),
-            span: mv.rules[0].span,
+            span,
+            label: label.to_string(),
         });
     }
 }

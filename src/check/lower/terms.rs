@@ -128,29 +128,26 @@ impl Scope {
 impl Lowerer<'_> {
     /// The operand the right of `left_name OP NAME` or `left_name := NAME`
     /// names, when it is a variable or an object: `Ok(None)` when it is
-    /// neither, an error (pushed) when it is also a value of the left side
-    /// or a set of cells where one cell is meant.
+    /// neither, or when it is also a value of the left side (then it means
+    /// the value, with a warning); an error (pushed) when it is a set of
+    /// cells where one cell is meant. `assign` says which of the two forms
+    /// it is, for the warning's help.
     pub(super) fn right_operand(
         &mut self,
         left: Option<Term>,
         left_name: &str,
         value: &ast::ValueExpr,
+        assign: bool,
     ) -> Result<Option<Term>, ()> {
         let Some(n) = value_name(value) else {
             return Ok(None);
         };
         let s = self.scope;
         if let (Some(a), Some(b)) = (left, s.term_of(&n.name)) {
-            if s.is_value_of(a, &n.name) {
-                self.errors.push(Error::AmbiguousName {
-                    name: n.name.clone(),
-                    var: left_name.to_string(),
-                    other: "variable".to_string(),
-                    span: n.span,
-                });
-                return Err(());
+            if !s.is_value_of(a, &n.name) {
+                return Ok(Some(b));
             }
-            return Ok(Some(b));
+            self.errors.push(shadow_warning(s, b, left_name, n, assign));
         }
         if let Some((_, cells)) = s.sets.get(&n.name) {
             self.errors.push(Error::SetAsValue {
@@ -290,6 +287,42 @@ impl Lowerer<'_> {
         }
         out.sort_unstable();
         ok
+    }
+}
+
+/// The warning that `name`, a value of `left_name`, means that value and
+/// not the operand `b` of the same name, with how to write the other
+/// meaning.
+fn shadow_warning(s: &Scope, b: Term, left_name: &str, name: &ast::Ident, assign: bool) -> Error {
+    let n = &name.name;
+    let other = if s.object_index.contains_key(n) {
+        "object"
+    } else {
+        "variable"
+    };
+    let help = if assign {
+        format!(
+            "the value is assigned, as before comparisons between variables; to copy the {other} \
+             `{n}` instead, rename the value `{n}` of `{left_name}` (`in_{n}`, say) and write \
+             `{left_name} := {n}`"
+        )
+    } else {
+        let reverse = if s.is_value_of(b, left_name) {
+            format!("rename the value `{n}` of `{left_name}`")
+        } else {
+            format!("write `{n} = {left_name}` (the {other} on the left)")
+        };
+        format!(
+            "the value is compared, as before comparisons between variables; to compare with \
+             the {other} `{n}` instead, {reverse}"
+        )
+    };
+    Error::ValueShadowsName {
+        name: n.clone(),
+        var: left_name.to_string(),
+        other: other.to_string(),
+        help,
+        span: name.span,
     }
 }
 

@@ -119,7 +119,11 @@ impl Resolver<'_> {
                     .map(move |m| (g, m.1))
             })
             .collect();
+        let unread = (0..self.unread_maps.len())
+            .any(|g| self.unread_maps[g] && grid.is_none_or(|want| want == g));
         match found.as_slice() {
+            // A map that could not be read was reported; its letters are unknown.
+            [] if unread => Err(Vec::new()),
             [] => Err(vec![Error::UnknownName {
                 kind: "map letter".to_string(),
                 name: letter.name.clone(),

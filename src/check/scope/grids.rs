@@ -57,6 +57,7 @@ impl Resolver<'_> {
             }
             self.cells += cells;
             let (width, height) = (width as u32, height as u32);
+            let mut unread = false;
             let (steps, marks) = match &g.map {
                 None => (map::open_grid(width, height), Vec::new()),
                 Some(m) => {
@@ -64,11 +65,13 @@ impl Resolver<'_> {
                         Ok(map) => (map.steps, map.marks),
                         Err(es) => {
                             self.errors.extend(es);
+                            unread = true;
                             (map::open_grid(width, height), Vec::new())
                         }
                     }
                 }
             };
+            self.unread_maps.push(unread);
             self.scope.grids.push(Grid {
                 name: g.name.name.clone(),
                 width,

@@ -1,5 +1,6 @@
 //! Reading a grid's ASCII map: walls between cells, doors in the border, and
-//! letters that mark landmark cells.
+//! letters that mark landmark cells; or, in the compact form, one character
+//! per cell and no walls.
 //!
 //! A `W x H` map has `2H+1` lines of `2W+1` characters. Odd lines are cell
 //! rows: the cell `(x, y)` is at column `2x+1` (`.` or a letter) and column
@@ -56,6 +57,9 @@ pub fn read_map(
     base: usize,
 ) -> Result<Map, Vec<Error>> {
     let lines = map_lines(text);
+    if lines.first().is_some_and(|(_, l)| is_compact(l)) {
+        return read_compact(grid, width, height, &lines, base);
+    }
     let whole = SourceSpan::from((base, text.len()));
     let expected_lines = 2 * height as usize + 1;
     if lines.len() != expected_lines {
@@ -84,6 +88,104 @@ pub fn read_map(
     let marks = drawn.marks(&chars)?;
     Ok(Map {
         steps: steps_of(&chars, width as usize, height as usize),
+        marks,
+    })
+}
+
+/// Whether the first line of a map is a row of cells, so that the map is
+/// compact: a walled map starts with its top border, which has no `.` and
+/// no letter.
+pub fn is_compact(first: &str) -> bool {
+    first.bytes().any(|b| b == b'.' || b.is_ascii_alphabetic())
+}
+
+/// Reads a compact map: `H` lines of `W` characters, one per cell (`.` or a
+/// letter), the northmost row first, no inner walls and a solid border. The
+/// indentation is the first line's.
+fn read_compact(
+    grid: &str,
+    width: u32,
+    height: u32,
+    lines: &[(usize, &str)],
+    base: usize,
+) -> Result<Map, Vec<Error>> {
+    let (w, h) = (width as usize, height as usize);
+    let size = |found: String, expected: String, span: SourceSpan| Error::MapSize {
+        grid: grid.to_string(),
+        found,
+        expected,
+        width,
+        height,
+        span,
+    };
+    if lines.len() != h {
+        let (a, _) = lines[0];
+        let (b, last) = lines[lines.len() - 1];
+        return Err(vec![size(
+            format!("{} lines", lines.len()),
+            format!("{h} lines (a compact map, one row of cells per line)"),
+            SourceSpan::from((base + a, b + last.len() - a)),
+        )]);
+    }
+    let first = lines[0].1;
+    let indent = first.len() - first.trim_start_matches(' ').len();
+    let malformed = |message: String, span: SourceSpan| Error::MalformedMap {
+        grid: grid.to_string(),
+        message,
+        span,
+    };
+    let mut errors = Vec::new();
+    let mut marks = Vec::new();
+    for (r, &(start, line)) in lines.iter().enumerate() {
+        let at = |col: usize, len: usize| SourceSpan::from((base + start + col, len));
+        let head = &line[..indent.min(line.len())];
+        if let Some(i) = head.find(|c| c != ' ') {
+            let len = line[i..].chars().next().map_or(1, char::len_utf8);
+            errors.push(malformed(
+                format!(
+                    "this line starts left of the map's first row (column {})",
+                    indent + 1
+                ),
+                at(i, len),
+            ));
+            continue;
+        }
+        let body = line.get(indent..).unwrap_or("").trim_end_matches(' ');
+        if let Some(i) = body.find(|c: char| c != '.' && !c.is_ascii_alphabetic()) {
+            let len = body[i..].chars().next().map_or(1, char::len_utf8);
+            let found = match &body[i..i + len] {
+                " " => "a space".to_string(),
+                c => format!("`{c}`"),
+            };
+            errors.push(malformed(
+                format!("{found} in a compact map, one character per cell: write `.` or a letter"),
+                at(indent + i, len),
+            ));
+            continue;
+        }
+        if body.len() != w {
+            errors.push(size(
+                format!("a row of {} characters", body.len()),
+                format!("rows of {w} characters (one per cell)"),
+                at(indent, body.len().max(1)),
+            ));
+            continue;
+        }
+        for (x, b) in body.bytes().enumerate() {
+            if b.is_ascii_alphabetic() {
+                let y = h - 1 - r;
+                marks.push((b as char, (y * w + x) as u32, at(indent + x, 1)));
+            }
+        }
+        if errors.len() >= 10 {
+            break;
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    Ok(Map {
+        steps: open_grid(width, height),
         marks,
     })
 }
@@ -300,6 +402,18 @@ mod tests {
         );
         assert_eq!(map.marks.len(), 1);
         assert_eq!(map.marks[0].0, 'A');
+    }
+
+    #[test]
+    fn compact_rows_are_cells() {
+        let text = "\n    SF\n    HG\n";
+        let map = read_map("g", 2, 2, text, 0).unwrap();
+        assert_eq!(map.steps, open_grid(2, 2));
+        let letters: Vec<(char, u32)> = map.marks.iter().map(|m| (m.0, m.1)).collect();
+        assert_eq!(letters, [('S', 2), ('F', 3), ('H', 0), ('G', 1)]);
+        // A row of the wrong width, and a character that is no cell.
+        assert!(read_map("g", 2, 2, "SFF\nHG\n", 0).is_err());
+        assert!(read_map("g", 2, 2, "S-\nHG\n", 0).is_err());
     }
 
     #[test]

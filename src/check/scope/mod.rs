@@ -81,6 +81,9 @@ struct Resolver<'a> {
     scope: Scope,
     /// Per grid: the letters of its map, `(letter, cell, span)`.
     marks: Vec<Vec<(char, u32, SourceSpan)>>,
+    /// Per grid: its map could not be read (reported), so its letters are
+    /// unknown and not reported again.
+    unread_maps: Vec<bool>,
     /// Letters bound by `cell NAME = LETTER`: (grid, letter).
     bound_marks: Vec<(usize, char)>,
     /// Encoded variable → span of the field that encodes it.
@@ -117,6 +120,7 @@ pub(super) fn resolve(
             sizes: Sizes::new(),
         },
         marks: Vec::new(),
+        unread_maps: Vec::new(),
         bound_marks: Vec::new(),
         encoded: HashMap::new(),
         cells: 0,
