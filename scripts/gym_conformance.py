@@ -24,17 +24,19 @@ What is compared (docs/interop.md, "Gymnasium"):
   probability within 1e-12 and the same reward within 1e-9, and porl may
   have no other.
 
-Terminal states. porl makes a state that satisfies a goal absorbing: every
-action has the one outcome (1, itself, 0, terminal), as Gymnasium does for
-FrozenLake's holes and goal. Where Gymnasium's row of such a state is not
-absorbing (CliffWalking's goal, Taxi's states where the passenger is at the
-destination, if a domain makes them goals), the episode has already ended
-when either tool is there, so the row is never used: the row is not
-compared, provided that every Gymnasium transition into the state, from a
-state whose row is compared, terminates the episode. A transition that
-enters it without terminating is a mismatch. States that Gymnasium cannot
-reach from its start (Taxi's impossible states, CliffWalking's cliff) are
-compared like any other; the report counts them.
+Every row is compared, for every world. porl makes a state that satisfies
+a goal absorbing: every action has the one outcome (1, itself, 0,
+terminal), as Gymnasium does for FrozenLake's holes and goal. Where
+Gymnasium's row of a state is not absorbing (CliffWalking's G, whose moves
+are ordinary), the domain must not make it a goal: CliffWalking ends the
+episode on a step into G (`into G -> terminate`), and Taxi on the dropoff.
+States that Gymnasium cannot reach from its start (Taxi's impossible
+states, CliffWalking's cliff) are compared like any other; the report
+counts them.
+
+A keyword argument `desc=generate_random_map(size=8, seed=42)` is the map
+that gymnasium's `generate_random_map` draws with those (literal)
+arguments.
 
 Prints each mismatch on its own lines and a summary; exits 1 if there is
 any, 2 on bad arguments or an export that the mapping cannot read.
@@ -99,9 +101,10 @@ def row_col(values, nrow, prefix=""):
 # Taxi: Gymnasium's state is ((taxi_row * 5 + taxi_col) * 5 + passenger) * 4
 # + destination, row 0 the top row, read from `taxi_row` and `taxi_col` (or
 # `taxi_x` and `taxi_y`); passenger 0-3 is R, G, Y, B (the stands
-# at (row, col) (0,0), (0,4), (4,0), (4,3)) and 4 is in the taxi;
+# at (row, col) (0,0), (0,4), (4,0), (4,3)) and 4 is in the taxi
+# (`in_taxi`, or `taxi` in an early file);
 # destination 0-3 is R, G, Y, B.
-TAXI_PASSENGER = {"R": 0, "G": 1, "Y": 2, "B": 3, "in_taxi": 4}
+TAXI_PASSENGER = {"R": 0, "G": 1, "Y": 2, "B": 3, "in_taxi": 4, "taxi": 4}
 TAXI_DESTINATION = {"R": 0, "G": 1, "Y": 2, "B": 3}
 
 
@@ -179,9 +182,19 @@ def same(a, b):
     return a.keys() == b.keys() and all(abs(a[k] - b[k]) <= P_TOL for k in a)
 
 
-def absorbing(rows, s):
-    """Whether every action's outcome at `s` is (1, s, 0, terminal)."""
-    return all(set(m) == {(s, 0.0, True)} and abs(m[(s, 0.0, True)] - 1) <= P_TOL for m in rows)
+def random_map(text):
+    """The map of `generate_random_map(KEY=LITERAL, ...)`, or None when
+    `text` is not such a call."""
+    try:
+        call = ast.parse(text, mode="eval").body
+    except SyntaxError:
+        return None
+    if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name)
+            and call.func.id == "generate_random_map" and not call.args):
+        return None
+    from gymnasium.envs.toy_text.frozen_lake import generate_random_map
+
+    return generate_random_map(**{k.arg: ast.literal_eval(k.value) for k in call.keywords})
 
 
 def parse_kwargs(args):
@@ -190,11 +203,20 @@ def parse_kwargs(args):
         key, eq, text = a.partition("=")
         if not eq:
             sys.exit(f"gym_conformance.py: {a!r} is not KEY=VALUE")
+        drawn = random_map(text)
+        if drawn is not None:
+            kwargs[key] = drawn
+            continue
         try:
             kwargs[key] = ast.literal_eval(text)
         except (ValueError, SyntaxError):
             kwargs[key] = text
     return kwargs
+
+
+def parse_kwargs_text(args):
+    """(KEY, TEXT) as written, for the report's title."""
+    return [a.partition("=")[::2] for a in args]
 
 
 def main(argv):
@@ -209,7 +231,8 @@ def main(argv):
     if kind not in MAPPINGS:
         sys.exit(f"gym_conformance.py: no mapping for {kind} ({env_id}); there are {sorted(MAPPINGS)}")
     to_gym, action_names = MAPPINGS[kind]
-    title = f"{flat['domain']} against {env_id}" + "".join(f" {k}={v!r}" for k, v in kwargs.items())
+    shown = dict(parse_kwargs_text(argv[3:]))
+    title = f"{flat['domain']} against {env_id}" + "".join(f" {k}={v}" for k, v in shown.items())
     problems = []
 
     # States: a bijection.
@@ -272,20 +295,6 @@ def main(argv):
     assert len(flat["transitions"]) == len(gym_of) * A
     gym_rows = [[merged(env.P[g][b]) for b in range(n_actions)] for g in range(n_gym)]
 
-    # Terminal states whose Gymnasium row is not absorbing: not compared.
-    ended = {g for g in range(n_gym) if absorbing(porl_rows[g], g) and not absorbing(gym_rows[g], g)}
-    for g in range(n_gym):
-        if g in ended:
-            continue
-        for b in range(n_actions):
-            for (nxt, r, term), p in gym_rows[g][b].items():
-                if nxt in ended and not term and p > 0:
-                    problems.append(
-                        f"state {g} ({show(porl_of[g])}) action {b}: Gymnasium enters {nxt} "
-                        f"({show(porl_of[nxt])}) without terminating (p {p}, reward {r}), where porl's "
-                        f"episode has ended"
-                    )
-
     def fmt(m):
         items = sorted(m.items(), key=lambda e: (e[0][0] is None, e[0][0] or 0, e[0][1], e[0][2]))
         return "[" + ", ".join(f"({p:.17g}, {n}, {r:g}, {t})" for (n, r, t), p in items) + "]"
@@ -293,8 +302,6 @@ def main(argv):
     name_of = {b: flat["actions"][a] for a, b in act_of.items()}
     compared = 0
     for g in range(n_gym):
-        if g in ended:
-            continue
         for b in range(n_actions):
             compared += 1
             mine, theirs = porl_rows[g][b], gym_rows[g][b]
@@ -333,9 +340,8 @@ def main(argv):
     for p in problems:
         print(f"{title}: {p}")
     summary = (
-        f"{n_gym} states, {n_actions} actions, {compared} (state, action) pairs compared, "
-        f"{len(ended)} terminal states in porl whose Gymnasium rows are not compared, "
-        f"{unreachable} states Gymnasium never reaches (compared)"
+        f"{n_gym} states, {n_actions} actions, {compared} (state, action) pairs compared "
+        f"(every row), {unreachable} states Gymnasium never reaches (compared)"
     )
     if problems:
         print(f"{title}: FAILED: {len(problems)} mismatches; {summary}")

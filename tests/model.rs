@@ -5,6 +5,7 @@ mod common;
 
 use proptest::prelude::*;
 use serde_json::Value as Json;
+use std::path::Path;
 
 use porl::model::{Compiled, Outcome, State};
 use porl::Context;
@@ -284,6 +285,21 @@ fn the_clause_index_changes_no_outcome() {
          goal when x = 63 & y = 63\n"
             .to_string(),
     ));
+    // The guards of issue 24's constructs: `unless blocked` and `into GRID`
+    // lowered to one clause per cell (of a cell variable and of an encoded
+    // object), and `OBJECT blocked DIR`.
+    for path in [
+        "domains/taxi_rainy.dom",
+        "domains/cliffwalking_slippery.dom",
+        "tests/fixtures/valid/unless_blocked.dom",
+        "tests/fixtures/valid/blocked_condition.dom",
+        "tests/fixtures/valid/into_grid.dom",
+        "tests/fixtures/gym/taxi_rainy_walls.dom",
+    ] {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+        let src = std::fs::read_to_string(&file).expect("the file reads");
+        domains.push((path.to_string(), src));
+    }
     let mut indexed = 0;
     for (name, src) in &domains {
         let Ok(cm) = porl::compile(name, src, &[]) else {
@@ -314,4 +330,8 @@ fn the_clause_index_changes_no_outcome() {
         indexed >= 3,
         "only {indexed} indexed rules: the test reads no index"
     );
+    // Rainy Taxi's four moves (25 clauses each, one per cell of the encoded
+    // taxi) are indexed.
+    let rainy = common::load("taxi_rainy");
+    assert_eq!(rainy.indexed_rules(), 4);
 }
