@@ -1,5 +1,7 @@
 //! `porl fmt` as a library: formatting keeps the model, every comment and
-//! itself. Every bundled domain, every fixture and 200 random domains are
+//! itself. Every bundled domain, every fixture (those of compact maps,
+//! `unless blocked`, `blocked` and `into GRID` among them), a careless
+//! layout of those constructs, and 200 random domains are
 //! formatted, compiled again and compared with the original (the lowered
 //! model without its spans, and the flat JSON export where it is small);
 //! formatting the result again changes nothing. A property test scatters
@@ -182,6 +184,34 @@ fn formatting_keeps_the_model_of_200_random_domains() {
         let out = formatted(&name, &src);
         assert_same_model(&name, &src, &out);
     }
+}
+
+/// Issue 24's constructs in a careless layout: a compact map indented by
+/// six spaces stays compact, re-indented by two; `unless blocked`,
+/// `OBJECT blocked DIR` and `into GRID` are laid out as the words around
+/// them, and the model stays the same.
+#[test]
+fn the_constructs_of_issue_24_format_in_place() {
+    let src = "domain d\ngrid lake 4 x 2 {\n\n      SF.F   \n      ..HG\n}\n\
+               cell S = S\ncell G = G\ncell frozen = F\ncell H = H\nvar a : lake\n\
+               var n : 0..2\nmove a : east west slip sideways 0.2\n   unless\n blocked\n\
+               \x20 into   lake when a  blocked\n east -> n := 1\n\
+               action look when !(a blocked north)&a blocked   south -> n := 2\n\
+               start a = S & n = 0\n";
+    let want = "domain d\ngrid lake 4 x 2 {\n  SF.F\n  ..HG\n}\n\
+                cell S = S\ncell G = G\ncell frozen = F\ncell H = H\nvar a : lake\n\
+                var n : 0..2\nmove a : east west slip sideways 0.2 unless blocked\n\
+                \x20 into lake when a blocked east -> n := 1\n\
+                action look\n  when !(a blocked north) & a blocked south -> n := 2\n\
+                start a = S & n = 0\n";
+    let out = formatted("issue24.dom", src);
+    assert_eq!(out, want);
+    assert_same_model("issue24.dom", src, &out);
+    // The compact map is read as one: S is (0, 1), H is (2, 0).
+    let cm = porl::compile("issue24.dom", &out, &[]).expect("compiles");
+    let lake = &cm.model.grids[0];
+    assert_eq!(lake.landmarks[4].as_deref(), Some("S"));
+    assert_eq!(lake.landmarks[2].as_deref(), Some("H"));
 }
 
 #[test]
