@@ -28,8 +28,10 @@ The canonical form and its SHA-256 are computed by `porl_testkit::compat`
 export, through `cargo run -p porl-testkit --features compat --bin
 porl-compat-canon`. The script then writes
 tests/compat/corpus/*.dom and tests/compat/manifest.json. The manifest's
-hand-written parts (`changes`, `known_regressions`, each file's `changes`) are
-kept from the manifest in place; a file new to the corpus starts without any.
+hand-written parts (`changes`, `known_regressions`, each file's `changes`, and
+the `pinned` entries, files checked by hand with the porl of a commit where
+they did not stand) are kept from the manifest in place; a file new to the
+corpus starts without any.
 
 Builds run under `nice -n 10`, one at a time. docs/language.md
 ("Compatibility") explains the corpus and how to extend it.
@@ -348,12 +350,20 @@ def write_manifest(entries, build_dir, args):
     manifest_path = compat / "manifest.json"
     old = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
     old_files = {f["blob"]: f for f in old.get("files", [])}
+    # Entries checked by hand with the porl of a commit where the file did
+    # not stand (`pinned`): kept as written, in place of the history's.
+    pinned = {f["blob"]: f for f in old.get("files", []) if f.get("pinned")}
     hashes = canonical_hashes(build_dir, entries)
     if corpus.exists():
         shutil.rmtree(corpus)
     corpus.mkdir(parents=True)
     files = []
+    for p in pinned.values():
+        (corpus / p["file"]).write_text(git("cat-file", "blob", p["blob"]))
+        files.append(p)
     for e in entries:
+        if e["blob"] in pinned:
+            continue
         res = json.loads((build_dir / "results" / f"{e['blob']}.json").read_text())
         name = f"{e['commit'][:7]}-{e['path'].replace('/', '_')}"
         (corpus / name).write_text(git("cat-file", "blob", e["blob"]))
