@@ -433,8 +433,11 @@ impl<'a> Writer<'a> {
 
     /// A set of cells of `grid` as a condition on the cell variable `name`,
     /// by rows: rows with the same columns share one term, and columns are
-    /// read with `mod(name, width)`.
-    fn cells_expr(name: &str, grid: &Grid, set: &[bool]) -> Part {
+    /// read with `mod(name, width)`. `top` is the variable's largest value:
+    /// above the last cell are its extra values (off the grid), which no
+    /// set of cells holds, so the last row is bounded above unless it ends
+    /// at `top`.
+    fn cells_expr(name: &str, grid: &Grid, set: &[bool], top: i64) -> Part {
         let (w, h) = (grid.width as i64, grid.height as i64);
         if set.iter().all(|&b| b) {
             return Part::Expr(format!("{name}<={}", w * h - 1));
@@ -463,7 +466,7 @@ impl<'a> Writer<'a> {
                 let (lo, hi) = (rows[k] * w, rows[j] * w + w - 1);
                 row_parts.push(if lo == 0 {
                     format!("{name}<={hi}")
-                } else if hi == w * h - 1 {
+                } else if hi == top {
                     format!("{name}>={lo}")
                 } else {
                     format!("({name}>={lo} & {name}<={hi})")
@@ -618,7 +621,8 @@ impl<'a> Writer<'a> {
         let mut rewards = Vec::new();
         for (doors, set) in groups {
             let members: Vec<u32> = (0..cells).filter(|&c| set[c as usize]).collect();
-            let at = Self::cells_expr(&name, grid, &set).text();
+            let top = m.vars[var].labels.len() as i64 - 1;
+            let at = Self::cells_expr(&name, grid, &set, top).text();
             let guard = format!("porl_running & {at}");
             let mut branches = Vec::new();
             let mut p_door = 0.0;
@@ -1184,7 +1188,13 @@ impl<'a> Writer<'a> {
             let _ = writeln!(
                 head,
                 "formula {name} = {};",
-                Self::cells_expr(&self.names.vars[var], grid, &set).text()
+                Self::cells_expr(
+                    &self.names.vars[var],
+                    grid,
+                    &set,
+                    m.vars[var].labels.len() as i64 - 1
+                )
+                .text()
             );
         }
     }

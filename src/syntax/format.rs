@@ -1071,8 +1071,23 @@ mod tests {
     fn odd_maps_are_kept_verbatim() {
         let src = "domain d\ngrid g 1 x 1 {\n\t+-+ \n |.|\n +-+\n}\nvar p : g\n";
         assert_eq!(fmt(src), src);
-        let src = "domain d\ngrid g 1 x 1 {x\n}\nvar p : g\n";
+        // A walled map whose first line does not start with `+`.
+        let src = "domain d\ngrid g 1 x 1 {|-|\n}\nvar p : g\n";
         assert_eq!(fmt(src), src);
+    }
+
+    #[test]
+    fn compact_maps_stay_compact() {
+        let src = "domain d\ngrid g 2 x 2 {x.\n.x  \n}\nvar p : g\n";
+        assert_eq!(
+            fmt(src),
+            "domain d\ngrid g 2 x 2 {\n  x.\n  .x\n}\nvar p : g\n"
+        );
+        let src = "domain d\ngrid g 2 x 2 {\n    SF\n    HG\n}\nvar p : g\n";
+        assert_eq!(
+            fmt(src),
+            "domain d\ngrid g 2 x 2 {\n  SF\n  HG\n}\nvar p : g\n"
+        );
     }
 
     #[test]
