@@ -19,6 +19,8 @@ use crate::model::{ActionKind, Compiled, Cond, Model, Placement, Value, EVALUATI
 /// What lowering leaves for the state checks: the facts they need that the
 /// model does not keep.
 pub struct Pending {
+    /// The warnings resolution and lowering found (`porl::value_shadows_name`).
+    pub(crate) warnings: Vec<Error>,
     /// Clauses whose outcome probabilities do not sum to 1.
     pub(crate) sums: Vec<SumProblem>,
     /// Per rule action: the span of each clause's guard.
@@ -60,7 +62,7 @@ pub fn report_sums(sums: &[SumProblem], errors: &mut Vec<Error>) {
 /// above [`ENUMERATION_LIMIT`] states it skips them with
 /// `porl::checks_skipped`.
 pub fn check_states_by_enumeration(cm: &Compiled, pending: &Pending) -> Vec<Error> {
-    let mut errors = Vec::new();
+    let mut errors = pending.warnings.clone();
     if let Some(reason) = skip_reason(cm, &pending.sums) {
         report_sums(&pending.sums, &mut errors);
         errors.push(Error::ChecksSkipped {

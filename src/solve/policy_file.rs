@@ -273,7 +273,7 @@ impl HierarchicalPolicy {
             why,
         };
         let m = &cm.model;
-        same_domain(&f, cm).map_err(bad)?;
+        same_names(&f, cm).map_err(bad)?;
         if f.abstract_states.len() != h.abstract_states.len() {
             return Err(bad(format!(
                 "{} abstract states, the hierarchy has {}",
@@ -340,8 +340,9 @@ impl HierarchicalPolicy {
     }
 }
 
-/// The file's variables, their values and the actions are the domain's.
-fn same_domain(f: &PolicyFile, cm: &Compiled) -> Result<(), String> {
+/// The file's variables, with their values, and its actions are the
+/// domain's.
+fn same_names(f: &PolicyFile, cm: &Compiled) -> Result<(), String> {
     let m = &cm.model;
     let names: Vec<&str> = m.vars.iter().map(|v| v.name.as_str()).collect();
     let file_names: Vec<&str> = f.variables.iter().map(|v| v.name.as_str()).collect();

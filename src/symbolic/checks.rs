@@ -16,11 +16,11 @@ use crate::diagnostics::Error;
 use crate::model::{ActionKind, Clause, Compiled, Placement, Value};
 
 /// Runs the state checks on the compiled model from its rules; returns
-/// their errors.
+/// their errors, after the warnings resolution and lowering found.
 pub fn check_states(cm: &Compiled, pending: &Pending) -> Vec<Error> {
     let rules = Rules::new(cm);
     let found = findings(&rules, pending);
-    let mut errors = Vec::new();
+    let mut errors = pending.warnings.clone();
     found.report(&cm.model, pending, &mut errors);
     errors
 }

@@ -29,16 +29,30 @@ pub(super) struct EntryRule {
     pub span: SourceSpan,
 }
 
+/// Per cell some rule names: those rules, in order.
+fn rules_by_cell(rules: &[EntryRule]) -> HashMap<u32, Vec<usize>> {
+    let mut by_cell: HashMap<u32, Vec<usize>> = HashMap::new();
+    for (r, rule) in rules.iter().enumerate() {
+        for &c in &rule.cells {
+            by_cell.entry(c).or_default().push(r);
+        }
+    }
+    by_cell
+}
+
 /// A move of one object in one direction with `into` rules, being lowered.
 struct IntoMove<'r> {
     object: usize,
+    dir: Dir,
     /// Where the slip sends the object, with what probability.
     choices: Vec<(f64, Option<Dir>)>,
+    /// `unless blocked`: the span of the words, if the move has them.
+    unless_blocked: Option<SourceSpan>,
     /// The step reward.
     step: f64,
     rules: &'r [EntryRule],
     /// Per cell some rule names: those rules, in order.
-    by_cell: HashMap<u32, Vec<usize>>,
+    by_cell: &'r HashMap<u32, Vec<usize>>,
     span: SourceSpan,
 }
 
@@ -88,6 +102,7 @@ impl Lowerer<'_> {
                     None => continue,
                 }
             };
+            let by_cell = rules_by_cell(&rules);
             for d in &dirs {
                 let name = if single {
                     d.word.clone()
@@ -95,12 +110,23 @@ impl Lowerer<'_> {
                     format!("{}_{}", obj_name.name, d.word)
                 };
                 let dir = lower_dir(d.dir);
-                if rules.is_empty() {
+                if rules.is_empty() && m.unless_blocked.is_none() {
                     self.add_action(&name, d.span, ActionKind::Move { object, dir, slip });
                     continue;
                 }
-                // A move with `into` rules is lowered to guarded clauses.
-                if let Some(clauses) = self.move_clauses(object, dir, slip, &rules, m.span) {
+                // A move with `into` rules or `unless blocked` is lowered to
+                // guarded clauses.
+                let mv = IntoMove {
+                    object,
+                    dir,
+                    choices: slip.choices(dir),
+                    unless_blocked: m.unless_blocked,
+                    step: self.step(),
+                    rules: &rules,
+                    by_cell: &by_cell,
+                    span: m.span,
+                };
+                if let Some(clauses) = self.move_clauses(&mv) {
                     self.out
                         .guard_spans
                         .entry(name.clone())
@@ -250,7 +276,7 @@ impl Lowerer<'_> {
         for r in rules {
             let mut inset = Vec::new();
             for v in &r.cells {
-                match self.cells_of(object, v) {
+                match self.cells_of(object, v, true) {
                     Some(cs) => inset.extend(cs),
                     None => ok = false,
                 }
@@ -284,32 +310,12 @@ impl Lowerer<'_> {
         ok.then_some(out)
     }
 
-    /// The clauses of a move of `object` in `dir` with `into` rules: per
+    /// The clauses of a move with `into` rules or `unless blocked`: per
     /// cell the object can stand on, and per truth value of the guards of
     /// the rules its slips can reach, one clause whose outcomes are the
     /// plain moves, the blocked ones and the rules' outcomes.
-    fn move_clauses(
-        &mut self,
-        object: usize,
-        dir: Dir,
-        slip: Slip,
-        rules: &[EntryRule],
-        span: SourceSpan,
-    ) -> Option<Vec<Clause>> {
-        let mut by_cell: HashMap<u32, Vec<usize>> = HashMap::new();
-        for (r, rule) in rules.iter().enumerate() {
-            for &c in &rule.cells {
-                by_cell.entry(c).or_default().push(r);
-            }
-        }
-        let mv = IntoMove {
-            object,
-            choices: slip.choices(dir),
-            step: self.step(),
-            rules,
-            by_cell,
-            span,
-        };
+    fn move_clauses(&mut self, mv: &IntoMove<'_>) -> Option<Vec<Clause>> {
+        let (object, rules, span) = (mv.object, mv.rules, mv.span);
         let cells = self.scope.grids[self.scope.objects[object].grid].cells();
         // At least one clause per cell: refuse before building any when
         // they cannot fit the domain's total.
@@ -320,7 +326,7 @@ impl Lowerer<'_> {
         let mut clauses = Vec::new();
         let mut ok = true;
         for c in 0..cells {
-            let from = self.leaving(&mv, c);
+            let from = self.leaving(mv, c);
             if from.split.len() > 16 {
                 self.errors.push(Error::TooManyCases {
                     what: "the `into` rules a move can reach from one cell".to_string(),
@@ -331,7 +337,7 @@ impl Lowerer<'_> {
                 return None;
             }
             for signs in 0u32..(1u32 << from.split.len()) {
-                let effects = self.entry_effects(&mv, &from, signs, &mut ok);
+                let effects = self.entry_effects(mv, &from, signs, &mut ok);
                 if !ok {
                     continue;
                 }
@@ -356,13 +362,18 @@ impl Lowerer<'_> {
     fn leaving(&self, mv: &IntoMove<'_>, c: u32) -> FromCell {
         let g = self.scope.objects[mv.object].grid;
         let steps = self.scope.grids[g].steps[c as usize];
+        // `unless blocked`: a blocked intended move stays, without slipping.
+        let held = mv.unless_blocked.is_some() && steps[mv.dir.index()] == Step::Blocked;
         let mut from = FromCell {
             cell: c,
-            targets: mv
-                .choices
-                .iter()
-                .map(|&(p, d)| (p, d.map_or(Step::Blocked, |d| steps[d.index()])))
-                .collect(),
+            targets: if held {
+                vec![(1.0, Step::Blocked)]
+            } else {
+                mv.choices
+                    .iter()
+                    .map(|&(p, d)| (p, d.map_or(Step::Blocked, |d| steps[d.index()])))
+                    .collect()
+            },
             relevant: Vec::new(),
             split: Vec::new(),
         };
@@ -446,7 +457,8 @@ impl Lowerer<'_> {
         effects
     }
 
-    /// A move with `into` rules whose slip can leave the grid by a door.
+    /// A move with `into` rules or `unless blocked` whose slip can leave
+    /// the grid by a door.
     fn report_door(&mut self, mv: &IntoMove<'_>) {
         let grid = &self.scope.grids[self.scope.objects[mv.object].grid];
         let doors = grid
@@ -455,10 +467,17 @@ impl Lowerer<'_> {
             .flatten()
             .filter(|s| **s == Step::Door)
             .count();
+        let (what, label, span) = match (mv.rules.first(), mv.unless_blocked) {
+            (Some(r), _) => ("`into` rules", "a rule of a move", r.span),
+            (None, Some(s)) => ("`unless blocked` slips", "a slip", s),
+            (None, None) => ("`into` rules", "a move", mv.span),
+        };
         self.errors.push(Error::IntoDoor {
+            what: what.to_string(),
             grid: grid.name.clone(),
             doors: format!("{doors} door{}", if doors == 1 { "" } else { "s" }),
-            span: mv.rules[0].span,
+            span,
+            label: label.to_string(),
         });
     }
 }
