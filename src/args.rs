@@ -364,6 +364,11 @@ pub struct SolveArgs {
     /// the domain's `limit N steps`, else 100000.
     #[arg(long, value_name = "N")]
     pub episode_cap: Option<u64>,
+    /// Also compute the optimum within N steps, by backward induction over
+    /// the flat model (time in the state). The domain's `limit N steps` is
+    /// solved this way too, where the flat model fits.
+    #[arg(long, value_name = "N")]
+    pub horizon: Option<u64>,
 }
 
 /// `porl draw`.

@@ -173,3 +173,74 @@ fn the_harness_reports_every_mismatch() {
         "{said}"
     );
 }
+
+/// `scripts/gym_values.py`'s optimum within `steps` steps and without a
+/// limit, from Gymnasium's own `P` of `env` with `kwargs`.
+fn gym_values(py: &Path, env: &str, steps: u64, kwargs: &[&str]) -> (f64, f64) {
+    let out = Command::new(py)
+        .arg(root().join("scripts/gym_values.py"))
+        .arg(env)
+        .arg(steps.to_string())
+        .args(kwargs)
+        .output()
+        .unwrap_or_else(|e| panic!("{} runs: {e}", py.display()));
+    assert!(out.status.success(), "gym_values.py: {}", text(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    (
+        v["within"].as_f64().expect("within"),
+        v["optimum"].as_f64().expect("optimum"),
+    )
+}
+
+/// porl's optimum within `steps` steps of the domain at `path`, and its
+/// rounding bound, as `porl solve --horizon` computes it.
+fn porl_within(path: &str, steps: u64) -> (f64, f64) {
+    let src = std::fs::read_to_string(root().join(path)).expect("domain reads");
+    let cm = porl::compile(path, &src, &[]).unwrap_or_else(|e| panic!("{path} compiles: {e:?}"));
+    let request = porl::solve::SolveRequest {
+        horizon: Some(steps),
+        ..Default::default()
+    };
+    let r = porl::solve(&cm, &request, &ctx()).expect("solves");
+    let h = r
+        .horizons
+        .iter()
+        .find(|h| h.steps == steps)
+        .expect("the horizon asked for");
+    match h.outcome {
+        porl::solve::HorizonOutcome::Solved {
+            value, half_width, ..
+        } => (value, half_width),
+        porl::solve::HorizonOutcome::Refused { .. } => panic!("{path}: the flat model fits"),
+    }
+}
+
+/// The optimum within Gymnasium's time limits (100 steps for FrozenLake
+/// 4x4, 200 for 8x8): porl's backward induction against a backward
+/// induction on Gymnasium's `P`.
+#[test]
+fn the_optimum_within_the_time_limit_is_gymnasiums() {
+    let Some(py) = python("the_optimum_within_the_time_limit_is_gymnasiums") else {
+        return;
+    };
+    for (path, steps, kwargs) in [
+        (
+            "tests/fixtures/gym/frozenlake4x4_slippery.dom",
+            100,
+            &["map_name=4x4", "is_slippery=True"],
+        ),
+        (
+            "domains/frozenlake8x8.dom",
+            200,
+            &["map_name=8x8", "is_slippery=True"],
+        ),
+    ] {
+        let (want, _) = gym_values(&py, "FrozenLake-v1", steps, kwargs);
+        let (got, half_width) = porl_within(path, steps);
+        assert!(half_width < 1e-11, "{path}: ± {half_width:e}");
+        assert!(
+            (got - want).abs() <= half_width + 1e-12,
+            "{path} within {steps} steps: porl {got}, Gymnasium {want}"
+        );
+    }
+}

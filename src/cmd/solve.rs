@@ -4,13 +4,51 @@
 //! computes the report ([`porl::solve`]); this module renders it.
 
 use miette::Result;
-use porl::solve::{FlatOutcome, FlatSolution, SolveOptions, SolveReport, SolveRequest};
+use porl::solve::{
+    FlatOutcome, FlatSolution, HorizonOutcome, SolveOptions, SolveReport, SolveRequest,
+};
 
 use crate::args::SolveArgs;
 use crate::cmd::error::CliError;
 
 fn secs(s: f64) -> String {
     format!("{s:.3} s")
+}
+
+/// `value ± half-width` with only the decimals the half-width guarantees
+/// (at most nine): the last printed decimal's unit is at least the
+/// half-width, which is rounded up to one significant digit.
+pub fn certified(value: f64, half_width: f64) -> String {
+    if !(half_width.is_finite() && value.is_finite()) {
+        return format!("{value} (no certified bound)");
+    }
+    let hw = round_up(half_width);
+    let decimals = if hw > 0.0 {
+        (-hw.log10()).floor().clamp(0.0, 9.0) as usize
+    } else {
+        9
+    };
+    if hw == 0.0 {
+        return format!("{value:.decimals$} ± 0");
+    }
+    format!("{value:.decimals$} ± {hw:.0e}")
+}
+
+/// `x > 0` rounded up to one significant digit.
+fn round_up(x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let e = x.log10().floor();
+    let unit = 10f64.powf(e);
+    let digit = (x / unit).ceil();
+    // `digit` is 1..=10; 10 units is the next power of ten.
+    let r = digit * unit;
+    if r < x {
+        (digit + 1.0) * unit
+    } else {
+        r
+    }
 }
 
 /// The report's lines, `key   value`.
@@ -46,6 +84,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
         episodes: a.episodes,
         episode_cap: a.episode_cap,
         seed: a.seed,
+        horizon: a.horizon,
     };
     let r = porl::solve(&cm, &request, &ctx)?;
     drop(bar);
@@ -91,6 +130,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
         }
         FlatOutcome::Skipped => hierarchy_lines(&mut out, &cm, &r),
     }
+    horizon_lines(&mut out, &r);
     if let Some(e) = &r.executed {
         let x = &e.returns;
         out.line(
@@ -240,4 +280,32 @@ fn comparison_lines(
             wall / (hier + r.decompose_secs).max(1e-9)
         ),
     );
+}
+
+/// The optimum within `--horizon` steps and within the domain's limit.
+fn horizon_lines(out: &mut Lines, r: &SolveReport) {
+    for h in &r.horizons {
+        let key = if h.of_limit {
+            format!("within the limit of {} steps", h.steps)
+        } else {
+            format!("within {} steps", h.steps)
+        };
+        let text = match &h.outcome {
+            HorizonOutcome::Solved {
+                value,
+                half_width,
+                secs: t,
+            } => format!(
+                "{} (backward induction over the flat model, {})",
+                certified(*value, *half_width),
+                secs(*t)
+            ),
+            HorizonOutcome::Refused { needed } => format!(
+                "not computed: the flat model and its value vectors would need {}; the executed \
+                 policy's mean return under the cap is the figure",
+                porl::error::bytes(*needed)
+            ),
+        };
+        out.0.push_str(&format!("{key}: {text}\n"));
+    }
 }

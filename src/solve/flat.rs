@@ -127,6 +127,19 @@ impl FlatModel {
         self.ssp.bytes() + self.index.len() * 4 + self.states.len() * 8
     }
 
+    /// A model of `ssp` alone, its states numbered as in `ssp` (tests).
+    #[cfg(test)]
+    pub fn from_ssp(ssp: Ssp) -> FlatModel {
+        let n = ssp.len();
+        FlatModel {
+            states: (0..n as State).collect(),
+            actions: 1,
+            index: (0..n as u32).collect(),
+            ssp,
+            valid: n as u64,
+        }
+    }
+
     /// The position of `state` among the non-terminal states.
     pub fn position(&self, state: State) -> Option<usize> {
         self.index

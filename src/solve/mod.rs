@@ -5,6 +5,7 @@
 
 pub mod flat;
 pub mod hier;
+pub mod horizon;
 pub mod policy;
 pub mod policy_file;
 pub mod report;
@@ -12,7 +13,10 @@ pub mod ssp;
 
 pub use flat::{solve_flat, FlatModel, FlatSolution};
 pub use hier::{solve_hierarchical, HierarchicalSolution};
+pub use horizon::{solve_horizon, HorizonSolution};
 pub use policy::{HierarchicalPolicy, Pick, Runner, SubtaskKey, SubtaskPolicy};
 pub use policy_file::PolicyFile;
-pub use report::{solve_report, FlatOutcome, SolveReport, SolveRequest};
+pub use report::{
+    solve_report, FlatOutcome, HorizonOutcome, HorizonValue, SolveReport, SolveRequest,
+};
 pub use ssp::{solve, SolveOptions, Ssp, SspBuilder, SspSolution, GOAL};

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use super::flat::{solve_flat, FlatModel, FlatSolution};
 use super::hier::{solve_hierarchical, HierarchicalSolution};
+use super::horizon::{self, solve_horizon};
 use super::policy::evaluate;
 use super::ssp::SolveOptions;
 use crate::context::Context;
@@ -30,6 +31,9 @@ pub struct SolveRequest {
     pub episode_cap: Option<u64>,
     /// Seed of the executed episodes.
     pub seed: u64,
+    /// Also the optimum within this many steps (backward induction over
+    /// the flat model).
+    pub horizon: Option<u64>,
 }
 
 impl Default for SolveRequest {
@@ -40,6 +44,7 @@ impl Default for SolveRequest {
             episodes: None,
             episode_cap: None,
             seed: 1,
+            horizon: None,
         }
     }
 }
@@ -66,6 +71,29 @@ pub enum FlatOutcome {
     },
 }
 
+/// The optimum within a number of steps: asked for (`--horizon`), or the
+/// domain's `limit N steps`.
+pub struct HorizonValue {
+    pub steps: u64,
+    /// Whether this is the domain's `limit N steps`.
+    pub of_limit: bool,
+    pub outcome: HorizonOutcome,
+}
+
+/// How the optimum within a number of steps went.
+pub enum HorizonOutcome {
+    /// By backward induction: the mean value at the start distribution, a
+    /// bound on its rounding error, and the seconds of backward induction.
+    Solved {
+        value: f64,
+        half_width: f64,
+        secs: f64,
+    },
+    /// The flat model and the two value vectors do not fit the context's
+    /// limits: this many bytes.
+    Refused { needed: u128 },
+}
+
 /// The executed policy's episodes.
 #[derive(Clone, Copy, Debug)]
 pub struct Executed {
@@ -87,6 +115,8 @@ pub struct SolveReport {
     pub decompose_secs: f64,
     pub hierarchical_secs: f64,
     pub flat: FlatOutcome,
+    /// The optimum within `--horizon` steps and within the domain's limit.
+    pub horizons: Vec<HorizonValue>,
     pub executed: Option<Executed>,
 }
 
@@ -131,6 +161,7 @@ pub fn solve_report(
     }
     let hierarchical_value = hs.policy.mean_value(cm, &hierarchy, &start);
     let flat = flat_outcome(cm, request, &opts, &start, ctx)?;
+    let horizons = horizon_values(cm, request, &flat, &start, ctx)?;
     let episodes = request.episodes.unwrap_or(match flat {
         FlatOutcome::Refused { .. } => 1000,
         _ => 0,
@@ -165,6 +196,7 @@ pub fn solve_report(
         decompose_secs,
         hierarchical_secs,
         flat,
+        horizons,
         executed,
     })
 }
@@ -205,4 +237,61 @@ fn flat_outcome(
         value,
         secs: t.elapsed().as_secs_f64(),
     })
+}
+
+/// The optimum within `--horizon` steps and within the domain's `limit N
+/// steps` (once when they are the same), each by backward induction over
+/// the flat model where it fits: the solved one's, or one built for it.
+fn horizon_values(
+    cm: &Compiled,
+    request: &SolveRequest,
+    flat: &FlatOutcome,
+    start: &[(State, f64)],
+    ctx: &Context,
+) -> Result<Vec<HorizonValue>, Error> {
+    let mut asked: Vec<(u64, bool)> = request.horizon.map(|n| (n, false)).into_iter().collect();
+    if let Some(limit) = cm.model.time_limit {
+        match asked.first_mut() {
+            Some(h) if h.0 == limit => h.1 = true,
+            _ => asked.push((limit, true)),
+        }
+    }
+    if asked.is_empty() {
+        return Ok(Vec::new());
+    }
+    let needed = FlatModel::bytes_needed(cm).saturating_add(horizon::bytes_needed(cm));
+    let built;
+    let model = match flat {
+        FlatOutcome::Solved { solution, .. } if ctx.fits(needed) => &solution.model,
+        FlatOutcome::Skipped if cm.check_limit(ctx).is_ok() && ctx.fits(needed) => {
+            built = FlatModel::build(cm, ctx)?;
+            &built
+        }
+        _ => {
+            return Ok(asked
+                .into_iter()
+                .map(|(steps, of_limit)| HorizonValue {
+                    steps,
+                    of_limit,
+                    outcome: HorizonOutcome::Refused { needed },
+                })
+                .collect())
+        }
+    };
+    asked
+        .into_iter()
+        .map(|(steps, of_limit)| {
+            let t = Instant::now();
+            let h = solve_horizon(model, steps, ctx)?;
+            Ok(HorizonValue {
+                steps,
+                of_limit,
+                outcome: HorizonOutcome::Solved {
+                    value: h.mean_value(model, start),
+                    half_width: h.half_width,
+                    secs: t.elapsed().as_secs_f64(),
+                },
+            })
+        })
+        .collect()
 }
