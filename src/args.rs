@@ -339,10 +339,15 @@ fn parse_steps(s: &str) -> Result<u64, String> {
 pub struct SolveArgs {
     #[command(flatten)]
     pub domain: DomainArgs,
-    /// Stop value iteration when the largest Bellman residual of a sweep is
-    /// at most this.
-    #[arg(long, default_value_t = 1e-9)]
-    pub tolerance: f64,
+    /// Certify every value to this half-width, relative or absolute: each
+    /// printed value comes with bounds that provably enclose it.
+    #[arg(long, value_name = "EPS", default_value_t = porl::numeric::SOLVE_PRECISION)]
+    pub precision: f64,
+    /// Expert option: stop value iteration when the largest Bellman
+    /// residual of a sweep is at most this, and print the values
+    /// uncertified (a small residual is not a small error).
+    #[arg(long, value_name = "TOL")]
+    pub tolerance: Option<f64>,
     /// Stop value iteration after this many sweeps (reported as not converged).
     #[arg(long, default_value_t = 100_000)]
     pub max_sweeps: usize,

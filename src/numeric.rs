@@ -15,6 +15,10 @@ pub const SAME: f64 = 1e-9;
 /// residual of one sweep.
 pub const SOLVE_TOLERANCE: f64 = 1e-9;
 
+/// The precision of certified values (`porl solve --precision`): a
+/// half-width of at most this, relative or absolute.
+pub const SOLVE_PRECISION: f64 = 1e-9;
+
 /// The default cap on value-iteration sweeps.
 pub const MAX_SWEEPS: usize = 100_000;
 

@@ -61,7 +61,14 @@ fn tidy_5_solves_and_its_policy_earns_its_value() {
             .trim()
             .to_string()
     };
-    let value: f64 = field("hierarchical value").parse().expect("a number");
+    // The certified value: `V ± half-width`.
+    let shown = field("hierarchical value");
+    let value: f64 = shown
+        .split_once(" ± ")
+        .unwrap_or_else(|| panic!("a certified value: {shown}"))
+        .0
+        .parse()
+        .expect("a number");
     let executed = field("executed policy");
     let words: Vec<&str> = executed.split_whitespace().collect();
     assert_eq!(words[0], "mean");

@@ -106,6 +106,7 @@ pub fn pipeline(cm: &Compiled, seed: u64) {
         tolerance: 1e-6,
         max_sweeps: 100,
         policy: true,
+        precision: Some(1e-6),
     };
 
     // decompose: exact, then sampled on a tiny budget.

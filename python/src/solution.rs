@@ -54,6 +54,9 @@ impl Solution {
                 return Err(PyValueError::new_err("tolerance must be a positive number"));
             }
             opts.tolerance = t;
+            // A residual is not an error bound: values to a tolerance are
+            // not certified, as `porl solve --tolerance` says.
+            opts.precision = None;
         }
         if let Some(m) = max_sweeps {
             if m == 0 {

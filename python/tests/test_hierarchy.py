@@ -47,10 +47,13 @@ def test_discovery_paths_agree_on_the_structure():
         porl.compile(DOMAINS / "maze_a.dom", discovery="guess")
 
 
-def printed(stdout: str, key: str) -> float:
-    m = re.search(rf"^{key}\s+(-?[0-9.]+)", stdout, re.M)
+def certified(stdout: str, key: str) -> tuple[float, float]:
+    """The value `porl solve` prints for `key` and how far from it the value
+    may be: its certified half-width plus half a unit of its last decimal."""
+    m = re.search(rf"^{key}\s+(-?[0-9]+)(\.[0-9]+)? ± ([0-9.e+-]+)", stdout, re.M)
     assert m, stdout
-    return float(m.group(1))
+    decimals = len(m.group(2) or ".") - 1
+    return float(m.group(1) + (m.group(2) or "")), float(m.group(3)) + 0.5 * 10.0**-decimals
 
 
 @pytest.mark.parametrize("name", ["taxi", "maze_a", "rooms_4", "doorkey"])
@@ -59,8 +62,9 @@ def test_solve_gives_porl_solves_values(name, porl_cli):
     flat = porl.solve(DOMAINS / f"{name}.dom", method="flat")
     hier = porl.solve(DOMAINS / f"{name}.dom")
     assert flat.method == "flat" and hier.method == "hierarchical"
-    assert f"{flat.start_value:.9f}" == f"{printed(out, 'flat optimum'):.9f}"
-    assert f"{hier.start_value:.9f}" == f"{printed(out, 'hierarchical value'):.9f}"
+    for value, key in [(flat.start_value, "flat optimum"), (hier.start_value, "hierarchical value")]:
+        shown, within = certified(out, key)
+        assert abs(value - shown) <= within, (key, value, shown, within)
 
 
 def test_values_and_actions_by_index_and_by_name():

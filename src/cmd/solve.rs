@@ -34,6 +34,25 @@ pub fn certified(value: f64, half_width: f64) -> String {
     format!("{value:.decimals$} ± {hw:.0e}")
 }
 
+/// A value as `solve` prints it: certified, with its half-width, where it
+/// has bounds; said so where they miss the precision or where there are
+/// none (`--tolerance`).
+fn shown(value: f64, bounds: Option<(f64, f64)>, met: bool) -> String {
+    match bounds {
+        // No policy reaches the goal surely: exactly −∞.
+        Some((lo, hi)) if lo == hi && lo.is_infinite() => format!("{lo}"),
+        Some((lo, hi)) => {
+            let text = certified(0.5 * (lo + hi), 0.5 * (hi - lo));
+            if met {
+                text
+            } else {
+                format!("{text} (the precision asked for was not reached)")
+            }
+        }
+        None => format!("{value:.9} (uncertified)"),
+    }
+}
+
 /// `x > 0` rounded up to one significant digit.
 fn round_up(x: f64) -> f64 {
     if x <= 0.0 {
@@ -61,8 +80,13 @@ impl Lines {
 }
 
 pub fn run(a: SolveArgs) -> Result<()> {
-    if !(a.tolerance > 0.0 && a.tolerance.is_finite()) {
-        return Err(CliError::option("tolerance", "a positive number", a.tolerance).into());
+    if let Some(t) = a.tolerance.filter(|t| !(*t > 0.0 && t.is_finite())) {
+        return Err(CliError::option("tolerance", "a positive number", t).into());
+    }
+    if !(a.precision >= 1e-15 && a.precision < 1.0) {
+        return Err(
+            CliError::option("precision", "a number from 1e-15 to below 1", a.precision).into(),
+        );
     }
     if a.max_sweeps == 0 {
         return Err(CliError::option("max-sweeps", "at least 1", a.max_sweeps).into());
@@ -76,9 +100,10 @@ pub fn run(a: SolveArgs) -> Result<()> {
     let ctx = super::context(&a.domain, &bar);
     let request = SolveRequest {
         options: SolveOptions {
-            tolerance: a.tolerance,
+            tolerance: a.tolerance.unwrap_or(porl::numeric::SOLVE_TOLERANCE),
             max_sweeps: a.max_sweeps,
             policy: true,
+            precision: a.tolerance.is_none().then_some(a.precision),
         },
         no_flat: a.no_flat,
         episodes: a.episodes,
@@ -94,22 +119,18 @@ pub fn run(a: SolveArgs) -> Result<()> {
         "start distribution",
         format!("uniform over {} states", r.start.len()),
     );
-    out.line(
-        "tolerance",
-        format!(
-            "{:e} (largest Bellman residual of a sweep), sweep cap {}",
-            a.tolerance, a.max_sweeps
-        ),
-    );
+    settings_line(&mut out, &a);
     match &r.flat {
         FlatOutcome::Solved {
             solution,
             value,
             secs,
+            bounds,
         } => {
-            flat_lines(&mut out, &cm, solution, *value, *secs);
+            let shown = shown(*value, *bounds, solution.certified);
+            flat_lines(&mut out, &cm, solution, shown, *secs);
             hierarchy_lines(&mut out, &cm, &r);
-            comparison_lines(&mut out, &r, solution, (*value, *secs));
+            comparison_lines(&mut out, &r, solution, (*value, *bounds, *secs));
         }
         FlatOutcome::Refused {
             states,
@@ -153,9 +174,30 @@ pub fn run(a: SolveArgs) -> Result<()> {
     super::emit(None, &out.0)
 }
 
+/// What the values are computed to: a certified precision, or the old
+/// residual tolerance (uncertified).
+fn settings_line(out: &mut Lines, a: &SolveArgs) {
+    match a.tolerance {
+        None => out.line(
+            "precision",
+            format!(
+                "{:e} (certified half-width, relative or absolute), sweep cap {}",
+                a.precision, a.max_sweeps
+            ),
+        ),
+        Some(t) => out.line(
+            "tolerance",
+            format!(
+                "{t:e} (largest Bellman residual of a sweep; values uncertified), sweep cap {}",
+                a.max_sweeps
+            ),
+        ),
+    }
+}
+
 /// The flat optimum and how value iteration found it.
-fn flat_lines(out: &mut Lines, cm: &porl::Compiled, fs: &FlatSolution, value: f64, wall: f64) {
-    out.line("flat optimum", format!("{value:.9}"));
+fn flat_lines(out: &mut Lines, cm: &porl::Compiled, fs: &FlatSolution, shown: String, wall: f64) {
+    out.line("flat optimum", shown);
     out.line(
         "  value iteration",
         format!(
@@ -206,7 +248,10 @@ fn hierarchy_lines(out: &mut Lines, cm: &porl::Compiled, r: &SolveReport) {
     let hs = &r.hierarchical;
     let h = &r.hierarchy;
     let (root_entries, sub_entries) = hs.policy.entries(cm.num_actions());
-    out.line("hierarchical value", format!("{:.9}", r.hierarchical_value));
+    out.line(
+        "hierarchical value",
+        shown(r.hierarchical_value, r.hierarchical_bounds, hs.certified),
+    );
     out.line(
         "  solves",
         format!(
@@ -249,9 +294,16 @@ fn comparison_lines(
     out: &mut Lines,
     r: &SolveReport,
     fs: &FlatSolution,
-    (flat_value, wall): (f64, f64),
+    (flat_value, flat_bounds, wall): (f64, Option<(f64, f64)>, f64),
 ) {
     let gap = flat_value - r.hierarchical_value;
+    let gap_text = match (flat_bounds, r.hierarchical_bounds) {
+        (Some(f), Some(h)) => {
+            let (lo, hi) = (f.0 - h.1, f.1 - h.0);
+            certified(0.5 * (lo + hi), 0.5 * (hi - lo))
+        }
+        _ => format!("{gap:.9} (uncertified)"),
+    };
     let pct = if flat_value != 0.0 {
         100.0 * gap / flat_value.abs()
     } else {
@@ -259,7 +311,7 @@ fn comparison_lines(
     };
     out.line(
         "gap",
-        format!("{gap:.9} ({gap:.3e}; {pct:.6}% of |flat optimum|; flat minus hierarchical)"),
+        format!("{gap_text} ({gap:.3e}; {pct:.6}% of |flat optimum|; flat minus hierarchical)"),
     );
     let total = r.hierarchy.stats.total_entries;
     out.line(

@@ -99,7 +99,11 @@ pub fn subtask_policies(
     ctx: &Context,
 ) -> Result<Vec<SubtaskPolicy>, Error> {
     let na = cm.num_actions();
-    let opts = SolveOptions::default();
+    // The models are estimates: their values are not certified.
+    let opts = SolveOptions {
+        precision: None,
+        ..SolveOptions::default()
+    };
     let pooled: Vec<SubtaskPolicy> = h
         .subtasks
         .iter()

@@ -10,7 +10,8 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::ssp::{solve, SolveOptions, Ssp, SspBuilder, GOAL};
+use super::solver::solve;
+use super::ssp::{SolveOptions, Ssp, SspBuilder, GOAL};
 use crate::context::Context;
 use crate::error::Error;
 use crate::model::{Compiled, Outcome, State};
@@ -154,6 +155,11 @@ pub struct FlatSolution {
     pub model: FlatModel,
     /// Value per position in `model.states`.
     pub value: Vec<f64>,
+    /// Certified bounds per position (the values without a precision), and
+    /// whether they meet the precision.
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    pub certified: bool,
     pub sweeps: usize,
     pub residual: f64,
     pub converged: bool,
@@ -196,6 +202,18 @@ impl FlatSolution {
             .sum()
     }
 
+    /// The mean of the bounds over a start distribution.
+    pub fn mean_bounds(&self, cm: &Compiled, start: &[(State, f64)]) -> (f64, f64) {
+        let of = |v: &[f64], s: State| match self.model.position(s) {
+            Some(k) => v[k],
+            None if cm.is_valid(s) && cm.is_terminal(s) => 0.0,
+            None => f64::NEG_INFINITY,
+        };
+        start.iter().fold((0.0, 0.0), |(lo, hi), &(s, p)| {
+            (lo + p * of(&self.lower, s), hi + p * of(&self.upper, s))
+        })
+    }
+
     /// `|S| × |A|` over the valid states, as the spec's Table 1 counts.
     pub fn entries(&self) -> u64 {
         self.model.valid * self.model.actions as u64
@@ -232,6 +250,9 @@ pub fn solve_flat(
     Ok(FlatSolution {
         model,
         value: sol.value,
+        lower: sol.lower,
+        upper: sol.upper,
+        certified: sol.certified,
         sweeps: sol.sweeps,
         residual: sol.residual,
         converged: sol.converged,

@@ -21,7 +21,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::policy::{HierarchicalPolicy, SubtaskPolicy};
-use super::ssp::{solve, SolveOptions, SspBuilder, GOAL};
+use super::solver::solve;
+use super::ssp::{SolveOptions, SspBuilder, GOAL};
 use crate::context::Context;
 use crate::decompose::Hierarchy;
 use crate::error::Error;
@@ -48,6 +49,26 @@ pub struct HierarchicalSolution {
     /// Seconds reading the model for the allowed actions, then solving.
     pub analyse_secs: f64,
     pub solve_secs: f64,
+    /// With a precision: the policy's values replaced by certified lower
+    /// and upper bounds (subtask bounds, and the root solved on each), so
+    /// `mean_value` of each bounds the hierarchical value (spec §9).
+    pub bounds: Option<Box<(HierarchicalPolicy, HierarchicalPolicy)>>,
+    /// Whether every solve's bounds met the precision.
+    pub certified: bool,
+}
+
+impl HierarchicalSolution {
+    /// Certified bounds of the hierarchical value at a start distribution.
+    pub fn mean_bounds(
+        &self,
+        cm: &Compiled,
+        h: &Hierarchy,
+        start: &[(State, f64)],
+    ) -> Option<(f64, f64)> {
+        self.bounds
+            .as_ref()
+            .map(|b| (b.0.mean_value(cm, h, start), b.1.mean_value(cm, h, start)))
+    }
 }
 
 /// Solve the hierarchy `h` of `cm`: every needed subtask, then the root,
@@ -79,6 +100,25 @@ pub fn solve_hierarchical(
         });
     }
     policy.root_q = root.q(&sol.value);
+    let mut certified = subtasks.certified && sol.certified;
+    let bounds = if opts.precision.is_some() {
+        let quiet = ctx.quiet();
+        let mut side = |bounds: &[Vec<f64>], lower: bool| {
+            let mut p = policy.clone();
+            for (st, b) in p.subtasks.iter_mut().zip(bounds) {
+                st.value.clone_from(b);
+            }
+            let r = solve(&root.ssp(cm, h, &p).finish(), &opts, &quiet);
+            certified &= r.certified && !r.diverged;
+            p.root_q = root.q(if lower { &r.lower } else { &r.upper });
+            p
+        };
+        let lo = side(&subtasks.lower, true);
+        let hi = side(&subtasks.upper, false);
+        Some(Box::new((lo, hi)))
+    } else {
+        None
+    };
     let (allowed_slots, barred_slots, varying_slots) = rm.counts();
     Ok(HierarchicalSolution {
         policy,
@@ -92,15 +132,32 @@ pub fn solve_hierarchical(
         varying_slots,
         analyse_secs,
         solve_secs: t1.elapsed().as_secs_f64(),
+        bounds,
+        certified,
     })
 }
 
 /// Every needed subtask solved, and how their solves went together.
 struct Subtasks {
     policies: Vec<SubtaskPolicy>,
+    /// Each subtask's certified bounds (its values without a precision).
+    lower: Vec<Vec<f64>>,
+    upper: Vec<Vec<f64>>,
     sweeps: usize,
     residual: f64,
     converged: bool,
+    certified: bool,
+}
+
+/// One subtask solved: its policy, bounds, and how the solve went.
+struct Solved {
+    policy: SubtaskPolicy,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    sweeps: usize,
+    residual: f64,
+    converged: bool,
+    certified: bool,
 }
 
 /// Solve every subtask of `rm` on its region MDP, in parallel.
@@ -111,7 +168,7 @@ fn solve_subtasks(
     opts: &SolveOptions,
     ctx: &Context,
 ) -> Subtasks {
-    let solved: Vec<(SubtaskPolicy, usize, f64, bool)> = rm
+    let solved: Vec<Solved> = rm
         .keys
         .par_iter()
         .enumerate()
@@ -119,15 +176,21 @@ fn solve_subtasks(
         .collect();
     let mut out = Subtasks {
         policies: Vec::with_capacity(solved.len()),
+        lower: Vec::with_capacity(solved.len()),
+        upper: Vec::with_capacity(solved.len()),
         sweeps: 0,
         residual: 0.0,
         converged: true,
+        certified: true,
     };
-    for (st, sweeps, residual, converged) in solved {
-        out.sweeps += sweeps;
-        out.residual = out.residual.max(residual);
-        out.converged &= converged;
-        out.policies.push(st);
+    for t in solved {
+        out.sweeps += t.sweeps;
+        out.residual = out.residual.max(t.residual);
+        out.converged &= t.converged;
+        out.certified &= t.certified;
+        out.policies.push(t.policy);
+        out.lower.push(t.lower);
+        out.upper.push(t.upper);
     }
     out
 }
@@ -140,7 +203,7 @@ fn solve_subtask(
     (t, (a, i, target)): (usize, (usize, usize, Value)),
     opts: &SolveOptions,
     ctx: &Context,
-) -> (SubtaskPolicy, usize, f64, bool) {
+) -> Solved {
     let region = h.abstract_states[a].regions[i];
     let values = h.projections[i].regions[region].values.clone();
     let index = |v: Value| values.binary_search(&v).ok();
@@ -167,8 +230,11 @@ fn solve_subtask(
     let sol = solve(&b.finish(), opts, &ctx.quiet());
     let mut value = sol.value;
     let mut policy = sol.policy;
+    let (mut lower, mut upper) = (sol.lower, sol.upper);
     if let Some(k) = index(target) {
         value[k] = 0.0;
+        lower[k] = 0.0;
+        upper[k] = 0.0;
         policy[k] = None;
     }
     let st = SubtaskPolicy {
@@ -180,7 +246,15 @@ fn solve_subtask(
         value,
         policy,
     };
-    (st, sol.sweeps, sol.residual, sol.converged && !sol.diverged)
+    Solved {
+        policy: st,
+        lower,
+        upper,
+        sweeps: sol.sweeps,
+        residual: sol.residual,
+        converged: sol.converged && !sol.diverged,
+        certified: sol.certified,
+    }
 }
 
 /// The exit action of one multi-tasking action, from its joint state: its

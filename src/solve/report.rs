@@ -68,6 +68,8 @@ pub enum FlatOutcome {
         solution: Box<FlatSolution>,
         value: f64,
         secs: f64,
+        /// Certified bounds of `value` (with a precision).
+        bounds: Option<(f64, f64)>,
     },
 }
 
@@ -111,6 +113,8 @@ pub struct SolveReport {
     pub hierarchical: HierarchicalSolution,
     /// The hierarchical value at the start distribution.
     pub hierarchical_value: f64,
+    /// Its certified bounds (with a precision).
+    pub hierarchical_bounds: Option<(f64, f64)>,
     /// Seconds of the decomposition and of the hierarchical solve.
     pub decompose_secs: f64,
     pub hierarchical_secs: f64,
@@ -160,6 +164,7 @@ pub fn solve_report(
         });
     }
     let hierarchical_value = hs.policy.mean_value(cm, &hierarchy, &start);
+    let hierarchical_bounds = hs.mean_bounds(cm, &hierarchy, &start);
     let flat = flat_outcome(cm, request, &opts, &start, ctx)?;
     let horizons = horizon_values(cm, request, &flat, &start, ctx)?;
     let episodes = request.episodes.unwrap_or(match flat {
@@ -193,6 +198,7 @@ pub fn solve_report(
         hierarchy,
         hierarchical: hs,
         hierarchical_value,
+        hierarchical_bounds,
         decompose_secs,
         hierarchical_secs,
         flat,
@@ -232,10 +238,12 @@ fn flat_outcome(
         });
     }
     let value = fs.mean_value(cm, start);
+    let bounds = opts.precision.map(|_| fs.mean_bounds(cm, start));
     Ok(FlatOutcome::Solved {
         solution: Box::new(fs),
         value,
         secs: t.elapsed().as_secs_f64(),
+        bounds,
     })
 }
 

@@ -40,9 +40,7 @@
 
 use std::collections::HashMap;
 
-use crate::context::Context;
-use crate::numeric::{MAX_SWEEPS, SOLVE_TOLERANCE};
-use crate::progress::sweeps_estimate;
+use crate::numeric::{MAX_SWEEPS, SOLVE_PRECISION, SOLVE_TOLERANCE};
 
 /// The goal, as a successor.
 pub const GOAL: u32 = u32::MAX;
@@ -166,7 +164,7 @@ impl Ssp {
 
     /// The best Q-value at `s` under `value`, `−∞` with no action.
     #[inline]
-    fn best(&self, s: usize, value: &[f64]) -> f64 {
+    pub(super) fn best(&self, s: usize, value: &[f64]) -> f64 {
         let mut best = f64::NEG_INFINITY;
         for a in self.actions(s) {
             let q = a.q(value);
@@ -343,6 +341,10 @@ pub struct SolveOptions {
     pub max_sweeps: usize,
     /// Also extract a proper greedy policy.
     pub policy: bool,
+    /// Certify every value to this precision, relative or absolute (a
+    /// half-width of at most `precision × max(1, |value|)`); `None`: the
+    /// values are not certified.
+    pub precision: Option<f64>,
 }
 
 impl Default for SolveOptions {
@@ -351,6 +353,7 @@ impl Default for SolveOptions {
             tolerance: SOLVE_TOLERANCE,
             max_sweeps: MAX_SWEEPS,
             policy: true,
+            precision: Some(SOLVE_PRECISION),
         }
     }
 }
@@ -374,6 +377,12 @@ pub struct SspSolution {
     pub diverged: bool,
     /// States from which no policy reaches the goal with probability 1.
     pub doomed: usize,
+    /// Bounds that enclose every state's value where `certified` (−∞ where
+    /// the value is). Without certification they are the values.
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// Whether the bounds are certified and meet the precision asked for.
+    pub certified: bool,
 }
 
 /// The attractor of the goal through the actions `usable(s, action)`: a
@@ -445,94 +454,11 @@ pub fn almost_sure(ssp: &Ssp) -> Vec<bool> {
 
 /// Whether some action with a positive reward has a successor other than
 /// the goal: only then can the values grow without bound.
-fn positive_cycle_possible(ssp: &Ssp) -> bool {
+pub(super) fn positive_cycle_possible(ssp: &Ssp) -> bool {
     (0..ssp.len()).any(|s| {
         ssp.actions(s)
             .any(|a| a.reward > 0.0 && a.next.iter().any(|&t| t != GOAL))
     })
-}
-
-/// Solve `ssp`: values, optionally a proper greedy policy, and how the
-/// iteration went, telling the context's progress of every sweep in a
-/// phase whose total is the estimate of [`sweeps_estimate`], revised after
-/// every sweep.
-pub fn solve(ssp: &Ssp, opts: &SolveOptions, ctx: &Context) -> SspSolution {
-    let progress = ctx.progress();
-    let n = ssp.len();
-    let ok = almost_sure(ssp);
-    let doomed = ok.iter().filter(|&&k| !k).count();
-    let mut value: Vec<f64> = ok
-        .iter()
-        .map(|&k| if k { 0.0 } else { f64::NEG_INFINITY })
-        .collect();
-    let live: Vec<u32> = (0..n as u32).filter(|&s| ok[s as usize]).collect();
-    let watch = positive_cycle_possible(ssp);
-    let mut sweeps = 0;
-    let mut residual = 0.0f64;
-    let mut converged = live.is_empty();
-    let mut diverged = false;
-    // The residual and the largest value at the start of the window.
-    let mut window = (f64::INFINITY, f64::NEG_INFINITY);
-    progress.phase("value iteration", opts.max_sweeps as u64);
-    // The largest residual so far and its sweep: from 0 the residual first
-    // grows as values spread, then shrinks geometrically.
-    let mut peak = (0usize, f64::NAN);
-    while !converged && sweeps < opts.max_sweeps {
-        residual = 0.0;
-        let forward = sweeps.is_multiple_of(2);
-        for idx in 0..live.len() {
-            let s = if forward {
-                live[idx]
-            } else {
-                live[live.len() - 1 - idx]
-            } as usize;
-            // An action with a successor outside `ok` is worth −∞ there,
-            // so the plain maximum already leaves it out.
-            let best = ssp.best(s, &value);
-            let d = (best - value[s]).abs();
-            if d > residual || d.is_nan() {
-                residual = d;
-            }
-            value[s] = best;
-        }
-        sweeps += 1;
-        converged = residual <= opts.tolerance;
-        if peak.1.is_nan() || residual > peak.1 {
-            peak = (sweeps, residual);
-        }
-        let since = sweeps - peak.0;
-        let left = sweeps_estimate(since + 1, peak.1, residual, opts.tolerance, opts.max_sweeps);
-        progress.estimate((peak.0 + left - 1).min(opts.max_sweeps) as u64);
-        progress.advance(1);
-        if watch && !converged && sweeps.is_multiple_of(DIVERGENCE_WINDOW) {
-            let top = live
-                .iter()
-                .map(|&s| value[s as usize])
-                .fold(f64::NEG_INFINITY, f64::max);
-            // A contraction shrinks the residual; a positive cycle keeps it
-            // (at least the cycle's gain per sweep) while the values climb.
-            let grew = top - window.1 >= 0.5 * residual * DIVERGENCE_WINDOW as f64;
-            if residual >= (1.0 - 1e-6) * window.0 && grew || !top.is_finite() {
-                diverged = true;
-                break;
-            }
-            window = (residual, top);
-        }
-    }
-    let policy = if opts.policy && !diverged {
-        proper_policy(ssp, &ok, &value, opts.tolerance)
-    } else {
-        vec![None; n]
-    };
-    SspSolution {
-        value,
-        policy,
-        sweeps,
-        residual,
-        converged,
-        diverged,
-        doomed,
-    }
 }
 
 /// A proper greedy policy under `value`: the plain greedy policy (first
@@ -540,9 +466,8 @@ pub fn solve(ssp: &Ssp, opts: &SolveOptions, ctx: &Context) -> SspSolution {
 /// actions along an attractor order, widening the slack until every live
 /// state is covered (at infinite slack this is the almost-sure attractor
 /// itself, which covers them).
-fn proper_policy(ssp: &Ssp, ok: &[bool], value: &[f64], tol: f64) -> Vec<Option<usize>> {
+pub(super) fn proper_policy(ssp: &Ssp, ok: &[bool], value: &[f64], tol: f64) -> Vec<Option<u32>> {
     let n = ssp.len();
-    let label_at = |s: usize, k: u32| ssp.actions(s).nth(k as usize).map(|a| a.label);
     let greedy: Vec<Option<u32>> = (0..n)
         .map(|s| {
             if !ok[s] {
@@ -564,9 +489,7 @@ fn proper_policy(ssp: &Ssp, ok: &[bool], value: &[f64], tol: f64) -> Vec<Option<
     let (reached, _) = attractor(ssp, |s, k, _| greedy[s] == Some(k as u32));
     let live = |s: usize| ok[s];
     if (0..n).all(|s| !live(s) || reached[s]) {
-        return (0..n)
-            .map(|s| greedy[s].and_then(|k| label_at(s, k)))
-            .collect();
+        return greedy;
     }
     let scale = value
         .iter()
@@ -580,15 +503,7 @@ fn proper_policy(ssp: &Ssp, ok: &[bool], value: &[f64], tol: f64) -> Vec<Option<
         if (0..n).all(|s| !live(s) || joined[s]) || !slack.is_finite() {
             // Every near-greedy action is within `slack` of the optimum;
             // `via` is one that also makes progress towards the goal.
-            return (0..n)
-                .map(|s| {
-                    if ok[s] {
-                        via[s].and_then(|k| label_at(s, k))
-                    } else {
-                        None
-                    }
-                })
-                .collect();
+            return (0..n).map(|s| if ok[s] { via[s] } else { None }).collect();
         }
         slack = if slack > scale * 1e6 {
             f64::INFINITY
@@ -602,154 +517,18 @@ fn proper_policy(ssp: &Ssp, ok: &[bool], value: &[f64], tol: f64) -> Vec<Option<
 mod tests {
     use super::*;
 
-    /// `(label, reward, [(p, next or None)])`.
-    type Act = (usize, f64, Vec<(f64, Option<u32>)>);
-
-    /// A problem from its actions, state by state.
-    fn ssp(states: Vec<Vec<Act>>) -> Ssp {
-        let mut b = SspBuilder::new();
-        for acts in states {
-            b.state();
-            for (label, reward, outs) in acts {
-                b.action(
-                    label,
-                    reward,
-                    outs.into_iter().map(|(p, t)| (p, t.unwrap_or(GOAL))),
-                );
-            }
-        }
-        b.finish()
-    }
-
-    fn exact(tol: f64, max_sweeps: usize) -> SolveOptions {
-        SolveOptions {
-            tolerance: tol,
-            max_sweeps,
-            policy: true,
-        }
-    }
-
-    #[test]
-    fn chain_with_slip() {
-        // 0 -> 1 -> goal, each step succeeds with 0.8 and stays otherwise.
-        let p = ssp(vec![
-            vec![(0, -1.0, vec![(0.8, Some(1)), (0.2, Some(0))])],
-            vec![(0, -1.0, vec![(0.8, None), (0.2, Some(1))])],
-        ]);
-        let sol = solve(&p, &exact(1e-12, 10_000), &Context::default());
-        assert!(sol.converged && !sol.diverged);
-        assert!((sol.value[1] + 1.25).abs() < 1e-10);
-        assert!((sol.value[0] + 2.5).abs() < 1e-10);
-        assert_eq!(sol.policy, vec![Some(0), Some(0)]);
-        // Both states share one pattern: reward -1, probabilities (0.8, 0.2).
-        assert_eq!(p.patterns(), 1);
-    }
-
-    #[test]
-    fn trap_and_risky_states_are_minus_infinity() {
-        // 0: a gamble into the trap 2, or a safe action to the goal (-5).
-        // 1: only the gamble. 2: a trap that loops forever.
-        let p = ssp(vec![
-            vec![
-                (0, -1.0, vec![(0.5, None), (0.5, Some(2))]),
-                (1, -5.0, vec![(1.0, None)]),
-            ],
-            vec![(0, -1.0, vec![(0.5, None), (0.5, Some(2))])],
-            vec![(0, -1.0, vec![(1.0, Some(2))])],
-        ]);
-        assert_eq!(almost_sure(&p), vec![true, false, false]);
-        let sol = solve(&p, &exact(1e-12, 1000), &Context::default());
-        assert_eq!(sol.value[0], -5.0);
-        assert_eq!(sol.policy[0], Some(1));
-        assert_eq!(sol.value[1], f64::NEG_INFINITY);
-        assert_eq!(sol.value[2], f64::NEG_INFINITY);
-        assert_eq!(sol.policy[1], None);
-        assert_eq!(sol.doomed, 2);
-    }
-
-    #[test]
-    fn zero_reward_loop_does_not_trap_the_policy() {
-        // A free self-loop ties with a free step to the goal.
-        let p = ssp(vec![vec![
-            (7, 0.0, vec![(1.0, Some(0))]),
-            (8, 0.0, vec![(1.0, None)]),
-        ]]);
-        let sol = solve(&p, &exact(1e-12, 100), &Context::default());
-        assert_eq!(sol.value[0], 0.0);
-        assert_eq!(sol.policy[0], Some(8));
-    }
-
     #[test]
     fn labels_are_kept_only_when_needed() {
-        let plain = ssp(vec![vec![
-            (0, -1.0, vec![(1.0, None)]),
-            (1, -2.0, vec![(1.0, None)]),
-        ]]);
+        let mut b = SspBuilder::new();
+        b.state();
+        b.action(0, -1.0, [(1.0, GOAL)]);
+        b.action(1, -2.0, [(1.0, GOAL)]);
+        let plain = b.finish();
         assert!(plain.label.is_empty());
-        let labelled = ssp(vec![vec![(3, -1.0, vec![(1.0, None)])]]);
+        let mut b = SspBuilder::new();
+        b.state();
+        b.action(3, -1.0, [(1.0, GOAL)]);
+        let labelled = b.finish();
         assert_eq!(labelled.actions(0).next().unwrap().label, 3);
-    }
-
-    #[test]
-    fn positive_cycle_is_detected_as_divergence() {
-        // A reward of 1 for staying, or a free step to the goal: the value
-        // is +∞, and the solve says so long before the sweep cap.
-        let p = ssp(vec![
-            vec![(0, 1.0, vec![(1.0, Some(1))]), (1, 0.0, vec![(1.0, None)])],
-            vec![(0, 1.0, vec![(1.0, Some(0))]), (1, 0.0, vec![(1.0, None)])],
-        ]);
-        let sol = solve(&p, &exact(1e-9, 1_000_000), &Context::default());
-        assert!(sol.diverged && !sol.converged);
-        assert!(sol.sweeps <= 4 * DIVERGENCE_WINDOW, "{} sweeps", sol.sweeps);
-    }
-
-    #[test]
-    fn a_positive_reward_into_the_goal_still_converges() {
-        // +10 on success (which ends), -1 on a slip back.
-        let p = ssp(vec![vec![(
-            0,
-            0.9 * 10.0 - 0.1,
-            vec![(0.9, None), (0.1, Some(0))],
-        )]]);
-        let sol = solve(&p, &exact(1e-12, 100_000), &Context::default());
-        assert!(sol.converged && !sol.diverged);
-        // v = 8.9 + 0.1 v.
-        assert!((sol.value[0] - 8.9 / 0.9).abs() < 1e-9);
-    }
-
-    #[test]
-    fn no_sweep_is_not_converged() {
-        let p = ssp(vec![vec![(0, -1.0, vec![(1.0, None)])]]);
-        let sol = solve(&p, &exact(1e-9, 0), &Context::default());
-        assert!(!sol.converged);
-        assert_eq!(sol.sweeps, 0);
-    }
-
-    #[test]
-    fn appended_parts_equal_one_build() {
-        let states = || {
-            vec![
-                vec![(0, -1.0, vec![(0.8, Some(1)), (0.2, Some(0))])],
-                vec![(0, -1.0, vec![(0.8, Some(2)), (0.2, Some(1))])],
-                vec![(0, -1.0, vec![(0.8, None), (0.2, Some(2))])],
-            ]
-        };
-        let whole = ssp(states());
-        let mut parts = SspBuilder::new();
-        for (k, acts) in states().into_iter().enumerate() {
-            let mut b = SspBuilder::new();
-            b.state();
-            for (label, reward, outs) in acts {
-                b.action(
-                    label,
-                    reward,
-                    outs.into_iter().map(|(p, t)| (p, t.unwrap_or(GOAL))),
-                );
-            }
-            assert_eq!(parts.len(), k);
-            parts.append(b);
-        }
-        let joined = parts.finish();
-        assert_eq!(joined, whole);
     }
 }
