@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Build a porl export with Storm (stormpy) and print what it finds, as JSON.
 
-    storm_check.py KIND FILE [KIND FILE ...]     KIND: prism (FILE.nm) or drn
+    storm_check.py KIND FILE [KIND FILE ...]     KIND: prism (FILE.nm), drn, or
+                                                 prism-steps:K (FILE.nm, Rmin=? [C<=K])
 
 Prints one JSON object a line, one per file, in order: the states, choices and initial states of the model
 Storm built, and `value`, porl's optimum as Storm computes it: minus the mean
@@ -32,6 +33,13 @@ def check(kind, path):
     if kind == "prism":
         program = stormpy.parse_prism_program(path)
         props = stormpy.parse_properties('Rmin=? [F "done"]', program)
+        model = stormpy.build_model(program, props)
+    elif kind.startswith("prism-steps:"):
+        # The cost within K steps: Rmin=? [C<=K], Storm's step-bounded
+        # iteration.
+        steps = int(kind.split(":", 1)[1])
+        program = stormpy.parse_prism_program(path)
+        props = stormpy.parse_properties(f"Rmin=? [C<={steps}]", program)
         model = stormpy.build_model(program, props)
     elif kind == "drn":
         props = stormpy.parse_properties('Rmin=? [F "done"]')

@@ -275,3 +275,41 @@ fn numpy_reads_the_npz_export_as_the_json() {
         eprint!("{name}: {}", String::from_utf8_lossy(&out.stdout));
     }
 }
+
+/// The optimum within FrozenLake 8x8's limit of 200 steps (`porl solve`'s
+/// backward induction) is Storm's `Rmin=? [C<=201]` of the PRISM export's
+/// cost, negated: the export pays a goal's reward on the goal state's step
+/// to the sink, one step after the step that reached it. That is the same
+/// figure only where no step has a reward of its own; in taxi and doorkey,
+/// whose steps cost, the 201st step's cost would count too, so they are not
+/// compared this way.
+#[test]
+fn storm_agrees_on_the_optimum_within_the_limit() {
+    let Some(py) = python("storm_agrees_on_the_optimum_within_the_limit") else {
+        return;
+    };
+    let cm = common::load_with("frozenlake8x8", &[]);
+    let steps = cm.model.time_limit.expect("a limit");
+    assert_eq!(cm.model.step_reward, 0.0);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let prism = dir.path().join("frozenlake8x8.nm");
+    let mut f = std::fs::File::create(&prism).expect("temp file");
+    porl::export::write_prism(&cm, &mut f).expect("PRISM export");
+    drop(f);
+    let request = porl::solve::SolveRequest::default();
+    let r = porl::solve(&cm, &request, &ctx()).expect("solves");
+    let Some(porl::solve::HorizonValue {
+        outcome: porl::solve::HorizonOutcome::Solved { value, .. },
+        ..
+    }) = r.horizons.first()
+    else {
+        panic!("the optimum within the limit is solved");
+    };
+    let kind = format!("prism-steps:{}", steps + 1);
+    let s = &storm(&py, &[(kind.as_str(), prism)])[0];
+    assert!(
+        (value - s.value).abs() <= 1e-9,
+        "within {steps} steps: porl {value}, Storm {}",
+        s.value
+    );
+}
