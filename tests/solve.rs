@@ -363,11 +363,11 @@ fn solve_command_prints_both_values_and_writes_the_policy() {
         .success();
     let text = String::from_utf8(bin.get_output().stdout.clone()).unwrap();
     assert!(
-        text.contains("flat optimum          -8.600000000"),
+        text.contains("flat optimum          -8.60000000 ± 2e-9"),
         "{text}"
     );
     assert!(
-        text.contains("hierarchical value    -8.600000000"),
+        text.contains("hierarchical value    -8.600000000 ± 1e-9"),
         "{text}"
     );
     assert!(text.contains("table entries       400"), "{text}");
