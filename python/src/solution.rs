@@ -7,10 +7,10 @@ use std::sync::Arc;
 use numpy::{PyArray1, PyReadonlyArray1};
 use porl::decompose::{Choice, Hierarchy};
 use porl::model::{Compiled, State};
-use porl::Context;
 use porl::solve::flat::FlatSolution;
 use porl::solve::policy::{Pick, Runner};
 use porl::solve::{HierarchicalPolicy, SolveOptions};
+use porl::Context;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
