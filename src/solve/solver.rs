@@ -200,7 +200,17 @@ pub(super) fn certify(
     ctx: &Context,
 ) {
     let ssp = it.ssp;
-    if let Some(class) = zero_reward_components(ssp, ok) {
+    // The component search holds about 64 bytes a state (candidate
+    // actions, Tarjan's arrays, the classes) besides the successors; where
+    // that does not fit, the bounds are searched without it (and may miss
+    // the precision, which is then said).
+    let fits = ctx.fits((ssp.len() as u128).saturating_mul(64));
+    let components = if fits {
+        zero_reward_components(ssp, ok)
+    } else {
+        None
+    };
+    if let Some(class) = components {
         let (q, members) = quotient(ssp, ok, &class);
         let opts = SolveOptions {
             tolerance,
