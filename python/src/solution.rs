@@ -7,10 +7,10 @@ use std::sync::Arc;
 use numpy::{PyArray1, PyReadonlyArray1};
 use porl::decompose::{Choice, Hierarchy};
 use porl::model::{Compiled, State};
-use porl::Context;
 use porl::solve::flat::FlatSolution;
 use porl::solve::policy::{Pick, Runner};
 use porl::solve::{HierarchicalPolicy, SolveOptions};
+use porl::Context;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -54,6 +54,9 @@ impl Solution {
                 return Err(PyValueError::new_err("tolerance must be a positive number"));
             }
             opts.tolerance = t;
+            // A residual is not an error bound: values to a tolerance are
+            // not certified, as `porl solve --tolerance` says.
+            opts.precision = None;
         }
         if let Some(m) = max_sweeps {
             if m == 0 {

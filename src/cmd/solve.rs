@@ -4,13 +4,70 @@
 //! computes the report ([`porl::solve`]); this module renders it.
 
 use miette::Result;
-use porl::solve::{FlatOutcome, FlatSolution, SolveOptions, SolveReport, SolveRequest};
+use porl::solve::{
+    FlatOutcome, FlatSolution, HorizonOutcome, SolveOptions, SolveReport, SolveRequest,
+};
 
 use crate::args::SolveArgs;
 use crate::cmd::error::CliError;
 
 fn secs(s: f64) -> String {
     format!("{s:.3} s")
+}
+
+/// `value ± half-width` with only the decimals the half-width guarantees
+/// (at most nine): the last printed decimal's unit is at least the
+/// half-width, which is rounded up to one significant digit.
+pub fn certified(value: f64, half_width: f64) -> String {
+    if !(half_width.is_finite() && value.is_finite()) {
+        return format!("{value} (no certified bound)");
+    }
+    let hw = round_up(half_width);
+    let decimals = if hw > 0.0 {
+        (-hw.log10()).floor().clamp(0.0, 9.0) as usize
+    } else {
+        9
+    };
+    if hw == 0.0 {
+        return format!("{value:.decimals$} ± 0");
+    }
+    format!("{value:.decimals$} ± {hw:.0e}")
+}
+
+/// A value as `solve` prints it: certified, with its half-width, where it
+/// has bounds; said so where they miss the precision or where there are
+/// none (`--tolerance`).
+fn shown(value: f64, bounds: Option<(f64, f64)>, met: bool) -> String {
+    match bounds {
+        // No policy reaches the goal surely: exactly −∞.
+        Some((lo, hi)) if lo == hi && lo.is_infinite() => format!("{lo}"),
+        Some((lo, hi)) => {
+            let text = certified(0.5 * (lo + hi), 0.5 * (hi - lo));
+            if met {
+                text
+            } else {
+                format!("{text} (the precision asked for was not reached)")
+            }
+        }
+        None => format!("{value:.9} (uncertified)"),
+    }
+}
+
+/// `x > 0` rounded up to one significant digit.
+fn round_up(x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let e = x.log10().floor();
+    let unit = 10f64.powf(e);
+    let digit = (x / unit).ceil();
+    // `digit` is 1..=10; 10 units is the next power of ten.
+    let r = digit * unit;
+    if r < x {
+        (digit + 1.0) * unit
+    } else {
+        r
+    }
 }
 
 /// The report's lines, `key   value`.
@@ -23,8 +80,13 @@ impl Lines {
 }
 
 pub fn run(a: SolveArgs) -> Result<()> {
-    if !(a.tolerance > 0.0 && a.tolerance.is_finite()) {
-        return Err(CliError::option("tolerance", "a positive number", a.tolerance).into());
+    if let Some(t) = a.tolerance.filter(|t| !(*t > 0.0 && t.is_finite())) {
+        return Err(CliError::option("tolerance", "a positive number", t).into());
+    }
+    if !(a.precision >= 1e-15 && a.precision < 1.0) {
+        return Err(
+            CliError::option("precision", "a number from 1e-15 to below 1", a.precision).into(),
+        );
     }
     if a.max_sweeps == 0 {
         return Err(CliError::option("max-sweeps", "at least 1", a.max_sweeps).into());
@@ -38,14 +100,16 @@ pub fn run(a: SolveArgs) -> Result<()> {
     let ctx = super::context(&a.domain, &bar);
     let request = SolveRequest {
         options: SolveOptions {
-            tolerance: a.tolerance,
+            tolerance: a.tolerance.unwrap_or(porl::numeric::SOLVE_TOLERANCE),
             max_sweeps: a.max_sweeps,
             policy: true,
+            precision: a.tolerance.is_none().then_some(a.precision),
         },
         no_flat: a.no_flat,
         episodes: a.episodes,
         episode_cap: a.episode_cap,
         seed: a.seed,
+        horizon: a.horizon,
     };
     let r = porl::solve(&cm, &request, &ctx)?;
     drop(bar);
@@ -55,22 +119,18 @@ pub fn run(a: SolveArgs) -> Result<()> {
         "start distribution",
         format!("uniform over {} states", r.start.len()),
     );
-    out.line(
-        "tolerance",
-        format!(
-            "{:e} (largest Bellman residual of a sweep), sweep cap {}",
-            a.tolerance, a.max_sweeps
-        ),
-    );
+    settings_line(&mut out, &a);
     match &r.flat {
         FlatOutcome::Solved {
             solution,
             value,
             secs,
+            bounds,
         } => {
-            flat_lines(&mut out, &cm, solution, *value, *secs);
+            let shown = shown(*value, *bounds, solution.certified);
+            flat_lines(&mut out, &cm, solution, shown, *secs);
             hierarchy_lines(&mut out, &cm, &r);
-            comparison_lines(&mut out, &r, solution, (*value, *secs));
+            comparison_lines(&mut out, &r, solution, (*value, *bounds, *secs));
         }
         FlatOutcome::Refused {
             states,
@@ -91,6 +151,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
         }
         FlatOutcome::Skipped => hierarchy_lines(&mut out, &cm, &r),
     }
+    horizon_lines(&mut out, &r);
     if let Some(e) = &r.executed {
         let x = &e.returns;
         out.line(
@@ -113,9 +174,30 @@ pub fn run(a: SolveArgs) -> Result<()> {
     super::emit(None, &out.0)
 }
 
+/// What the values are computed to: a certified precision, or the old
+/// residual tolerance (uncertified).
+fn settings_line(out: &mut Lines, a: &SolveArgs) {
+    match a.tolerance {
+        None => out.line(
+            "precision",
+            format!(
+                "{:e} (certified half-width, relative or absolute), sweep cap {}",
+                a.precision, a.max_sweeps
+            ),
+        ),
+        Some(t) => out.line(
+            "tolerance",
+            format!(
+                "{t:e} (largest Bellman residual of a sweep; values uncertified), sweep cap {}",
+                a.max_sweeps
+            ),
+        ),
+    }
+}
+
 /// The flat optimum and how value iteration found it.
-fn flat_lines(out: &mut Lines, cm: &porl::Compiled, fs: &FlatSolution, value: f64, wall: f64) {
-    out.line("flat optimum", format!("{value:.9}"));
+fn flat_lines(out: &mut Lines, cm: &porl::Compiled, fs: &FlatSolution, shown: String, wall: f64) {
+    out.line("flat optimum", shown);
     out.line(
         "  value iteration",
         format!(
@@ -166,7 +248,10 @@ fn hierarchy_lines(out: &mut Lines, cm: &porl::Compiled, r: &SolveReport) {
     let hs = &r.hierarchical;
     let h = &r.hierarchy;
     let (root_entries, sub_entries) = hs.policy.entries(cm.num_actions());
-    out.line("hierarchical value", format!("{:.9}", r.hierarchical_value));
+    out.line(
+        "hierarchical value",
+        shown(r.hierarchical_value, r.hierarchical_bounds, hs.certified),
+    );
     out.line(
         "  solves",
         format!(
@@ -209,9 +294,16 @@ fn comparison_lines(
     out: &mut Lines,
     r: &SolveReport,
     fs: &FlatSolution,
-    (flat_value, wall): (f64, f64),
+    (flat_value, flat_bounds, wall): (f64, Option<(f64, f64)>, f64),
 ) {
     let gap = flat_value - r.hierarchical_value;
+    let gap_text = match (flat_bounds, r.hierarchical_bounds) {
+        (Some(f), Some(h)) => {
+            let (lo, hi) = (f.0 - h.1, f.1 - h.0);
+            certified(0.5 * (lo + hi), 0.5 * (hi - lo))
+        }
+        _ => format!("{gap:.9} (uncertified)"),
+    };
     let pct = if flat_value != 0.0 {
         100.0 * gap / flat_value.abs()
     } else {
@@ -219,7 +311,7 @@ fn comparison_lines(
     };
     out.line(
         "gap",
-        format!("{gap:.9} ({gap:.3e}; {pct:.6}% of |flat optimum|; flat minus hierarchical)"),
+        format!("{gap_text} ({gap:.3e}; {pct:.6}% of |flat optimum|; flat minus hierarchical)"),
     );
     let total = r.hierarchy.stats.total_entries;
     out.line(
@@ -240,4 +332,32 @@ fn comparison_lines(
             wall / (hier + r.decompose_secs).max(1e-9)
         ),
     );
+}
+
+/// The optimum within `--horizon` steps and within the domain's limit.
+fn horizon_lines(out: &mut Lines, r: &SolveReport) {
+    for h in &r.horizons {
+        let key = if h.of_limit {
+            format!("within the limit of {} steps", h.steps)
+        } else {
+            format!("within {} steps", h.steps)
+        };
+        let text = match &h.outcome {
+            HorizonOutcome::Solved {
+                value,
+                half_width,
+                secs: t,
+            } => format!(
+                "{} (backward induction over the flat model, {})",
+                certified(*value, *half_width),
+                secs(*t)
+            ),
+            HorizonOutcome::Refused { needed } => format!(
+                "not computed: the flat model and its value vectors would need {}; the executed \
+                 policy's mean return under the cap is the figure",
+                porl::error::bytes(*needed)
+            ),
+        };
+        out.0.push_str(&format!("{key}: {text}\n"));
+    }
 }

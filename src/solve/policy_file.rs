@@ -272,8 +272,8 @@ impl HierarchicalPolicy {
             domain: f.domain.clone(),
             why,
         };
+        same_names(cm, &f).map_err(bad)?;
         let m = &cm.model;
-        same_names(&f, cm).map_err(bad)?;
         if f.abstract_states.len() != h.abstract_states.len() {
             return Err(bad(format!(
                 "{} abstract states, the hierarchy has {}",
@@ -340,9 +340,9 @@ impl HierarchicalPolicy {
     }
 }
 
-/// The file's variables, with their values, and its actions are the
-/// domain's.
-fn same_names(f: &PolicyFile, cm: &Compiled) -> Result<(), String> {
+/// The file names the domain's variables, their values and its actions, in
+/// order; otherwise why not.
+fn same_names(cm: &Compiled, f: &PolicyFile) -> Result<(), String> {
     let m = &cm.model;
     let names: Vec<&str> = m.vars.iter().map(|v| v.name.as_str()).collect();
     let file_names: Vec<&str> = f.variables.iter().map(|v| v.name.as_str()).collect();
