@@ -71,6 +71,17 @@ pub fn run(a: SolveArgs) -> Result<()> {
             flat_lines(&mut out, &cm, solution, *value, *secs);
             hierarchy_lines(&mut out, &cm, &r);
             comparison_lines(&mut out, &r, solution, (*value, *secs));
+            if let Some(f) = &r.no_useful_hierarchy {
+                out.line(
+                    "hierarchy",
+                    format!(
+                        "{} ({}): the value is the flat optimum, {value:.9}, with {} table entries",
+                        porl::decompose::Fallback::notice(r.factors),
+                        f.why(),
+                        r.entries()
+                    ),
+                );
+            }
         }
         FlatOutcome::Refused {
             states,
@@ -88,8 +99,12 @@ pub fn run(a: SolveArgs) -> Result<()> {
                 ),
             );
             hierarchy_lines(&mut out, &cm, &r);
+            unused_fallback(&mut out, &r, "the flat model does not fit");
         }
-        FlatOutcome::Skipped => hierarchy_lines(&mut out, &cm, &r),
+        FlatOutcome::Skipped => {
+            hierarchy_lines(&mut out, &cm, &r);
+            unused_fallback(&mut out, &r, "--no-flat");
+        }
     }
     if let Some(e) = &r.executed {
         let x = &e.returns;
@@ -111,6 +126,17 @@ pub fn run(a: SolveArgs) -> Result<()> {
         out.line("policy", format!("written to {}", path.display()));
     }
     super::emit(None, &out.0)
+}
+
+/// A hierarchy of no use that porl keeps, because the flat optimum was not
+/// solved (`why_kept`).
+fn unused_fallback(out: &mut Lines, r: &SolveReport, why_kept: &str) {
+    if let Some(f) = &r.no_useful_hierarchy {
+        out.line(
+            "hierarchy",
+            format!("of no use ({}), but kept: {why_kept}", f.why()),
+        );
+    }
 }
 
 /// The flat optimum and how value iteration found it.

@@ -10,6 +10,7 @@ mod exact;
 mod sample;
 pub(crate) mod scc;
 mod structure;
+mod useful;
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -20,6 +21,7 @@ pub use evidence::{ChangedSet, Evidence, PairEvidence, LEFT};
 pub use exact::discover_exact;
 pub use sample::{default_explore_steps, discover_sampled, PairModel, SampleOptions, VarModels};
 pub use structure::discover_structure;
+pub use useful::{factors, Fallback};
 
 use crate::context::Context;
 use crate::error::Error;
@@ -180,6 +182,12 @@ impl Hierarchy {
         self.projections == other.projections
             && self.abstract_states == other.abstract_states
             && self.subtasks == other.subtasks
+    }
+
+    /// Whether the table sizes alone rule this hierarchy out (see
+    /// [`Fallback::by_size`]).
+    pub fn fallback(&self) -> Option<Fallback> {
+        Fallback::by_size(self)
     }
 
     /// The abstract state holding concrete `state`: `None` when a value

@@ -9,7 +9,9 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use crate::baseline::hexq::Hexq;
-use crate::decompose::{ChangedSet, Discovery, Hierarchy, MultiTaskAction, Stats};
+use crate::decompose::{
+    factors, ChangedSet, Discovery, Fallback, Hierarchy, MultiTaskAction, Stats,
+};
 use crate::model::{Compiled, Value, VariableKind};
 
 pub use draw::{context_state, draw_svg, PolicyOverlay};
@@ -175,6 +177,10 @@ pub fn render_text(cm: &Compiled, h: &Hierarchy, hexq: Option<&Hexq>) -> String 
     }
     let _ = writeln!(out);
     out.push_str(&render_stats_block(&h.stats, hexq));
+    if let Some(f) = h.fallback() {
+        let _ = writeln!(out);
+        let _ = writeln!(out, "{}", fallback_lines(cm, h, &f));
+    }
     out
 }
 
@@ -206,6 +212,29 @@ fn render_stats_block(s: &Stats, hexq: Option<&Hexq>) -> String {
         );
     }
     out
+}
+
+/// The factors and the fallback notice of a hierarchy that does not pay,
+/// as two lines of text.
+pub fn fallback_lines(cm: &Compiled, h: &Hierarchy, f: &Fallback) -> String {
+    let fs = factor_names(cm, h);
+    format!(
+        "factors    {} (one per variable; none joined)\n{} ({})",
+        fs.iter()
+            .map(|f| f.join(" + "))
+            .collect::<Vec<_>>()
+            .join(", "),
+        Fallback::notice(fs.len()),
+        f.why()
+    )
+}
+
+/// Each factor of `h` as its variables' names.
+fn factor_names(cm: &Compiled, h: &Hierarchy) -> Vec<Vec<String>> {
+    factors(h)
+        .iter()
+        .map(|f| f.iter().map(|&v| cm.model.vars[v].name.clone()).collect())
+        .collect()
 }
 
 /// A percentage with two decimals, or two significant digits when smaller
@@ -299,6 +328,14 @@ pub fn render_dot(cm: &Compiled, h: &Hierarchy) -> String {
             dot_escape(&cm.model.actions[a].name)
         );
     }
+    if let Some(f) = h.fallback() {
+        let _ = writeln!(
+            out,
+            "  fallback [shape=note, label=\"{}\"];",
+            dot_escape(&fallback_lines(cm, h, &f)).replace('\n', "\\n")
+        );
+        let _ = writeln!(out, "  root -> fallback [style=dotted];");
+    }
     let _ = writeln!(out, "}}");
     out
 }
@@ -314,6 +351,21 @@ pub struct HierarchyJson {
     pub stats: Stats,
     /// HEXQ's accounting, when it was asked for.
     pub hexq: Option<Hexq>,
+    /// Present only when the hierarchy does not pay and porl falls back to
+    /// the flat representation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<FallbackJson>,
+}
+
+/// A hierarchy that does not pay: the notice, the factors (each a list of
+/// variable names) and why.
+#[derive(Serialize)]
+pub struct FallbackJson {
+    pub notice: String,
+    pub factors: Vec<Vec<String>>,
+    #[serde(flatten)]
+    pub reason: Fallback,
+    pub why: String,
 }
 
 /// One variable's projection.
@@ -433,6 +485,15 @@ pub fn hierarchy_json(cm: &Compiled, h: &Hierarchy, hexq: Option<&Hexq>) -> Hier
             .collect(),
         stats: h.stats.clone(),
         hexq: hexq.cloned(),
+        fallback: h.fallback().map(|f| {
+            let factors = factor_names(cm, h);
+            FallbackJson {
+                notice: Fallback::notice(factors.len()),
+                factors,
+                reason: f,
+                why: f.why(),
+            }
+        }),
     }
 }
 

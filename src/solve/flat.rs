@@ -228,3 +228,43 @@ pub fn solve_flat(
         solve_secs: t1.elapsed().as_secs_f64(),
     })
 }
+
+/// The flat optimum's greedy policy as an episode controller: at each state
+/// the action of the highest Q-value (the first of equals), none outside
+/// the model.
+pub struct FlatGreedy<'a>(pub &'a FlatSolution);
+
+impl crate::episode::Controller for FlatGreedy<'_> {
+    fn act(&mut self, _cm: &Compiled, state: State, _rng: &mut crate::model::Rng) -> Option<usize> {
+        let k = self.0.model.position(state)?;
+        let mut best: Option<(usize, f64)> = None;
+        for a in self.0.model.ssp.actions(k) {
+            let q = a.q(&self.0.value);
+            if best.is_none_or(|(_, b)| q > b) {
+                best = Some((a.label, q));
+            }
+        }
+        best.map(|(label, _)| label)
+    }
+}
+
+/// The returns of `episodes` episodes of the flat optimum's greedy policy
+/// from the start distribution, each cut after `episode_cap` steps.
+pub fn evaluate_flat(
+    cm: &Compiled,
+    fs: &FlatSolution,
+    (episodes, episode_cap): (u64, u64),
+    rng: &mut crate::model::Rng,
+    ctx: &Context,
+) -> Result<crate::episode::Returns, Error> {
+    let mut out = crate::episode::Returns::default();
+    crate::episode::run(
+        cm,
+        &mut FlatGreedy(fs),
+        rng,
+        crate::episode::Limits::episodes(episodes, episode_cap),
+        |e| out.add(&e),
+        ctx,
+    )?;
+    Ok(out)
+}

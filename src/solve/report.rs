@@ -5,12 +5,12 @@
 
 use std::time::Instant;
 
-use super::flat::{solve_flat, FlatModel, FlatSolution};
+use super::flat::{evaluate_flat, solve_flat, FlatModel, FlatSolution};
 use super::hier::{solve_hierarchical, HierarchicalSolution};
 use super::policy::evaluate;
 use super::ssp::SolveOptions;
 use crate::context::Context;
-use crate::decompose::{decompose, Choice, Hierarchy};
+use crate::decompose::{decompose, factors, Choice, Fallback, Hierarchy};
 use crate::episode::Returns;
 use crate::error::Error;
 use crate::model::{Compiled, State};
@@ -87,6 +87,11 @@ pub struct SolveReport {
     pub decompose_secs: f64,
     pub hierarchical_secs: f64,
     pub flat: FlatOutcome,
+    /// Why the hierarchy is of no use (docs/decomposition.md, "The
+    /// fallback rule"), when it is not.
+    pub no_useful_hierarchy: Option<Fallback>,
+    /// The number of factors of the decomposition.
+    pub factors: usize,
     pub executed: Option<Executed>,
 }
 
@@ -94,11 +99,51 @@ impl SolveReport {
     /// `flat − hierarchical` at the start distribution, where both are
     /// known.
     pub fn gap(&self) -> Option<f64> {
+        self.flat_value().map(|v| v - self.hierarchical_value)
+    }
+
+    /// The flat optimum at the start distribution, where it was solved.
+    pub fn flat_value(&self) -> Option<f64> {
         match &self.flat {
-            FlatOutcome::Solved { value, .. } => Some(value - self.hierarchical_value),
+            FlatOutcome::Solved { value, .. } => Some(*value),
             _ => None,
         }
     }
+
+    /// Whether porl uses the flat representation: the hierarchy is of no
+    /// use and the flat optimum was solved.
+    pub fn falls_back(&self) -> bool {
+        self.no_useful_hierarchy.is_some() && self.flat_value().is_some()
+    }
+
+    /// The value porl reports for the domain: the flat optimum when it
+    /// falls back, the hierarchical value otherwise.
+    pub fn value(&self) -> f64 {
+        match self.flat_value() {
+            Some(v) if self.falls_back() => v,
+            _ => self.hierarchical_value,
+        }
+    }
+
+    /// The table entries of the representation porl uses.
+    pub fn entries(&self) -> u64 {
+        if self.falls_back() {
+            self.hierarchy.stats.flat_entries
+        } else {
+            self.hierarchy.stats.total_entries
+        }
+    }
+}
+
+/// The fallback rule: the size rules of the hierarchy, then the value
+/// rule, `−∞` where the flat optimum is finite.
+fn no_useful(h: &Hierarchy, hierarchical: f64, flat: &FlatOutcome) -> Option<Fallback> {
+    h.fallback().or_else(|| match flat {
+        FlatOutcome::Solved { value, .. } if value.is_finite() && !hierarchical.is_finite() => {
+            Some(Fallback::Unreachable)
+        }
+        _ => None,
+    })
 }
 
 /// Decompose `cm` from the rules, solve the hierarchy, the flat model where
@@ -131,6 +176,7 @@ pub fn solve_report(
     }
     let hierarchical_value = hs.policy.mean_value(cm, &hierarchy, &start);
     let flat = flat_outcome(cm, request, &opts, &start, ctx)?;
+    let no_useful_hierarchy = no_useful(&hierarchy, hierarchical_value, &flat);
     let episodes = request.episodes.unwrap_or(match flat {
         FlatOutcome::Refused { .. } => 1000,
         _ => 0,
@@ -141,14 +187,13 @@ pub fn solve_report(
             .or(cm.model.time_limit)
             .unwrap_or(100_000);
         let mut g = crate::model::rng(request.seed);
-        let returns = evaluate(
-            cm,
-            &hierarchy,
-            &hs.policy,
-            (episodes, cap),
-            &mut g,
-            &ctx.quiet(),
-        )?;
+        let run = (episodes, cap);
+        let returns = match (&flat, no_useful_hierarchy) {
+            (FlatOutcome::Solved { solution, .. }, Some(_)) => {
+                evaluate_flat(cm, solution, run, &mut g, &ctx.quiet())?
+            }
+            _ => evaluate(cm, &hierarchy, &hs.policy, run, &mut g, &ctx.quiet())?,
+        };
         Some(Executed {
             returns,
             seed: request.seed,
@@ -156,7 +201,10 @@ pub fn solve_report(
     } else {
         None
     };
+    let factors = factors(&hierarchy).len();
     Ok(SolveReport {
+        no_useful_hierarchy,
+        factors,
         start,
         request: *request,
         hierarchy,
