@@ -80,7 +80,7 @@ pub fn table(cm: &Compiled, init: f32, ctx: &Context) -> Result<Vec<f32>, Error>
 }
 
 /// ε-greedy tabular Q-learning as a controller of the episode loop.
-struct QLearner {
+pub(crate) struct QLearner {
     q: Vec<f32>,
     actions: usize,
     alpha: f32,
@@ -126,6 +126,24 @@ pub fn initial_value(cm: &Compiled, alpha: f64, init: Init) -> Result<f64, Error
 
 /// One run of Q-learning with learning rate `alpha` from a table started
 /// with `init`.
+/// A flat ε-greedy Q-learner of `cm` (its table checked against the
+/// context's budget), for a session that falls back to flat.
+pub(crate) fn learner(
+    cm: &Compiled,
+    (alpha, init): (f64, Init),
+    epsilon: f64,
+    ctx: &Context,
+) -> Result<(QLearner, f64), Error> {
+    let q0 = initial_value(cm, alpha, init)?;
+    let learner = QLearner {
+        q: table(cm, q0 as f32, ctx)?,
+        actions: cm.num_actions(),
+        alpha: alpha as f32,
+        epsilon,
+    };
+    Ok((learner, q0))
+}
+
 pub fn run(
     cm: &Compiled,
     (alpha, init): (f64, Init),

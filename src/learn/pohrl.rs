@@ -51,10 +51,11 @@
 
 use rand::Rng as _;
 
-use super::{LearnOptions, RunResult};
+use super::{Init, LearnOptions, RunResult};
 use crate::context::Context;
 use crate::decompose::{
-    build, discover_sampled, ChangedSet, Evidence, Hierarchy, SampleOptions, VarModels, LEFT,
+    build, discover_sampled, factors, ChangedSet, Evidence, Fallback, Hierarchy, SampleOptions,
+    VarModels, LEFT,
 };
 use crate::episode::{self, Controller, Limits};
 use crate::error::Error;
@@ -324,6 +325,25 @@ pub fn run(
     let (mut agent, mut notes) = prepare(cm, seed, &explore_opts, ctx)?;
     let mut g = rng(derive_seed(seed, SeedUse::Learning, 0));
     let mut records = super::Records::new(run, opts.max_records);
+    let limits = Limits {
+        offset: explore,
+        ..Limits::steps(opts.steps - explore, opts.episode_cap)
+    };
+    if let Some(f) = agent.hierarchy.fallback() {
+        // No useful hierarchy: the rest of the run learns the flat table.
+        let (mut flat, _) =
+            super::flat::learner(cm, (opts.root_alpha, Init::Zero), opts.epsilon, ctx)?;
+        notes.push(format!(
+            "{} ({}): flat Q-learning (alpha {}, from 0) for the remaining {} steps",
+            Fallback::notice(factors(&agent.hierarchy).len()),
+            f.why(),
+            opts.root_alpha,
+            opts.steps - explore
+        ));
+        episode::run(cm, &mut flat, &mut g, limits, |e| records.push(e), ctx)?;
+        let episodes = records.finish()?;
+        return Ok(RunResult { episodes, notes });
+    }
     let mut learner = Learner {
         agent: &mut agent,
         runner: Runner::new(),
@@ -331,10 +351,6 @@ pub fn run(
         alpha: opts.root_alpha,
         exiting: None,
         choices: Vec::new(),
-    };
-    let limits = Limits {
-        offset: explore,
-        ..Limits::steps(opts.steps - explore, opts.episode_cap)
     };
     episode::run(cm, &mut learner, &mut g, limits, |e| records.push(e), ctx)?;
     let episodes = records.finish()?;

@@ -796,7 +796,16 @@ fn draw_panel(
     let fills = panel.regions(&tuples, &mut legend);
     let (borders, walls, doors) = panel.walls(&tuples, &mut legend);
     let marks = panel.landmarks(&mut legend);
-    let (exits, mtas) = panel.hierarchy(&mut legend);
+    // A hierarchy of no use is not drawn: the flat representation has no
+    // exits and no multi-tasking actions.
+    let (exits, mtas) = if h.fallback().is_some() {
+        (
+            Group::new().set("id", panel.id("exits")),
+            Group::new().set("id", panel.id("mtas")),
+        )
+    } else {
+        panel.hierarchy(&mut legend)
+    };
     let pol = match overlay {
         Some(ov) => panel.policy(ov, codes, &mut legend),
         None => Group::new().set("id", panel.id("policy")),
@@ -899,6 +908,13 @@ fn heading(
         }
     } else {
         sub.push("No object stands on this grid.".to_string());
+    }
+    if let Some(f) = h.fallback() {
+        sub.push(format!(
+            "{} ({}): no exits or multi-tasking actions are drawn.",
+            crate::decompose::Fallback::notice(crate::decompose::factors(h).len()),
+            f.why()
+        ));
     }
     let sub: Vec<String> = sub.iter().flat_map(|s| wrap(s, 90, "")).collect();
     let mut head = Group::new().set("id", format!("p{k}-title")).add(
