@@ -71,17 +71,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
             flat_lines(&mut out, &cm, solution, *value, *secs);
             hierarchy_lines(&mut out, &cm, &r);
             comparison_lines(&mut out, &r, solution, (*value, *secs));
-            if let Some(f) = &r.no_useful_hierarchy {
-                out.line(
-                    "hierarchy",
-                    format!(
-                        "{} ({}): the value is the flat optimum, {value:.9}, with {} table entries",
-                        porl::decompose::Fallback::notice(r.factors),
-                        f.why(),
-                        r.entries()
-                    ),
-                );
-            }
+            fallback_line(&mut out, &r, *value);
         }
         FlatOutcome::Refused {
             states,
@@ -126,6 +116,22 @@ pub fn run(a: SolveArgs) -> Result<()> {
         out.line("policy", format!("written to {}", path.display()));
     }
     super::emit(None, &out.0)
+}
+
+/// The notice of a hierarchy of no use, where porl falls back to the flat
+/// optimum `value`.
+fn fallback_line(out: &mut Lines, r: &SolveReport, value: f64) {
+    if let Some(f) = &r.no_useful_hierarchy {
+        out.line(
+            "hierarchy",
+            format!(
+                "{} ({}): the value is the flat optimum, {value:.9}, with {} table entries",
+                porl::decompose::Fallback::notice(r.factors),
+                f.why(),
+                r.entries()
+            ),
+        );
+    }
 }
 
 /// A hierarchy of no use that porl keeps, because the flat optimum was not

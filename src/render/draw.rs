@@ -909,13 +909,7 @@ fn heading(
     } else {
         sub.push("No object stands on this grid.".to_string());
     }
-    if let Some(f) = h.fallback() {
-        sub.push(format!(
-            "{} ({}): no exits or multi-tasking actions are drawn.",
-            crate::decompose::Fallback::notice(crate::decompose::factors(h).len()),
-            f.why()
-        ));
-    }
+    sub.extend(fallback_note(h));
     let sub: Vec<String> = sub.iter().flat_map(|s| wrap(s, 90, "")).collect();
     let mut head = Group::new().set("id", format!("p{k}-title")).add(
         text(MARGIN, MARGIN + TITLE_SIZE - 3.0, TITLE_SIZE, title.clone())
@@ -933,6 +927,17 @@ fn heading(
                 .fold(0.0, f64::max),
         );
     (head, width, y)
+}
+
+/// The notice of a hierarchy of no use, which the picture does not draw.
+fn fallback_note(h: &Hierarchy) -> Option<String> {
+    h.fallback().map(|f| {
+        format!(
+            "{} ({}): no exits or multi-tasking actions are drawn.",
+            crate::decompose::Fallback::notice(crate::decompose::factors(h).len()),
+            f.why()
+        )
+    })
 }
 
 /// The legend's lines from `(x, y)` down: the group, its width and where

@@ -273,25 +273,7 @@ impl HierarchicalPolicy {
             why,
         };
         let m = &cm.model;
-        let names: Vec<&str> = m.vars.iter().map(|v| v.name.as_str()).collect();
-        let file_names: Vec<&str> = f.variables.iter().map(|v| v.name.as_str()).collect();
-        if names != file_names {
-            return Err(bad(format!(
-                "variables {file_names:?}, the domain has {names:?}"
-            )));
-        }
-        for (v, fv) in m.vars.iter().zip(&f.variables) {
-            if v.labels != fv.labels {
-                return Err(bad(format!("the values of `{}` differ", v.name)));
-            }
-        }
-        let acts: Vec<&str> = m.actions.iter().map(|a| a.name.as_str()).collect();
-        if acts != f.actions.iter().map(String::as_str).collect::<Vec<_>>() {
-            return Err(bad(format!(
-                "actions {:?}, the domain has {acts:?}",
-                f.actions
-            )));
-        }
+        same_domain(&f, cm).map_err(bad)?;
         if f.abstract_states.len() != h.abstract_states.len() {
             return Err(bad(format!(
                 "{} abstract states, the hierarchy has {}",
@@ -356,6 +338,29 @@ impl HierarchicalPolicy {
         covers_the_hierarchy(h, &subtasks).map_err(bad)?;
         Ok(HierarchicalPolicy::new(h, subtasks, root_q))
     }
+}
+
+/// The file's variables, their values and the actions are the domain's,
+/// or what differs.
+fn same_domain(f: &PolicyFile, cm: &Compiled) -> Result<(), String> {
+    let m = &cm.model;
+    let names: Vec<&str> = m.vars.iter().map(|v| v.name.as_str()).collect();
+    let file_names: Vec<&str> = f.variables.iter().map(|v| v.name.as_str()).collect();
+    if names != file_names {
+        return Err(format!(
+            "variables {file_names:?}, the domain has {names:?}"
+        ));
+    }
+    for (v, fv) in m.vars.iter().zip(&f.variables) {
+        if v.labels != fv.labels {
+            return Err(format!("the values of `{}` differ", v.name));
+        }
+    }
+    let acts: Vec<&str> = m.actions.iter().map(|a| a.name.as_str()).collect();
+    if acts != f.actions.iter().map(String::as_str).collect::<Vec<_>>() {
+        return Err(format!("actions {:?}, the domain has {acts:?}", f.actions));
+    }
+    Ok(())
 }
 
 /// Every subtask `(A, i, v)` that a multi-tasking action of `h` uses has
