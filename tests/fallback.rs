@@ -156,7 +156,7 @@ fn worked_example_frozenlake_4x4() {
     );
     assert!(close(r.value(), 14.0 / 17.0));
     assert_eq!((r.factors, r.entries()), (2, 64));
-    assert_eq!(r.hierarchical.allowed_slots, 7);
+    assert_eq!(r.hierarchical.as_ref().unwrap().allowed_slots, 7);
 }
 
 #[test]
@@ -178,7 +178,10 @@ fn worked_example_slippery_one_room() {
     assert!(close(r.flat_value().unwrap(), -11.330_197_695));
     assert_eq!(r.hierarchical_value, f64::NEG_INFINITY);
     assert_eq!(
-        (r.hierarchical.allowed_slots, r.hierarchical.barred_slots),
+        {
+            let hs = r.hierarchical.as_ref().unwrap();
+            (hs.allowed_slots, hs.barred_slots)
+        },
         (0, 800)
     );
     assert!(r.falls_back());
@@ -232,16 +235,16 @@ fn random_domains(seeds: std::ops::Range<u64>) {
         let cm = compile(&format!("random_{seed}.dom"), &src);
         let r = match porl::solve(&cm, &SolveRequest::default(), &Context::default()) {
             Ok(r) => r,
-            // The hierarchy's policies are policies of the flat MDP: where
-            // it collects a positive reward forever, so can flat.
+            // porl::solve falls back wherever the flat optimum is solved and
+            // finite, so an error here means flat has no finite value either.
             Err(porl::Error::Diverged { .. } | porl::Error::NotConverged { .. }) => {
                 let start = cm.start_states(&Context::default()).expect("start");
                 let flat =
                     porl::solve_flat(&cm, &porl::SolveOptions::default(), &Context::default())
-                        .map(|f| f.mean_value(&cm, &start));
+                        .map(|f| (f.converged, f.mean_value(&cm, &start)));
                 assert!(
                     matches!(flat, Err(porl::Error::Diverged { .. }))
-                        || matches!(flat, Ok(v) if !v.is_finite()),
+                        || matches!(flat, Ok((converged, v)) if !converged || !v.is_finite()),
                     "seed {seed}: the hierarchy does not solve, flat does: {flat:?}\n{src}"
                 );
                 diverged += 1;
@@ -283,7 +286,7 @@ fn every_subtask_of_the_paper_domains_reaches_its_target() {
     ];
     for name in paper {
         let r = solve(&common::load(name));
-        for st in &r.hierarchical.policy.subtasks {
+        for st in &r.hierarchical.as_ref().expect("solved").policy.subtasks {
             assert!(
                 st.value.iter().all(|v| v.is_finite()),
                 "{name}: subtask of variable {} to {} in abstract state {}",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Literal, Union
+from typing import Any, Literal, Optional, Union
 
 import numpy as np
 
@@ -32,6 +32,10 @@ class Solution:
         self._solved = solved
         #: ``"hierarchical"`` or ``"flat"``.
         self.method: str = solved.method
+        #: Where the hierarchy was asked for but does not pay, why porl
+        #: used the flat representation instead ("no useful hierarchy: N
+        #: factors, falling back to flat (...)"); else ``None``.
+        self.fallback: Optional[str] = solved.fallback
         #: Sweeps of value iteration, in all.
         self.sweeps: int = solved.sweeps
         #: The largest final Bellman residual.

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use numpy::{PyArray1, PyReadonlyArray1};
-use porl::decompose::{Choice, Hierarchy};
+use porl::decompose::{factors, Choice, Fallback, Hierarchy};
 use porl::model::{Compiled, State};
 use porl::Context;
 use porl::solve::flat::FlatSolution;
@@ -38,6 +38,41 @@ pub struct Solution {
     residual: f64,
     #[pyo3(get)]
     method: &'static str,
+    /// Why the flat representation was used where the hierarchy was asked
+    /// for ("no useful hierarchy: N factors, falling back to flat (…)"), or
+    /// `None`.
+    #[pyo3(get)]
+    fallback: Option<String>,
+}
+
+/// The flat solution to use instead of hierarchy `h` (docs/decomposition.md,
+/// "The fallback rule"): when its table sizes rule it out, or its value at
+/// the start is `−∞` where flat's is finite, and the flat model fits.
+fn fall_back(
+    cm: &Compiled,
+    h: &Hierarchy,
+    policy: &HierarchicalPolicy,
+    opts: &SolveOptions,
+    ctx: &Context,
+) -> Option<(FlatSolution, String)> {
+    let start = cm.start_states(ctx).ok()?;
+    let unreachable = policy.mean_value(cm, h, &start) == f64::NEG_INFINITY;
+    let by_size = h.fallback();
+    if by_size.is_none() && !unreachable {
+        return None;
+    }
+    let fs = porl::solve_flat(cm, opts, ctx).ok().filter(|fs| fs.converged)?;
+    let why = match by_size {
+        Some(f) => f,
+        None if fs.mean_value(cm, &start).is_finite() => Fallback::Unreachable,
+        None => return None,
+    };
+    let notice = format!(
+        "{} ({})",
+        Fallback::notice(factors(h).len()),
+        why.why()
+    );
+    Some((fs, notice))
 }
 
 impl Solution {
@@ -83,6 +118,7 @@ impl Solution {
                     residual: fs.residual,
                     solved: Solved::Flat(fs),
                     method: "flat",
+                    fallback: None,
                 })
             }
             "hierarchical" => {
@@ -98,16 +134,31 @@ impl Solution {
                 if !hs.converged {
                     return Err(err(not_converged("the hierarchy", sweeps, hs.residual)));
                 }
+                let c = cm.clone();
+                let policy = hs.policy;
+                let (h, policy, flat) = py.detach(move || {
+                    let flat = fall_back(&c, &h, &policy, &opts, &ctx);
+                    (h, policy, flat)
+                });
+                if let Some((fs, notice)) = flat {
+                    return Ok(Solution {
+                        cm,
+                        ctx,
+                        sweeps: fs.sweeps,
+                        residual: fs.residual,
+                        solved: Solved::Flat(fs),
+                        method: "flat",
+                        fallback: Some(notice),
+                    });
+                }
                 Ok(Solution {
                     cm,
                     ctx,
                     sweeps: hs.subtask_sweeps + hs.root_sweeps,
                     residual: hs.residual,
-                    solved: Solved::Hierarchical {
-                        h,
-                        policy: hs.policy,
-                    },
+                    solved: Solved::Hierarchical { h, policy },
                     method: "hierarchical",
+                    fallback: None,
                 })
             }
             other => Err(PyValueError::new_err(format!(

@@ -124,3 +124,13 @@ def test_the_memory_budget_and_state_limit_reach_the_library():
     assert porl.solve(d, method="flat").start_value < 0
     with pytest.raises(ValueError):
         porl.load(DOMAINS / "one_room.dom", max_memory="lots")
+
+
+def test_a_hierarchy_that_does_not_pay_falls_back_to_flat(porl_cli):
+    out = porl_cli("solve", DOMAINS / "frozenlake8x8.dom").stdout
+    assert "no useful hierarchy: 2 factors, falling back to flat" in out
+    sol = porl.solve(DOMAINS / "frozenlake8x8.dom")
+    flat = porl.solve(DOMAINS / "frozenlake8x8.dom", method="flat")
+    assert sol.method == "flat" and sol.fallback.startswith("no useful hierarchy: 2 factors")
+    assert flat.fallback is None
+    assert np.isfinite(sol.start_value) and sol.start_value == flat.start_value

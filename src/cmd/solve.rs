@@ -111,11 +111,31 @@ pub fn run(a: SolveArgs) -> Result<()> {
         );
     }
     if let Some(path) = &a.policy {
-        let json = r.hierarchical.policy.to_json(&cm, &r.hierarchy);
-        super::write_atomic(path, |w| w.write_all(json.as_bytes()))?;
-        out.line("policy", format!("written to {}", path.display()));
+        write_policy(&mut out, &cm, &r, path)?;
     }
     super::emit(None, &out.0)
+}
+
+/// `--policy FILE`: the hierarchical policy as JSON, where the hierarchy
+/// solved.
+fn write_policy(
+    out: &mut Lines,
+    cm: &porl::Compiled,
+    r: &SolveReport,
+    path: &std::path::Path,
+) -> Result<()> {
+    let Some(hs) = &r.hierarchical else {
+        return Err(CliError::option(
+            "policy",
+            "a hierarchy that solves",
+            r.hierarchy_failure.clone().unwrap_or_default(),
+        )
+        .into());
+    };
+    let json = hs.policy.to_json(cm, &r.hierarchy);
+    super::write_atomic(path, |w| w.write_all(json.as_bytes()))?;
+    out.line("policy", format!("written to {}", path.display()));
+    Ok(())
 }
 
 /// The notice of a hierarchy of no use, where porl falls back to the flat
@@ -195,8 +215,17 @@ fn flat_lines(out: &mut Lines, cm: &porl::Compiled, fs: &FlatSolution, value: f6
 
 /// The hierarchical value and how its solves went.
 fn hierarchy_lines(out: &mut Lines, cm: &porl::Compiled, r: &SolveReport) {
-    let hs = &r.hierarchical;
     let h = &r.hierarchy;
+    let Some(hs) = &r.hierarchical else {
+        out.line(
+            "hierarchical value",
+            format!(
+                "not solved: {}",
+                r.hierarchy_failure.as_deref().unwrap_or("")
+            ),
+        );
+        return;
+    };
     let (root_entries, sub_entries) = hs.policy.entries(cm.num_actions());
     out.line("hierarchical value", format!("{:.9}", r.hierarchical_value));
     out.line(

@@ -19,7 +19,8 @@
 //!    "regions will be singleton states and there will be no computational
 //!    gain").
 //! 3. **Unreachable.** The hierarchical value at the start is `−∞` where the
-//!    flat optimum is finite. Only a solve can say this; see
+//!    flat optimum is finite, or the hierarchy's value iteration fails there
+//!    (`Unsolved`). Only a solve can say this; see
 //!    [`crate::solve::SolveReport`].
 //!
 //! The first two are decided by the hierarchy's table sizes alone, here, so
@@ -39,6 +40,10 @@ pub enum Fallback {
     NoAbstraction { root: u64, flat: u64 },
     /// The hierarchical value at the start is `−∞`, the flat optimum finite.
     Unreachable,
+    /// The hierarchy's value iteration failed (it read a slow contraction
+    /// as divergence, or ran out of sweeps) where the flat optimum is
+    /// finite.
+    Unsolved,
 }
 
 impl Fallback {
@@ -72,6 +77,10 @@ impl Fallback {
             }
             Fallback::Unreachable => {
                 "the hierarchical value is -inf where the flat optimum is finite".to_string()
+            }
+            Fallback::Unsolved => {
+                "the hierarchy's value iteration failed where the flat optimum is finite"
+                    .to_string()
             }
         }
     }

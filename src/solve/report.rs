@@ -78,9 +78,12 @@ pub struct SolveReport {
     /// The start distribution.
     pub start: Vec<(State, f64)>,
     pub request: SolveRequest,
-    /// The hierarchy (from the rules) and its solution.
+    /// The hierarchy (from the rules) and its solution: `None` when its
+    /// solve failed and porl fell back to a finite flat optimum
+    /// ([`Fallback::Unsolved`], the failure in `hierarchy_failure`).
     pub hierarchy: Hierarchy,
-    pub hierarchical: HierarchicalSolution,
+    pub hierarchical: Option<HierarchicalSolution>,
+    pub hierarchy_failure: Option<String>,
     /// The hierarchical value at the start distribution.
     pub hierarchical_value: f64,
     /// Seconds of the decomposition and of the hierarchical solve.
@@ -135,6 +138,23 @@ impl SolveReport {
     }
 }
 
+/// A hierarchical solve that converged, or the error that says it did not.
+fn converged(hs: HierarchicalSolution) -> Result<HierarchicalSolution, Error> {
+    if hs.converged {
+        return Ok(hs);
+    }
+    Err(Error::NotConverged {
+        what: "the hierarchy".to_string(),
+        sweeps: hs.subtask_sweeps.max(hs.root_sweeps),
+        residual: hs.residual,
+    })
+}
+
+/// Whether the flat optimum was solved and is finite.
+fn flat_finite(flat: &FlatOutcome) -> bool {
+    matches!(flat, FlatOutcome::Solved { value, .. } if value.is_finite())
+}
+
 /// The fallback rule: the size rules of the hierarchy, then the value
 /// rule, `−∞` where the flat optimum is finite.
 fn no_useful(h: &Hierarchy, hierarchical: f64, flat: &FlatOutcome) -> Option<Fallback> {
@@ -165,18 +185,26 @@ pub fn solve_report(
     let hierarchy = decompose(cm, Choice::Auto, ctx)?;
     let decompose_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let hs = solve_hierarchical(cm, &hierarchy, &opts, ctx)?;
+    let solved = solve_hierarchical(cm, &hierarchy, &opts, ctx).and_then(converged);
     let hierarchical_secs = t1.elapsed().as_secs_f64();
-    if !hs.converged {
-        return Err(Error::NotConverged {
-            what: "the hierarchy".to_string(),
-            sweeps: hs.subtask_sweeps.max(hs.root_sweeps),
-            residual: hs.residual,
-        });
-    }
-    let hierarchical_value = hs.policy.mean_value(cm, &hierarchy, &start);
     let flat = flat_outcome(cm, request, &opts, &start, ctx)?;
-    let no_useful_hierarchy = no_useful(&hierarchy, hierarchical_value, &flat);
+    // A hierarchy whose solve fails (value iteration misreads a slow
+    // contraction as divergence, or runs out of sweeps) is of no use where
+    // the flat optimum is finite; elsewhere its error is the answer.
+    let (hs, unsolved) = match solved {
+        Ok(hs) => (Some(hs), None),
+        Err(e @ (Error::Diverged { .. } | Error::NotConverged { .. })) if flat_finite(&flat) => {
+            (None, Some(e.to_string()))
+        }
+        Err(e) => return Err(e),
+    };
+    let hierarchical_value = hs.as_ref().map_or(f64::NEG_INFINITY, |hs| {
+        hs.policy.mean_value(cm, &hierarchy, &start)
+    });
+    let no_useful_hierarchy = match unsolved {
+        Some(_) => Some(Fallback::Unsolved),
+        None => no_useful(&hierarchy, hierarchical_value, &flat),
+    };
     let episodes = request.episodes.unwrap_or(match flat {
         FlatOutcome::Refused { .. } => 1000,
         _ => 0,
@@ -188,11 +216,15 @@ pub fn solve_report(
             .unwrap_or(100_000);
         let mut g = crate::model::rng(request.seed);
         let run = (episodes, cap);
-        let returns = match (&flat, no_useful_hierarchy) {
-            (FlatOutcome::Solved { solution, .. }, Some(_)) => {
+        let returns = match (&flat, no_useful_hierarchy, &hs) {
+            (FlatOutcome::Solved { solution, .. }, Some(_), _)
+            | (FlatOutcome::Solved { solution, .. }, None, None) => {
                 evaluate_flat(cm, solution, run, &mut g, &ctx.quiet())?
             }
-            _ => evaluate(cm, &hierarchy, &hs.policy, run, &mut g, &ctx.quiet())?,
+            (_, _, Some(hs)) => evaluate(cm, &hierarchy, &hs.policy, run, &mut g, &ctx.quiet())?,
+            (_, _, None) => {
+                unreachable!("an unsolved hierarchy is kept only beside a solved flat optimum")
+            }
         };
         Some(Executed {
             returns,
@@ -205,6 +237,7 @@ pub fn solve_report(
     Ok(SolveReport {
         no_useful_hierarchy,
         factors,
+        hierarchy_failure: unsolved,
         start,
         request: *request,
         hierarchy,
