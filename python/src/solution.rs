@@ -7,10 +7,10 @@ use std::sync::Arc;
 use numpy::{PyArray1, PyReadonlyArray1};
 use porl::decompose::{factors, Choice, Fallback, Hierarchy};
 use porl::model::{Compiled, State};
-use porl::Context;
 use porl::solve::flat::FlatSolution;
 use porl::solve::policy::{Pick, Runner};
 use porl::solve::{HierarchicalPolicy, SolveOptions};
+use porl::Context;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -61,17 +61,15 @@ fn fall_back(
     if by_size.is_none() && !unreachable {
         return None;
     }
-    let fs = porl::solve_flat(cm, opts, ctx).ok().filter(|fs| fs.converged)?;
+    let fs = porl::solve_flat(cm, opts, ctx)
+        .ok()
+        .filter(|fs| fs.converged)?;
     let why = match by_size {
         Some(f) => f,
         None if fs.mean_value(cm, &start).is_finite() => Fallback::Unreachable,
         None => return None,
     };
-    let notice = format!(
-        "{} ({})",
-        Fallback::notice(factors(h).len()),
-        why.why()
-    );
+    let notice = format!("{} ({})", Fallback::notice(factors(h).len()), why.why());
     Some((fs, notice))
 }
 
