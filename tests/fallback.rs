@@ -297,3 +297,66 @@ fn every_subtask_of_the_paper_domains_reaches_its_target() {
         }
     }
 }
+
+/// A slippery FrozenLake on an `n × n` map with holes drawn by `seed`
+/// (each cell but S and G a hole with probability 1/5, as Gymnasium's
+/// `generate_random_map`, from a small linear congruential stream), in the
+/// layout of the worked example: coupled slips and hazards everywhere.
+fn random_lake(n: usize, seed: u64) -> String {
+    let mut x = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+    let mut next = move || {
+        x = x
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (x >> 33) % 5
+    };
+    let wall = format!("+{}\n", "-+".repeat(n));
+    let inner = format!("+{}\n", " +".repeat(n));
+    let mut map = String::new();
+    for r in 0..n {
+        map.push_str(if r == 0 { &wall } else { &inner });
+        let cells: Vec<&str> = (0..n)
+            .map(|c| match (r, c) {
+                (0, 0) => "S",
+                _ if r == n - 1 && c == n - 1 => "G",
+                _ if next() == 0 => "H",
+                _ => ".",
+            })
+            .collect();
+        map.push_str(&format!("|{}|\n", cells.join(" ")));
+    }
+    map.push_str(&wall);
+    let top = n - 1;
+    format!(
+        "domain lake_{seed}\n\ngrid lake {n} x {n} {{\n{map}}}\n\n\
+         cell S = S\ncell G = G\ncell holes = H\n\n\
+         var agent_row : 0..{top}\nvar agent_col : 0..{top}\n\
+         object agent on lake : agent_row = {top} - row, agent_col = col\n\n\
+         move agent : west south east north slip sideways 2 / 3\n\n\
+         goal when agent = G reward 1\ngoal when agent in holes\nstart agent = S\n"
+    )
+}
+
+/// Random slippery lakes, 4×4 to 8×8: wherever the flat optimum is finite,
+/// so is the value porl reports, and porl never uses the hierarchy's larger
+/// table (one abstract state).
+#[test]
+fn random_slippery_lakes_fall_back_to_flat() {
+    let mut fell_back = 0;
+    for (k, n) in [4, 5, 6, 8].into_iter().cycle().take(40).enumerate() {
+        let src = random_lake(n, k as u64);
+        let cm = compile(&format!("lake_{k}"), &src);
+        let r = solve(&cm);
+        if let Some(b) = broken(&r) {
+            panic!("lake {k}: {b}\n{src}");
+        }
+        assert!(
+            r.hierarchy.stats.abstract_states != 1 || r.falls_back(),
+            "lake {k}: one abstract state, {} entries against {}\n{src}",
+            r.hierarchy.stats.total_entries,
+            r.hierarchy.stats.flat_entries
+        );
+        fell_back += usize::from(r.falls_back());
+    }
+    assert!(fell_back > 0, "some lake falls back");
+}
