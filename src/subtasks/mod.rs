@@ -65,6 +65,9 @@
 mod reference;
 mod rules;
 
+use std::collections::HashMap;
+
+use biodivine_lib_bdd::Bdd;
 use smallvec::SmallVec;
 
 use crate::context::Context;
@@ -211,14 +214,32 @@ impl RegionModels {
         rm.slots = vec![Slot::Unseen; total];
         let rules = Rules::new(cm);
         let judge = SubtaskRules::new(&rules);
+        // Work shared across the subtasks of one (abstract state, variable):
+        // the contexts at a value do not depend on the target until its
+        // goal-entering states are taken out, and the slots at a value
+        // depend only on the contexts (a subtask whose target enters no
+        // goal there reuses another's judgement).
+        let mut base: HashMap<(usize, usize, Value), Bdd> = HashMap::new();
+        let mut judged: HashMap<(usize, usize, Value, Bdd), usize> = HashMap::new();
         for (t, &(a, i, target)) in rm.keys.iter().enumerate() {
             let region = h.abstract_states[a].regions[i];
             for (k, &u) in h.projections[i].regions[region].values.iter().enumerate() {
-                let c = judge.contexts(h, (a, i, target), u);
-                for act in 0..actions {
-                    rm.slots[rm.base[t] + k * actions + act] =
-                        judge.judge(h, &c, i, u, region, act);
+                let b = base
+                    .entry((a, i, u))
+                    .or_insert_with(|| judge.base_contexts(h, (a, i), u))
+                    .clone();
+                let c = judge.exclude_goal_targets(b, i, u, target);
+                let at = rm.base[t] + k * actions;
+                if let Some(&from) = judged.get(&(i, region, u, c.clone())) {
+                    for act in 0..actions {
+                        rm.slots[at + act] = rm.slots[from + act].clone();
+                    }
+                    continue;
                 }
+                for act in 0..actions {
+                    rm.slots[at + act] = judge.judge(h, &c, i, u, region, act);
+                }
+                judged.insert((i, region, u, c), at);
             }
         }
         Ok(rm)

@@ -105,6 +105,13 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
     /// docs).
     pub fn contexts(&self, h: &Hierarchy, key: (usize, usize, Value), u: Value) -> Bdd {
         let (a, i, target) = key;
+        self.exclude_goal_targets(self.base_contexts(h, (a, i), u), i, u, target)
+    }
+
+    /// The contexts of every subtask of variable `i` at abstract state `a`
+    /// at value `u`, before the goal-entering states of a target are taken
+    /// out: they do not depend on the target.
+    pub fn base_contexts(&self, h: &Hierarchy, (a, i): (usize, usize), u: Value) -> Bdd {
         let rules = self.rules;
         let regions = &h.abstract_states[a].regions;
         let mut c = rules.nt().clone();
@@ -127,9 +134,14 @@ impl<'r, 'a> SubtaskRules<'r, 'a> {
             }
             c = c.and(&rules.set_bdd(f, &inset));
         }
+        c
+    }
+
+    /// The base contexts `c` of a subtask to `target` at `u`, without the
+    /// states where putting `s^i = target` enters a goal state.
+    pub fn exclude_goal_targets(&self, c: Bdd, i: usize, u: Value, target: Value) -> Bdd {
         if u != target && !c.is_false() {
-            // Putting `s^i = target` must not enter a goal state.
-            c = c.and_not(&rules.goal_after_set(&c, i, target));
+            return c.and_not(&self.rules.goal_after_set(&c, i, target));
         }
         c
     }
