@@ -127,10 +127,11 @@ pub fn run(a: SolveArgs) -> Result<()> {
             secs,
             bounds,
         } => {
-            let shown = shown(*value, *bounds, solution.certified);
-            flat_lines(&mut out, &cm, solution, shown, *secs);
+            let text = shown(*value, *bounds, solution.certified);
+            flat_lines(&mut out, &cm, solution, text.clone(), *secs);
             hierarchy_lines(&mut out, &cm, &r);
             comparison_lines(&mut out, &r, solution, (*value, *bounds, *secs));
+            fallback_line(&mut out, &r, &text);
         }
         FlatOutcome::Refused {
             states,
@@ -148,8 +149,12 @@ pub fn run(a: SolveArgs) -> Result<()> {
                 ),
             );
             hierarchy_lines(&mut out, &cm, &r);
+            unused_fallback(&mut out, &r, "the flat model does not fit");
         }
-        FlatOutcome::Skipped => hierarchy_lines(&mut out, &cm, &r),
+        FlatOutcome::Skipped => {
+            hierarchy_lines(&mut out, &cm, &r);
+            unused_fallback(&mut out, &r, "--no-flat");
+        }
     }
     horizon_lines(&mut out, &r);
     if let Some(e) = &r.executed {
@@ -167,9 +172,7 @@ pub fn run(a: SolveArgs) -> Result<()> {
         );
     }
     if let Some(path) = &a.policy {
-        let json = r.hierarchical.policy.to_json(&cm, &r.hierarchy);
-        super::write_atomic(path, |w| w.write_all(json.as_bytes()))?;
-        out.line("policy", format!("written to {}", path.display()));
+        write_policy(&mut out, &cm, &r, path)?;
     }
     super::emit(None, &out.0)
 }
@@ -192,6 +195,55 @@ fn settings_line(out: &mut Lines, a: &SolveArgs) {
                 a.max_sweeps
             ),
         ),
+    }
+}
+
+/// `--policy FILE`: the hierarchical policy as JSON, where the hierarchy
+/// solved.
+fn write_policy(
+    out: &mut Lines,
+    cm: &porl::Compiled,
+    r: &SolveReport,
+    path: &std::path::Path,
+) -> Result<()> {
+    let Some(hs) = &r.hierarchical else {
+        return Err(CliError::option(
+            "policy",
+            "a hierarchy that solves",
+            r.hierarchy_failure.clone().unwrap_or_default(),
+        )
+        .into());
+    };
+    let json = hs.policy.to_json(cm, &r.hierarchy);
+    super::write_atomic(path, |w| w.write_all(json.as_bytes()))?;
+    out.line("policy", format!("written to {}", path.display()));
+    Ok(())
+}
+
+/// The notice of a hierarchy of no use, where porl falls back to the flat
+/// optimum, shown as `value`.
+fn fallback_line(out: &mut Lines, r: &SolveReport, value: &str) {
+    if let Some(f) = &r.no_useful_hierarchy {
+        out.line(
+            "hierarchy",
+            format!(
+                "{} ({}): the value is the flat optimum, {value}, with {} table entries",
+                porl::decompose::Fallback::notice(r.factors),
+                f.why(),
+                r.entries()
+            ),
+        );
+    }
+}
+
+/// A hierarchy of no use that porl keeps, because the flat optimum was not
+/// solved (`why_kept`).
+fn unused_fallback(out: &mut Lines, r: &SolveReport, why_kept: &str) {
+    if let Some(f) = &r.no_useful_hierarchy {
+        out.line(
+            "hierarchy",
+            format!("of no use ({}), but kept: {why_kept}", f.why()),
+        );
     }
 }
 
@@ -245,8 +297,17 @@ fn flat_lines(out: &mut Lines, cm: &porl::Compiled, fs: &FlatSolution, shown: St
 
 /// The hierarchical value and how its solves went.
 fn hierarchy_lines(out: &mut Lines, cm: &porl::Compiled, r: &SolveReport) {
-    let hs = &r.hierarchical;
     let h = &r.hierarchy;
+    let Some(hs) = &r.hierarchical else {
+        out.line(
+            "hierarchical value",
+            format!(
+                "not solved: {}",
+                r.hierarchy_failure.as_deref().unwrap_or("")
+            ),
+        );
+        return;
+    };
     let (root_entries, sub_entries) = hs.policy.entries(cm.num_actions());
     out.line(
         "hierarchical value",

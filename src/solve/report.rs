@@ -5,13 +5,13 @@
 
 use std::time::Instant;
 
-use super::flat::{solve_flat, FlatModel, FlatSolution};
+use super::flat::{evaluate_flat, solve_flat, FlatModel, FlatSolution};
 use super::hier::{solve_hierarchical, HierarchicalSolution};
 use super::horizon::{self, solve_horizon};
 use super::policy::evaluate;
 use super::ssp::SolveOptions;
 use crate::context::Context;
-use crate::decompose::{decompose, Choice, Hierarchy};
+use crate::decompose::{decompose, factors, Choice, Fallback, Hierarchy};
 use crate::episode::Returns;
 use crate::error::Error;
 use crate::model::{Compiled, State};
@@ -108,9 +108,12 @@ pub struct SolveReport {
     /// The start distribution.
     pub start: Vec<(State, f64)>,
     pub request: SolveRequest,
-    /// The hierarchy (from the rules) and its solution.
+    /// The hierarchy (from the rules) and its solution: `None` when its
+    /// solve failed and porl fell back to a finite flat optimum
+    /// ([`Fallback::Unsolved`], the failure in `hierarchy_failure`).
     pub hierarchy: Hierarchy,
-    pub hierarchical: HierarchicalSolution,
+    pub hierarchical: Option<HierarchicalSolution>,
+    pub hierarchy_failure: Option<String>,
     /// The hierarchical value at the start distribution.
     pub hierarchical_value: f64,
     /// Its certified bounds (with a precision).
@@ -121,6 +124,11 @@ pub struct SolveReport {
     pub flat: FlatOutcome,
     /// The optimum within `--horizon` steps and within the domain's limit.
     pub horizons: Vec<HorizonValue>,
+    /// Why the hierarchy is of no use (docs/decomposition.md, "The
+    /// fallback rule"), when it is not.
+    pub no_useful_hierarchy: Option<Fallback>,
+    /// The number of factors of the decomposition.
+    pub factors: usize,
     pub executed: Option<Executed>,
 }
 
@@ -128,11 +136,68 @@ impl SolveReport {
     /// `flat − hierarchical` at the start distribution, where both are
     /// known.
     pub fn gap(&self) -> Option<f64> {
+        self.flat_value().map(|v| v - self.hierarchical_value)
+    }
+
+    /// The flat optimum at the start distribution, where it was solved.
+    pub fn flat_value(&self) -> Option<f64> {
         match &self.flat {
-            FlatOutcome::Solved { value, .. } => Some(value - self.hierarchical_value),
+            FlatOutcome::Solved { value, .. } => Some(*value),
             _ => None,
         }
     }
+
+    /// Whether porl uses the flat representation: the hierarchy is of no
+    /// use and the flat optimum was solved.
+    pub fn falls_back(&self) -> bool {
+        self.no_useful_hierarchy.is_some() && self.flat_value().is_some()
+    }
+
+    /// The value porl reports for the domain: the flat optimum when it
+    /// falls back, the hierarchical value otherwise.
+    pub fn value(&self) -> f64 {
+        match self.flat_value() {
+            Some(v) if self.falls_back() => v,
+            _ => self.hierarchical_value,
+        }
+    }
+
+    /// The table entries of the representation porl uses.
+    pub fn entries(&self) -> u64 {
+        if self.falls_back() {
+            self.hierarchy.stats.flat_entries
+        } else {
+            self.hierarchy.stats.total_entries
+        }
+    }
+}
+
+/// A hierarchical solve that converged, or the error that says it did not.
+fn converged(hs: HierarchicalSolution) -> Result<HierarchicalSolution, Error> {
+    if hs.converged {
+        return Ok(hs);
+    }
+    Err(Error::NotConverged {
+        what: "the hierarchy".to_string(),
+        sweeps: hs.subtask_sweeps.max(hs.root_sweeps),
+        residual: hs.residual,
+    })
+}
+
+/// Whether the flat optimum was solved and is finite.
+fn flat_finite(flat: &FlatOutcome) -> bool {
+    matches!(flat, FlatOutcome::Solved { value, .. } if value.is_finite())
+}
+
+/// The fallback rule: the size rules of the hierarchy, then the value
+/// rule, `−∞` where the flat optimum is finite.
+fn no_useful(h: &Hierarchy, hierarchical: f64, flat: &FlatOutcome) -> Option<Fallback> {
+    h.fallback().or_else(|| match flat {
+        FlatOutcome::Solved { value, .. } if value.is_finite() && !hierarchical.is_finite() => {
+            Some(Fallback::Unreachable)
+        }
+        _ => None,
+    })
 }
 
 /// Decompose `cm` from the rules, solve the hierarchy, the flat model where
@@ -154,19 +219,30 @@ pub fn solve_report(
     let hierarchy = decompose(cm, Choice::Auto, ctx)?;
     let decompose_secs = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let hs = solve_hierarchical(cm, &hierarchy, &opts, ctx)?;
+    let solved = solve_hierarchical(cm, &hierarchy, &opts, ctx).and_then(converged);
     let hierarchical_secs = t1.elapsed().as_secs_f64();
-    if !hs.converged {
-        return Err(Error::NotConverged {
-            what: "the hierarchy".to_string(),
-            sweeps: hs.subtask_sweeps.max(hs.root_sweeps),
-            residual: hs.residual,
-        });
-    }
-    let hierarchical_value = hs.policy.mean_value(cm, &hierarchy, &start);
-    let hierarchical_bounds = hs.mean_bounds(cm, &hierarchy, &start);
     let flat = flat_outcome(cm, request, &opts, &start, ctx)?;
+    // A hierarchy whose solve fails (value iteration misreads a slow
+    // contraction as divergence, or runs out of sweeps) is of no use where
+    // the flat optimum is finite; elsewhere its error is the answer.
+    let (hs, unsolved) = match solved {
+        Ok(hs) => (Some(hs), None),
+        Err(e @ (Error::Diverged { .. } | Error::NotConverged { .. })) if flat_finite(&flat) => {
+            (None, Some(e.to_string()))
+        }
+        Err(e) => return Err(e),
+    };
+    let hierarchical_value = hs.as_ref().map_or(f64::NEG_INFINITY, |hs| {
+        hs.policy.mean_value(cm, &hierarchy, &start)
+    });
+    let hierarchical_bounds = hs
+        .as_ref()
+        .and_then(|hs| hs.mean_bounds(cm, &hierarchy, &start));
     let horizons = horizon_values(cm, request, &flat, &start, ctx)?;
+    let no_useful_hierarchy = match unsolved {
+        Some(_) => Some(Fallback::Unsolved),
+        None => no_useful(&hierarchy, hierarchical_value, &flat),
+    };
     let episodes = request.episodes.unwrap_or(match flat {
         FlatOutcome::Refused { .. } => 1000,
         _ => 0,
@@ -177,14 +253,17 @@ pub fn solve_report(
             .or(cm.model.time_limit)
             .unwrap_or(100_000);
         let mut g = crate::model::rng(request.seed);
-        let returns = evaluate(
-            cm,
-            &hierarchy,
-            &hs.policy,
-            (episodes, cap),
-            &mut g,
-            &ctx.quiet(),
-        )?;
+        let run = (episodes, cap);
+        let returns = match (&flat, no_useful_hierarchy, &hs) {
+            (FlatOutcome::Solved { solution, .. }, Some(_), _)
+            | (FlatOutcome::Solved { solution, .. }, None, None) => {
+                evaluate_flat(cm, solution, run, &mut g, &ctx.quiet())?
+            }
+            (_, _, Some(hs)) => evaluate(cm, &hierarchy, &hs.policy, run, &mut g, &ctx.quiet())?,
+            (_, _, None) => {
+                unreachable!("an unsolved hierarchy is kept only beside a solved flat optimum")
+            }
+        };
         Some(Executed {
             returns,
             seed: request.seed,
@@ -192,7 +271,11 @@ pub fn solve_report(
     } else {
         None
     };
+    let factors = factors(&hierarchy).len();
     Ok(SolveReport {
+        no_useful_hierarchy,
+        factors,
+        hierarchy_failure: unsolved,
         start,
         request: *request,
         hierarchy,
