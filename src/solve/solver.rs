@@ -41,6 +41,7 @@ use super::ssp::{
     SspSolution, DIVERGENCE_WINDOW, GOAL,
 };
 use crate::context::Context;
+use crate::decompose::scc::Graph;
 use crate::progress::{sweeps_estimate, Progress};
 
 /// Most rounds of value iteration and verification.
@@ -429,69 +430,27 @@ fn zero_reward_components(ssp: &Ssp, ok: &[bool]) -> Option<Vec<u32>> {
 }
 
 /// The strongly connected components of the graph whose edges are the
-/// successors of the actions `acts` (iterative Tarjan): a component id per
-/// state.
+/// successors of the actions `acts`, by the one SCC search of the crate
+/// (`decompose::scc`, iterative Tarjan): a component id per state.
 fn components(ssp: &Ssp, acts: &[Vec<u32>]) -> Vec<u32> {
     let n = ssp.len();
-    let succ = |s: usize| -> Vec<u32> {
-        let mut out = Vec::new();
-        for &k in &acts[s] {
+    let mut edges: Vec<(u32, u32)> = Vec::new();
+    for (s, ks) in acts.iter().enumerate().take(n) {
+        for &k in ks {
             let a = ssp.actions(s).nth(k as usize).expect("an action");
-            out.extend(a.next.iter().copied().filter(|&t| t != GOAL));
+            edges.extend(
+                a.next
+                    .iter()
+                    .copied()
+                    .filter(|&t| t != GOAL)
+                    .map(|t| (s as u32, t)),
+            );
         }
-        out
-    };
-    const UNSEEN: u32 = u32::MAX;
-    let mut index = vec![UNSEEN; n];
-    let mut low = vec![0u32; n];
-    let mut on = vec![false; n];
-    let mut comp = vec![UNSEEN; n];
-    let mut stack: Vec<u32> = Vec::new();
-    let mut counter = 0u32;
-    let mut ncomp = 0u32;
-    for root in 0..n {
-        if index[root] != UNSEEN {
-            continue;
-        }
-        // (state, its successors, the next one to visit)
-        let mut call: Vec<(usize, Vec<u32>, usize)> = vec![(root, succ(root), 0)];
-        index[root] = counter;
-        low[root] = counter;
-        counter += 1;
-        stack.push(root as u32);
-        on[root] = true;
-        while let Some((s, ss, i)) = call.last_mut() {
-            let s = *s;
-            if *i < ss.len() {
-                let t = ss[*i] as usize;
-                *i += 1;
-                if index[t] == UNSEEN {
-                    index[t] = counter;
-                    low[t] = counter;
-                    counter += 1;
-                    stack.push(t as u32);
-                    on[t] = true;
-                    let st = succ(t);
-                    call.push((t, st, 0));
-                } else if on[t] {
-                    low[s] = low[s].min(index[t]);
-                }
-                continue;
-            }
-            call.pop();
-            if let Some((p, _, _)) = call.last() {
-                low[*p] = low[*p].min(low[s]);
-            }
-            if low[s] == index[s] {
-                while let Some(t) = stack.pop() {
-                    on[t as usize] = false;
-                    comp[t as usize] = ncomp;
-                    if t as usize == s {
-                        break;
-                    }
-                }
-                ncomp += 1;
-            }
+    }
+    let mut comp = vec![0u32; n];
+    for (c, members) in Graph::new(n, &edges).sccs().into_iter().enumerate() {
+        for s in members {
+            comp[s as usize] = c as u32;
         }
     }
     comp
